@@ -1,0 +1,1 @@
+//! Depth segmentation inside RoS1: floor removal, opening, connected components (RoS2).
