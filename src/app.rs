@@ -1,1 +1,167 @@
-//! HTTP router and server lifecycle.
+//! The router built from state, and the server's lifecycle.
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::path::Path;
+use std::sync::Arc;
+
+use axum::Router;
+use axum::extract::{MatchedPath, Request};
+use tokio::net::TcpListener;
+use tokio::sync::watch;
+use tower_http::services::{ServeDir, ServeFile};
+use tower_http::trace::TraceLayer;
+
+use crate::api::{self, ApiError};
+use crate::events::EventBus;
+use crate::metrics::Metrics;
+use crate::store::{Store, StoreError};
+use crate::tracking::{SiteRuntime, Tracker};
+
+/// Shared by every handler; cheap to clone.
+#[derive(Clone)]
+pub struct AppState {
+    pub store: Store,
+    pub tracker: Arc<Tracker>,
+    pub metrics: Arc<Metrics>,
+    /// Flips to true when the server stops, so upgraded WebSockets close themselves.
+    pub shutdown: watch::Receiver<bool>,
+}
+
+impl AppState {
+    /// A site's runtime, or 404.
+    pub async fn runtime(&self, site_id: i64) -> Result<Arc<SiteRuntime>, ApiError> {
+        self.tracker
+            .runtime(site_id)
+            .await?
+            .ok_or_else(|| ApiError::not_found("site", site_id))
+    }
+}
+
+/// Where the web pages live: static/ beside the crate, compiled in as a path.
+pub fn static_dir() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/static"))
+}
+
+/// The whole application: API, web pages and request tracing.
+pub fn router(state: AppState) -> Router {
+    let pages = static_dir();
+    let static_files = ServeDir::new(pages).fallback(ServeFile::new(pages.join("index.html")));
+    Router::new()
+        .merge(api::routes())
+        .route_service("/", ServeFile::new(pages.join("index.html")))
+        .route_service("/survey", ServeFile::new(pages.join("survey.html")))
+        .fallback_service(static_files)
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|request: &Request| {
+                let route = request
+                    .extensions()
+                    .get::<MatchedPath>()
+                    .map(MatchedPath::as_str);
+                tracing::info_span!("http", method = %request.method(), route, uri = %request.uri())
+            }),
+        )
+        .with_state(state)
+}
+
+/// A running server's handle for tests and the demo: its address and a way to stop it.
+pub struct Server {
+    pub addr: SocketAddr,
+    pub state: AppState,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    task: tokio::task::JoinHandle<std::io::Result<()>>,
+}
+
+impl Server {
+    /// Stops accepting, closes WebSockets and waits for the server to finish.
+    pub async fn stop(mut self) -> std::io::Result<()> {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+        self.task.await.map_err(std::io::Error::other)?
+    }
+}
+
+/// Why the server could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    #[error("cannot open the database")]
+    Store(#[from] StoreError),
+    #[error("cannot use the listening socket")]
+    Io(#[from] std::io::Error),
+}
+
+/// Builds the state over the database at `database`.
+pub async fn state(database: &Path) -> Result<(AppState, watch::Sender<bool>), StoreError> {
+    let store = Store::open(database).await?;
+    let tracker = Arc::new(Tracker::new(store.clone(), EventBus::default()).await?);
+    let (stopping, shutdown) = watch::channel(false);
+    Ok((
+        AppState {
+            store,
+            tracker,
+            metrics: Arc::default(),
+            shutdown,
+        },
+        stopping,
+    ))
+}
+
+/// Serves on an already-bound listener until `shutdown` resolves, then closes WebSockets and
+/// waits for in-flight requests.
+pub async fn serve(
+    listener: TcpListener,
+    state: AppState,
+    stopping: watch::Sender<bool>,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let store = state.store.clone();
+    let app = router(state);
+    let result = axum::serve(listener, app)
+        .with_graceful_shutdown(async move {
+            shutdown.await;
+            let _ = stopping.send(true);
+        })
+        .await;
+    store.close().await;
+    result
+}
+
+/// Starts a server on `listener` in the background (tests, the demo).
+pub async fn spawn(listener: TcpListener, database: &Path) -> Result<Server, StartError> {
+    let addr = listener.local_addr()?;
+    let (state, stopping) = self::state(database).await?;
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let task = tokio::spawn(serve(listener, state.clone(), stopping, async move {
+        let _ = stopped.await;
+    }));
+    Ok(Server {
+        addr,
+        state,
+        stop: Some(stop),
+        task,
+    })
+}
+
+/// Resolves on SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let interrupt = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = interrupt => {},
+        () = terminate => {},
+    }
+    tracing::info!("shutting down");
+}

@@ -5,16 +5,20 @@
 //! object, and depth back-projects the detection to world coordinates.
 //!
 //! The core (`rfid`, `geometry`, `vision`, `fusion`, `sim`) is synchronous Rust over plain data;
-//! `api` and `store` adapt it to HTTP and SQLite.
+//! `api`, `store` and `tracking` adapt it to HTTP, SQLite and live state.
 
 pub mod api;
 pub mod app;
 pub mod config;
 pub mod eval;
+pub mod events;
 pub mod fusion;
 pub mod geometry;
+pub mod healthcheck;
 pub mod ingest;
+pub mod metrics;
 pub mod rfid;
 pub mod sim;
 pub mod store;
+pub mod tracking;
 pub mod vision;

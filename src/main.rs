@@ -1,1 +1,54 @@
-fn main() {}
+//! The tagsight binary: parses the command line and hands over to the library.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use tagsight::config::{Cli, Command, ServeArgs};
+use tracing_subscriber::EnvFilter;
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,sqlx=warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .expect("a tokio runtime");
+    let result = runtime.block_on(async move {
+        match cli.command {
+            Command::Serve(args) => serve(args).await,
+            Command::Healthcheck { url } => tagsight::healthcheck::check(&url).await,
+            Command::Openapi => {
+                print!("{}", tagsight::api::openapi::yaml());
+                Ok(())
+            }
+        }
+    });
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            let mut message = error.to_string();
+            let mut source = error.source();
+            while let Some(inner) = source {
+                message.push_str(": ");
+                message.push_str(&inner.to_string());
+                source = inner.source();
+            }
+            eprintln!("tagsight: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+async fn serve(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let listener = tokio::net::TcpListener::bind(args.bind).await?;
+    let (state, stopping) = tagsight::app::state(&args.database).await?;
+    // One line on stdout once bound, so scripts and browser tests can find a :0 port.
+    println!("tagsight listening on http://{}", listener.local_addr()?);
+    tagsight::app::serve(listener, state, stopping, tagsight::app::shutdown_signal()).await?;
+    Ok(())
+}

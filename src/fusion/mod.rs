@@ -1,1 +1,6 @@
-//! fusion
+//! Fusing RFID and vision: which fix an object's location is, and the per-frame pipeline.
+
+pub mod guidance;
+pub mod location_state;
+
+pub use location_state::{FixSource, LocationFix};

@@ -1,0 +1,1597 @@
+openapi: 3.1.0
+info:
+  title: tagsight
+  description: 'Finds RFID-tagged objects indoors: RSSI fingerprinting fused with RGB-D detection.'
+  license:
+    name: MIT
+    identifier: MIT
+  version: 0.1.0
+paths:
+  /api/v1/objects/{object}:
+    get:
+      tags:
+      - objects
+      operationId: objects_get
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The object
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ObjectView'
+        '404':
+          description: No such object
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - objects
+      operationId: objects_delete
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Deleted
+        '404':
+          description: No such object
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/objects/{object}/location:
+    get:
+      tags:
+      - objects
+      operationId: objects_location
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: from_x
+        in: query
+        description: The asking person's position (metres, site frame); give both or neither.
+        required: false
+        schema:
+          type:
+          - number
+          - 'null'
+          format: double
+      - name: from_y
+        in: query
+        required: false
+        schema:
+          type:
+          - number
+          - 'null'
+          format: double
+      - name: heading_deg
+        in: query
+        description: 'Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.'
+        required: false
+        schema:
+          type:
+          - number
+          - 'null'
+          format: double
+      responses:
+        '200':
+          description: The object's freshest location, with directions when from_x and from_y are given
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LocationView'
+        '404':
+          description: No such object, or never located
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Only one of from_x, from_y given, or not finite
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites:
+    get:
+      tags:
+      - sites
+      operationId: sites_list
+      responses:
+        '200':
+          description: All sites
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/SiteView'
+    post:
+      tags:
+      - sites
+      operationId: sites_create
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CreateSite'
+        required: true
+      responses:
+        '201':
+          description: Site created
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SiteView'
+        '409':
+          description: Name taken
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}:
+    get:
+      tags:
+      - sites
+      operationId: sites_get
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SiteView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - sites
+      operationId: sites_delete
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Deleted with everything in it
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    patch:
+      tags:
+      - sites
+      operationId: sites_update
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/UpdateSite'
+        required: true
+      responses:
+        '200':
+          description: The updated site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SiteView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Name taken
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/captures:
+    post:
+      tags:
+      - captures
+      operationId: captures_create
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CreateCapture'
+        required: true
+      responses:
+        '202':
+          description: 'Recording: readings of the tag arriving in the window are averaged'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CaptureView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/captures/{capture}:
+    get:
+      tags:
+      - captures
+      operationId: captures_get
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: capture
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The capture
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CaptureView'
+        '404':
+          description: No such site or capture
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/fingerprints:
+    get:
+      tags:
+      - fingerprints
+      operationId: fingerprints_list
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: survey
+        in: query
+        description: Only fingerprints of this survey.
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '200':
+          description: The survey
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/Fingerprint'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - fingerprints
+      operationId: fingerprints_create
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/FingerprintInput'
+        required: true
+      responses:
+        '201':
+          description: Fingerprint stored
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Fingerprint'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field or unknown reader
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/fingerprints/evaluation:
+    get:
+      tags:
+      - fingerprints
+      operationId: fingerprints_evaluation
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: k
+        in: query
+        description: Neighbours; defaults to the site's k.
+        required: false
+        schema:
+          type:
+          - integer
+          - 'null'
+          minimum: 0
+      - name: weighting
+        in: query
+        description: '`idw`, `uniform` or `paper`; defaults to the site''s.'
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '200':
+          description: Leave-one-out errors
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/EvaluationView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid parameter or too few positions
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/fingerprints/import:
+    post:
+      tags:
+      - fingerprints
+      operationId: fingerprints_import
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        description: A JSON array of fingerprints, or CSV with header x,y,z,survey,<reader>,…
+        content:
+          application/json:
+            schema:
+              type: array
+              items:
+                $ref: '#/components/schemas/FingerprintInput'
+          text/csv:
+            schema:
+              type: string
+        required: true
+      responses:
+        '201':
+          description: All rows imported
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImportSummary'
+        '400':
+          description: Malformed body
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Neither JSON nor CSV
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: A row is invalid; nothing was imported
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/fingerprints/{fingerprint}:
+    delete:
+      tags:
+      - fingerprints
+      operationId: fingerprints_delete
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: fingerprint
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Deleted
+        '404':
+          description: No such site or fingerprint
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/locate:
+    post:
+      tags:
+      - locate
+      operationId: locate_locate
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/LocateRequest'
+        required: true
+      responses:
+        '200':
+          description: The WKNN fix
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LocateResponse'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid RSSI, unknown reader, or location unknown
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/objects:
+    get:
+      tags:
+      - objects
+      operationId: objects_list
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: name
+        in: query
+        description: Only objects with exactly this name.
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '200':
+          description: Objects with their locations
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/ObjectView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - objects
+      operationId: objects_create
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CreateObject'
+        required: true
+      responses:
+        '201':
+          description: Object created
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ObjectView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Name or tag taken in the site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/readers:
+    get:
+      tags:
+      - readers
+      operationId: readers_list
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site's readers
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/Reader'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - readers
+      operationId: readers_create
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CreateReader'
+        required: true
+      responses:
+        '201':
+          description: Reader created
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Reader'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Name taken in the site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid field
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/readers/{reader}:
+    delete:
+      tags:
+      - readers
+      operationId: readers_delete
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: reader
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Deleted; fingerprints keep their values but the survey ignores them
+        '404':
+          description: No such site or reader
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/readings:
+    post:
+      tags:
+      - readings
+      operationId: readings_post
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ReadingsBatch'
+        required: true
+      responses:
+        '202':
+          description: Readings accepted
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ReadingsAccepted'
+        '400':
+          description: Malformed JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Too many readings
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid RSSI or unknown reader; nothing was accepted
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/stream:
+    get:
+      tags:
+      - stream
+      operationId: stream_stream
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '101':
+          description: 'WebSocket of JSON events: location, frame, lagged'
+        '400':
+          description: Not a WebSocket upgrade
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /healthz:
+    get:
+      tags:
+      - health
+      operationId: health_healthz
+      responses:
+        '200':
+          description: The server is up and its database answers
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+  /metrics:
+    get:
+      tags:
+      - health
+      operationId: health_metrics
+      responses:
+        '200':
+          description: Prometheus text exposition
+          content:
+            text/plain:
+              schema:
+                type: string
+components:
+  schemas:
+    Capture:
+      type: object
+      required:
+      - id
+      - site_id
+      - epc
+      - x
+      - y
+      - z
+      - survey
+      - duration_ms
+      - status
+      - reads
+      - started_at
+      properties:
+        duration_ms:
+          type: integer
+          format: int64
+        epc:
+          type: string
+        error:
+          type:
+          - string
+          - 'null'
+          description: Why a capture failed, in words.
+        fingerprint_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        id:
+          type: integer
+          format: int64
+        reads:
+          type: integer
+          format: int64
+        site_id:
+          type: integer
+          format: int64
+        started_at:
+          type: string
+          format: date-time
+        status:
+          $ref: '#/components/schemas/CaptureStatus'
+        survey:
+          type: string
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+    CaptureStatus:
+      type: string
+      enum:
+      - recording
+      - done
+      - failed
+    CaptureView:
+      allOf:
+      - $ref: '#/components/schemas/Capture'
+      - type: object
+        properties:
+          fingerprint:
+            oneOf:
+            - type: 'null'
+            - $ref: '#/components/schemas/Fingerprint'
+      description: A capture with its live read count and, once done, the fingerprint it made.
+    CreateCapture:
+      type: object
+      required:
+      - epc
+      - x
+      - y
+      properties:
+        duration_ms:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        epc:
+          type: string
+        survey:
+          type:
+          - string
+          - 'null'
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type:
+          - number
+          - 'null'
+          format: double
+      additionalProperties: false
+    CreateObject:
+      type: object
+      required:
+      - name
+      - tags
+      - width_m
+      - height_m
+      properties:
+        height_m:
+          type: number
+          format: double
+        name:
+          type: string
+        tags:
+          type: array
+          items:
+            type: string
+          description: EPCs of the tags the object carries (one or more).
+        width_m:
+          type: number
+          format: double
+        window:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/WindowInput'
+      additionalProperties: false
+    CreateReader:
+      type: object
+      required:
+      - name
+      - x
+      - y
+      - z
+      properties:
+        name:
+          type: string
+          description: Unique in the site; readings and fingerprints name readers by it.
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+      additionalProperties: false
+    CreateSite:
+      type: object
+      required:
+      - name
+      - width_m
+      - length_m
+      properties:
+        default_rssi_dbm:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: RSSI standing for "not heard" in `fill` mode (the paper's -90 dBm).
+        delta_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
+        k:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Neighbours averaged by WKNN.
+        length_m:
+          type: number
+          format: double
+        missing:
+          type:
+          - string
+          - 'null'
+          description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
+        name:
+          type: string
+        weighting:
+          type:
+          - string
+          - 'null'
+          description: '`idw` (default), `uniform` or `paper`.'
+        width_m:
+          type: number
+          format: double
+        window_ms:
+          type:
+          - integer
+          - 'null'
+          format: int64
+      additionalProperties: false
+    EvaluationView:
+      type: object
+      description: |-
+        Leave-one-out over positions: each position is located with every fingerprint taken there
+        held out.
+      required:
+      - rmse_m
+      - mean_m
+      - p50_m
+      - p90_m
+      - max_m
+      - unlocated
+      - points
+      properties:
+        max_m:
+          type: number
+          format: double
+        mean_m:
+          type: number
+          format: double
+        p50_m:
+          type: number
+          format: double
+        p90_m:
+          type: number
+          format: double
+        points:
+          type: array
+          items:
+            $ref: '#/components/schemas/PointErrorView'
+        rmse_m:
+          type: number
+          format: double
+        unlocated:
+          type: integer
+          description: Points that could not be located once held out (too few shared readers).
+          minimum: 0
+    Fingerprint:
+      type: object
+      description: One reference point of a survey.
+      required:
+      - id
+      - site_id
+      - x
+      - y
+      - z
+      - survey
+      - rssi
+      - created_at
+      properties:
+        created_at:
+          type: string
+          format: date-time
+        id:
+          type: integer
+          format: int64
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            format: double
+          propertyNames:
+            type: string
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            format: double
+          propertyNames:
+            type: string
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        site_id:
+          type: integer
+          format: int64
+        survey:
+          type: string
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+    FingerprintInput:
+      type: object
+      required:
+      - x
+      - y
+      - rssi
+      properties:
+        rssi:
+          type: object
+          description: Mean RSSI in dBm per reader name; null or absent = not heard.
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            format: double
+          propertyNames:
+            type: string
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            format: double
+          propertyNames:
+            type: string
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        survey:
+          type:
+          - string
+          - 'null'
+          description: Several surveys of one site (e.g. one per tag orientation) are matched together.
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type:
+          - number
+          - 'null'
+          format: double
+      additionalProperties: false
+    Health:
+      type: object
+      required:
+      - status
+      properties:
+        status:
+          type: string
+    ImportSummary:
+      type: object
+      required:
+      - imported
+      properties:
+        imported:
+          type: integer
+          minimum: 0
+    LocateRequest:
+      type: object
+      required:
+      - rssi
+      properties:
+        k:
+          type:
+          - integer
+          - 'null'
+          minimum: 0
+        rssi:
+          type: object
+          description: Mean RSSI in dBm per reader name; null or absent = not heard.
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            format: double
+          propertyNames:
+            type: string
+        weighting:
+          type:
+          - string
+          - 'null'
+      additionalProperties: false
+    LocateResponse:
+      type: object
+      required:
+      - x
+      - y
+      - z
+      - error_m
+      - neighbors
+      properties:
+        error_m:
+          type: number
+          format: double
+          description: Weighted spatial spread of the neighbours, metres.
+        neighbors:
+          type: array
+          items:
+            $ref: '#/components/schemas/NeighborView'
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+    LocationView:
+      type: object
+      required:
+      - x
+      - y
+      - z
+      - error_m
+      - source
+      - timestamp
+      properties:
+        bearing_deg:
+          type:
+          - number
+          - 'null'
+          format: double
+        camera_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        clock:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          minimum: 0
+        distance_m:
+          type:
+          - number
+          - 'null'
+          format: double
+        error_m:
+          type: number
+          format: double
+        frame_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        phrase:
+          type:
+          - string
+          - 'null'
+        source:
+          type: string
+          description: '`rfid`, `depth` or `rgb`.'
+        timestamp:
+          type: string
+          format: date-time
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+    NeighborView:
+      type: object
+      required:
+      - fingerprint_id
+      - x
+      - y
+      - distance
+      - weight
+      properties:
+        distance:
+          type: number
+          format: double
+        fingerprint_id:
+          type: integer
+          format: int64
+        weight:
+          type: number
+          format: double
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+    ObjectView:
+      allOf:
+      - type: object
+      - type: object
+        properties:
+          location:
+            oneOf:
+            - type: 'null'
+            - $ref: '#/components/schemas/LocationView'
+    PointErrorView:
+      type: object
+      required:
+      - id
+      - x
+      - y
+      - est_x
+      - est_y
+      - error_m
+      properties:
+        error_m:
+          type: number
+          format: double
+        est_x:
+          type: number
+          format: double
+        est_y:
+          type: number
+          format: double
+        id:
+          type: integer
+          format: int64
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+    Problem:
+      type: object
+      description: RFC 9457 problem details.
+      required:
+      - type
+      - title
+      - status
+      - detail
+      properties:
+        detail:
+          type: string
+        status:
+          type: integer
+          format: int32
+          minimum: 0
+        title:
+          type: string
+        type:
+          type: string
+    Reader:
+      type: object
+      description: A fixed antenna at world position (x, y, z) metres.
+      required:
+      - id
+      - site_id
+      - name
+      - x
+      - y
+      - z
+      properties:
+        id:
+          type: integer
+          format: int64
+        name:
+          type: string
+        site_id:
+          type: integer
+          format: int64
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+    ReadingInput:
+      type: object
+      required:
+      - epc
+      - reader
+      - rssi_dbm
+      properties:
+        epc:
+          type: string
+        reader:
+          type: string
+          description: Reader name.
+        rssi_dbm:
+          type: number
+          format: double
+        timestamp:
+          type:
+          - string
+          - 'null'
+          format: date-time
+          description: When the reader saw the tag (RFC 3339); defaults to arrival. Windows use this clock.
+      additionalProperties: false
+    ReadingsAccepted:
+      type: object
+      required:
+      - accepted
+      - unknown_epc
+      properties:
+        accepted:
+          type: integer
+          minimum: 0
+        unknown_epc:
+          type: integer
+          description: Readings of tags that belong to no object (kept for survey captures).
+          minimum: 0
+    ReadingsBatch:
+      type: object
+      required:
+      - readings
+      properties:
+        readings:
+          type: array
+          items:
+            $ref: '#/components/schemas/ReadingInput'
+      additionalProperties: false
+    Site:
+      type: object
+      description: A surveyed floor. `delta_m` is the fixed RoS half-width, or null when derived from the survey.
+      required:
+      - id
+      - name
+      - width_m
+      - length_m
+      - default_rssi_dbm
+      - k
+      - weighting
+      - missing
+      - window_ms
+      - created_at
+      properties:
+        created_at:
+          type: string
+          format: date-time
+        default_rssi_dbm:
+          type: number
+          format: double
+        delta_m:
+          type:
+          - number
+          - 'null'
+          format: double
+        id:
+          type: integer
+          format: int64
+        k:
+          type: integer
+          format: int64
+        length_m:
+          type: number
+          format: double
+        missing:
+          type: string
+          description: 'How readers heard on one side only are compared: `penalty` or `fill`.'
+        name:
+          type: string
+        weighting:
+          type: string
+          description: '`idw`, `uniform` or `paper`.'
+        width_m:
+          type: number
+          format: double
+        window_ms:
+          type: integer
+          format: int64
+    SiteView:
+      allOf:
+      - $ref: '#/components/schemas/Site'
+      - type: object
+        required:
+        - effective_delta_m
+        properties:
+          derived_delta_m:
+            type:
+            - number
+            - 'null'
+            format: double
+            description: |-
+              Leave-one-out p90 error of the survey, clamped (DESIGN section 4); null until the survey
+              has two positions.
+          effective_delta_m:
+            type: number
+            format: double
+            description: '`delta_m` if fixed, else the derived value, else the paper''s 1.04 m.'
+      description: A site with the RoS half-width in force.
+    UpdateSite:
+      type: object
+      properties:
+        default_rssi_dbm:
+          type:
+          - number
+          - 'null'
+          format: double
+        delta_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: A number fixes delta; `null` returns to the derived value.
+        k:
+          type:
+          - integer
+          - 'null'
+          format: int64
+        length_m:
+          type:
+          - number
+          - 'null'
+          format: double
+        missing:
+          type:
+          - string
+          - 'null'
+        name:
+          type:
+          - string
+          - 'null'
+        weighting:
+          type:
+          - string
+          - 'null'
+        width_m:
+          type:
+          - number
+          - 'null'
+          format: double
+        window_ms:
+          type:
+          - integer
+          - 'null'
+          format: int64
+      additionalProperties: false
+    WindowInput:
+      type: object
+      required:
+      - width
+      - height
+      properties:
+        height:
+          type: integer
+          format: int32
+          minimum: 0
+        width:
+          type: integer
+          format: int32
+          minimum: 0
+      additionalProperties: false
+tags:
+- name: sites
+  description: Floors and their localisation settings
+- name: readers
+  description: 'Antennas: the dimensions of a fingerprint'
+- name: fingerprints
+  description: The surveyed RSSI map
+- name: locate
+  description: One-off WKNN fixes
+- name: captures
+  description: Surveying a point from live readings
+- name: readings
+  description: Live RSSI readings
+- name: objects
+  description: Tagged objects and where they are
+- name: stream
+  description: Live events
+- name: health
+  description: Liveness and metrics

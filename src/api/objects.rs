@@ -1,0 +1,261 @@
+//! Objects and their locations: what the phone app asks "where is my X" of.
+
+use std::collections::BTreeSet;
+
+use axum::extract::State;
+use axum::http::StatusCode;
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use super::extract::{Json, Path, Query};
+use super::problem::{ApiError, ApiResult, Problem};
+use super::sites::existing_site;
+use super::validate;
+use crate::app::AppState;
+use crate::fusion::LocationFix;
+use crate::fusion::guidance;
+use crate::store::{NewObject, Object, Window};
+use crate::tracking::{FixOrigin, millis_to_datetime};
+
+/// The paper's detector window (DESIGN section 1.5).
+pub const DEFAULT_WINDOW: Window = Window {
+    width: 32,
+    height: 80,
+};
+/// HOG blocks of 16 px at a stride of 8 px need windows of 16 + 8n pixels.
+const WINDOW_STEP_PX: u32 = 8;
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WindowInput {
+    pub width: u32,
+    pub height: u32,
+}
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CreateObject {
+    pub name: String,
+    /// EPCs of the tags the object carries (one or more).
+    pub tags: Vec<String>,
+    pub width_m: f64,
+    pub height_m: f64,
+    pub window: Option<WindowInput>,
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct LocationView {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub error_m: f64,
+    /// `rfid`, `depth` or `rgb`.
+    pub source: String,
+    pub timestamp: DateTime<Utc>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frame_id: Option<i64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera_id: Option<i64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bearing_deg: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub clock: Option<u8>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub phrase: Option<String>,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ObjectView {
+    #[serde(flatten)]
+    pub object: Object,
+    pub location: Option<LocationView>,
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+pub struct NameFilter {
+    /// Only objects with exactly this name.
+    pub name: Option<String>,
+}
+
+#[derive(Debug, Deserialize, IntoParams)]
+pub struct FromWhere {
+    /// The asking person's position (metres, site frame); give both or neither.
+    pub from_x: Option<f64>,
+    pub from_y: Option<f64>,
+    /// Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.
+    pub heading_deg: Option<f64>,
+}
+
+fn location_view(fix: &LocationFix, origin: FixOrigin) -> LocationView {
+    LocationView {
+        x: fix.x,
+        y: fix.y,
+        z: fix.z,
+        error_m: fix.error_m,
+        source: fix.source.as_str().to_owned(),
+        timestamp: millis_to_datetime(fix.timestamp_ms),
+        frame_id: origin.frame_id,
+        camera_id: origin.camera_id,
+        distance_m: None,
+        bearing_deg: None,
+        clock: None,
+        phrase: None,
+    }
+}
+
+fn object_view(state: &AppState, object: Object) -> ObjectView {
+    let location = state
+        .tracker
+        .location(object.id)
+        .map(|(fix, origin)| location_view(&fix, origin));
+    ObjectView { object, location }
+}
+
+fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
+    let Some(window) = window else {
+        return Ok(DEFAULT_WINDOW);
+    };
+    for (field, value) in [
+        ("window.width", window.width),
+        ("window.height", window.height),
+    ] {
+        if !(16..=512).contains(&value) || value % WINDOW_STEP_PX != 0 {
+            return Err(ApiError::invalid(format!(
+                "{field} must be a multiple of {WINDOW_STEP_PX} between 16 and 512 pixels, got {value}"
+            )));
+        }
+    }
+    Ok(Window {
+        width: window.width,
+        height: window.height,
+    })
+}
+
+pub async fn existing_object(state: &AppState, id: i64) -> ApiResult<Object> {
+    state
+        .store
+        .object(id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("object", id))
+}
+
+#[utoipa::path(operation_id = "objects_create", post, path = "/api/v1/sites/{site}/objects", tag = "objects", params(("site" = i64, Path)),
+    request_body = CreateObject,
+    responses((status = 201, description = "Object created", body = ObjectView),
+              (status = 404, description = "No such site", body = Problem),
+              (status = 409, description = "Name or tag taken in the site", body = Problem),
+              (status = 422, description = "Invalid field", body = Problem)))]
+pub async fn create(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+    Json(body): Json<CreateObject>,
+) -> ApiResult<(StatusCode, Json<ObjectView>)> {
+    existing_site(&state, site_id).await?;
+    if body.tags.is_empty() {
+        return Err(ApiError::invalid("tags must name at least one EPC"));
+    }
+    let mut seen = BTreeSet::new();
+    let tags = body
+        .tags
+        .iter()
+        .enumerate()
+        .map(|(i, epc)| {
+            let epc = validate::epc(&format!("tags[{i}]"), epc)?;
+            if !seen.insert(epc.clone()) {
+                return Err(ApiError::invalid(format!(
+                    "tags[{i}]: {epc} is listed twice"
+                )));
+            }
+            Ok(epc)
+        })
+        .collect::<ApiResult<Vec<_>>>()?;
+    let object = NewObject {
+        name: validate::name("name", &body.name)?,
+        tags,
+        width_m: validate::in_range("width_m", body.width_m, 0.01, 100.0)?,
+        height_m: validate::in_range("height_m", body.height_m, 0.01, 100.0)?,
+        window: check_window(body.window)?,
+    };
+    let object = state.store.create_object(site_id, &object).await?;
+    state.tracker.invalidate(site_id);
+    Ok((StatusCode::CREATED, Json(object_view(&state, object))))
+}
+
+#[utoipa::path(operation_id = "objects_list", get, path = "/api/v1/sites/{site}/objects", tag = "objects", params(("site" = i64, Path), NameFilter),
+    responses((status = 200, description = "Objects with their locations", body = [ObjectView]),
+              (status = 404, description = "No such site", body = Problem)))]
+pub async fn list(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+    Query(filter): Query<NameFilter>,
+) -> ApiResult<Json<Vec<ObjectView>>> {
+    existing_site(&state, site_id).await?;
+    let objects = state
+        .store
+        .list_objects(site_id, filter.name.as_deref())
+        .await?;
+    Ok(Json(
+        objects
+            .into_iter()
+            .map(|o| object_view(&state, o))
+            .collect(),
+    ))
+}
+
+#[utoipa::path(operation_id = "objects_get", get, path = "/api/v1/objects/{object}", tag = "objects", params(("object" = i64, Path)),
+    responses((status = 200, description = "The object", body = ObjectView),
+              (status = 404, description = "No such object", body = Problem)))]
+pub async fn get(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<ObjectView>> {
+    let object = existing_object(&state, id).await?;
+    Ok(Json(object_view(&state, object)))
+}
+
+#[utoipa::path(operation_id = "objects_delete", delete, path = "/api/v1/objects/{object}", tag = "objects", params(("object" = i64, Path)),
+    responses((status = 204, description = "Deleted"),
+              (status = 404, description = "No such object", body = Problem)))]
+pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
+    let object = existing_object(&state, id).await?;
+    state.store.delete_object(id).await?;
+    state.tracker.forget_object(object.site_id, id);
+    Ok(StatusCode::NO_CONTENT)
+}
+
+#[utoipa::path(operation_id = "objects_location", get, path = "/api/v1/objects/{object}/location", tag = "objects", params(("object" = i64, Path), FromWhere),
+    responses((status = 200, description = "The object's freshest location, with directions when from_x and from_y are given", body = LocationView),
+              (status = 404, description = "No such object, or never located", body = Problem),
+              (status = 422, description = "Only one of from_x, from_y given, or not finite", body = Problem)))]
+pub async fn location(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+    Query(from): Query<FromWhere>,
+) -> ApiResult<Json<LocationView>> {
+    let object = existing_object(&state, id).await?;
+    let (fix, origin) = state.tracker.location(id).ok_or_else(|| {
+        ApiError::NotFound(format!(
+            "object {id} ({}) has not been located yet",
+            object.name
+        ))
+    })?;
+    let mut view = location_view(&fix, origin);
+    match (from.from_x, from.from_y) {
+        (Some(from_x), Some(from_y)) => {
+            let from_x = validate::finite("from_x", from_x)?;
+            let from_y = validate::finite("from_y", from_y)?;
+            let heading = validate::finite("heading_deg", from.heading_deg.unwrap_or(0.0))?;
+            let g = guidance::guide(&object.name, fix.x, fix.y, from_x, from_y, heading);
+            view.distance_m = Some(g.distance_m);
+            view.bearing_deg = Some(g.bearing_deg);
+            view.clock = Some(g.clock);
+            view.phrase = Some(g.phrase);
+        }
+        (None, None) => {}
+        _ => return Err(ApiError::invalid("give both from_x and from_y, or neither")),
+    }
+    Ok(Json(view))
+}

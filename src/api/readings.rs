@@ -1,0 +1,97 @@
+//! POST /api/v1/sites/{site}/readings: RSSI readings in tagsight's own JSON.
+
+use axum::extract::State;
+use axum::http::StatusCode;
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::extract::{Json, Path};
+use super::problem::{ApiError, ApiResult, Problem};
+use super::validate;
+use crate::app::AppState;
+use crate::tracking::{IngestSummary, Reading, SiteRuntime};
+
+/// Most readings in one request; a reader doing 130 reads/s fills this in over a minute.
+pub const MAX_READINGS_PER_REQUEST: usize = 10_000;
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReadingInput {
+    pub epc: String,
+    /// Reader name.
+    pub reader: String,
+    pub rssi_dbm: f64,
+    /// When the reader saw the tag (RFC 3339); defaults to arrival. Windows use this clock.
+    pub timestamp: Option<DateTime<Utc>>,
+}
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReadingsBatch {
+    pub readings: Vec<ReadingInput>,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ReadingsAccepted {
+    pub accepted: usize,
+    /// Readings of tags that belong to no object (kept for survey captures).
+    pub unknown_epc: usize,
+}
+
+impl From<IngestSummary> for ReadingsAccepted {
+    fn from(summary: IngestSummary) -> Self {
+        Self {
+            accepted: summary.accepted,
+            unknown_epc: summary.unknown_epc,
+        }
+    }
+}
+
+/// Checks every reading; one bad reading rejects the batch so that no partial batch lands.
+pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResult<Vec<Reading>> {
+    if inputs.len() > MAX_READINGS_PER_REQUEST {
+        return Err(ApiError::PayloadTooLarge(format!(
+            "at most {MAX_READINGS_PER_REQUEST} readings per request, got {}",
+            inputs.len()
+        )));
+    }
+    let now_ms = Utc::now().timestamp_millis();
+    inputs
+        .iter()
+        .enumerate()
+        .map(|(i, input)| {
+            let reader = runtime.reader_index(&input.reader).ok_or_else(|| {
+                ApiError::invalid(format!(
+                    "readings[{i}].reader: unknown reader {:?}",
+                    input.reader
+                ))
+            })?;
+            Ok(Reading {
+                epc: validate::epc(&format!("readings[{i}].epc"), &input.epc)?,
+                reader,
+                rssi_dbm: validate::rssi(&format!("readings[{i}].rssi_dbm"), input.rssi_dbm)?,
+                timestamp_ms: input.timestamp.map_or(now_ms, |t| t.timestamp_millis()),
+            })
+        })
+        .collect()
+}
+
+#[utoipa::path(operation_id = "readings_post", post, path = "/api/v1/sites/{site}/readings", tag = "readings", params(("site" = i64, Path)),
+    request_body = ReadingsBatch,
+    responses((status = 202, description = "Readings accepted", body = ReadingsAccepted),
+              (status = 400, description = "Malformed JSON", body = Problem),
+              (status = 404, description = "No such site", body = Problem),
+              (status = 413, description = "Too many readings", body = Problem),
+              (status = 422, description = "Invalid RSSI or unknown reader; nothing was accepted", body = Problem)))]
+pub async fn post(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+    Json(body): Json<ReadingsBatch>,
+) -> ApiResult<(StatusCode, Json<ReadingsAccepted>)> {
+    let runtime = state.runtime(site_id).await?;
+    let readings = check_readings(&runtime, &body.readings)?;
+    let summary = state.tracker.ingest(&runtime, &readings).await?;
+    state.metrics.readings(summary.accepted as u64);
+    Ok((StatusCode::ACCEPTED, Json(summary.into())))
+}

@@ -1,0 +1,159 @@
+//! Survey captures: a tag held still at a reference point while its readings are averaged.
+
+use chrono::{DateTime, Utc};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::{Store, StoreResult};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum CaptureStatus {
+    Recording,
+    Done,
+    Failed,
+}
+
+impl CaptureStatus {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Recording => "recording",
+            Self::Done => "done",
+            Self::Failed => "failed",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Capture {
+    pub id: i64,
+    pub site_id: i64,
+    pub epc: String,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub survey: String,
+    pub duration_ms: i64,
+    pub status: CaptureStatus,
+    pub reads: i64,
+    pub fingerprint_id: Option<i64>,
+    /// Why a capture failed, in words.
+    pub error: Option<String>,
+    pub started_at: DateTime<Utc>,
+}
+
+#[derive(Debug, Clone)]
+pub struct NewCapture {
+    pub epc: String,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub survey: String,
+    pub duration_ms: i64,
+}
+
+#[derive(sqlx::FromRow)]
+struct CaptureRow {
+    id: i64,
+    site_id: i64,
+    epc: String,
+    x: f64,
+    y: f64,
+    z: f64,
+    survey: String,
+    duration_ms: i64,
+    status: String,
+    reads: i64,
+    fingerprint_id: Option<i64>,
+    error: Option<String>,
+    started_at: DateTime<Utc>,
+}
+
+impl From<CaptureRow> for Capture {
+    fn from(row: CaptureRow) -> Self {
+        let status = match row.status.as_str() {
+            "done" => CaptureStatus::Done,
+            "failed" => CaptureStatus::Failed,
+            _ => CaptureStatus::Recording,
+        };
+        Capture {
+            id: row.id,
+            site_id: row.site_id,
+            epc: row.epc,
+            x: row.x,
+            y: row.y,
+            z: row.z,
+            survey: row.survey,
+            duration_ms: row.duration_ms,
+            status,
+            reads: row.reads,
+            fingerprint_id: row.fingerprint_id,
+            error: row.error,
+            started_at: row.started_at,
+        }
+    }
+}
+
+const CAPTURE_COLUMNS: &str = "id, site_id, epc, x, y, z, survey, duration_ms, status, reads, fingerprint_id, error, started_at";
+
+impl Store {
+    pub async fn create_capture(&self, site_id: i64, capture: &NewCapture) -> StoreResult<Capture> {
+        let row = sqlx::query_as::<_, CaptureRow>(&format!(
+            "INSERT INTO captures (site_id, epc, x, y, z, survey, duration_ms, status, started_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, 'recording', $8) RETURNING {CAPTURE_COLUMNS}"
+        ))
+        .bind(site_id)
+        .bind(&capture.epc)
+        .bind(capture.x)
+        .bind(capture.y)
+        .bind(capture.z)
+        .bind(&capture.survey)
+        .bind(capture.duration_ms)
+        .bind(Utc::now())
+        .fetch_one(&self.pool)
+        .await?;
+        Ok(row.into())
+    }
+
+    pub async fn capture(&self, site_id: i64, id: i64) -> StoreResult<Option<Capture>> {
+        Ok(sqlx::query_as::<_, CaptureRow>(&format!(
+            "SELECT {CAPTURE_COLUMNS} FROM captures WHERE site_id = $1 AND id = $2"
+        ))
+        .bind(site_id)
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?
+        .map(Capture::from))
+    }
+
+    /// Records how a capture ended.
+    pub async fn finish_capture(
+        &self,
+        id: i64,
+        status: CaptureStatus,
+        reads: i64,
+        fingerprint_id: Option<i64>,
+        error: Option<&str>,
+    ) -> StoreResult<()> {
+        sqlx::query("UPDATE captures SET status = $2, reads = $3, fingerprint_id = $4, error = $5 WHERE id = $1")
+            .bind(id)
+            .bind(status.as_str())
+            .bind(reads)
+            .bind(fingerprint_id)
+            .bind(error)
+            .execute(&self.pool)
+            .await?;
+        Ok(())
+    }
+
+    /// Captures left recording by a previous run can never finish: mark them failed at start.
+    pub async fn fail_interrupted_captures(&self) -> StoreResult<u64> {
+        let result = sqlx::query(
+            "UPDATE captures SET status = 'failed', error = 'the server restarted during the capture'
+             WHERE status = 'recording'",
+        )
+        .execute(&self.pool)
+        .await?;
+        Ok(result.rows_affected())
+    }
+}

@@ -1,0 +1,168 @@
+//! Sites: a floor with its localisation settings.
+
+use chrono::{DateTime, Utc};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::{Store, StoreResult};
+
+/// A surveyed floor. `delta_m` is the fixed RoS half-width, or null when derived from the survey.
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema, sqlx::FromRow)]
+pub struct Site {
+    pub id: i64,
+    pub name: String,
+    pub width_m: f64,
+    pub length_m: f64,
+    pub default_rssi_dbm: f64,
+    pub k: i64,
+    /// `idw`, `uniform` or `paper`.
+    pub weighting: String,
+    /// How readers heard on one side only are compared: `penalty` or `fill`.
+    pub missing: String,
+    pub window_ms: i64,
+    pub delta_m: Option<f64>,
+    pub created_at: DateTime<Utc>,
+}
+
+/// A validated new site.
+#[derive(Debug, Clone)]
+pub struct NewSite {
+    pub name: String,
+    pub width_m: f64,
+    pub length_m: f64,
+    pub default_rssi_dbm: f64,
+    pub k: i64,
+    pub weighting: String,
+    pub missing: String,
+    pub window_ms: i64,
+    pub delta_m: Option<f64>,
+}
+
+/// Fields a PATCH may change; `None` leaves a field as it is. `delta_m: Some(None)` clears it.
+#[derive(Debug, Clone, Default)]
+pub struct SitePatch {
+    pub name: Option<String>,
+    pub width_m: Option<f64>,
+    pub length_m: Option<f64>,
+    pub default_rssi_dbm: Option<f64>,
+    pub k: Option<i64>,
+    pub weighting: Option<String>,
+    pub missing: Option<String>,
+    pub window_ms: Option<i64>,
+    pub delta_m: Option<Option<f64>>,
+}
+
+impl SitePatch {
+    pub fn apply(self, site: &mut Site) {
+        let SitePatch {
+            name,
+            width_m,
+            length_m,
+            default_rssi_dbm,
+            k,
+            weighting,
+            missing,
+            window_ms,
+            delta_m,
+        } = self;
+        if let Some(v) = name {
+            site.name = v;
+        }
+        if let Some(v) = width_m {
+            site.width_m = v;
+        }
+        if let Some(v) = length_m {
+            site.length_m = v;
+        }
+        if let Some(v) = default_rssi_dbm {
+            site.default_rssi_dbm = v;
+        }
+        if let Some(v) = k {
+            site.k = v;
+        }
+        if let Some(v) = weighting {
+            site.weighting = v;
+        }
+        if let Some(v) = missing {
+            site.missing = v;
+        }
+        if let Some(v) = window_ms {
+            site.window_ms = v;
+        }
+        if let Some(v) = delta_m {
+            site.delta_m = v;
+        }
+    }
+}
+
+const SITE_COLUMNS: &str = "id, name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at";
+
+impl Store {
+    pub async fn create_site(&self, site: &NewSite) -> StoreResult<Site> {
+        let row = sqlx::query_as::<_, Site>(&format!(
+            "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING {SITE_COLUMNS}"
+        ))
+        .bind(&site.name)
+        .bind(site.width_m)
+        .bind(site.length_m)
+        .bind(site.default_rssi_dbm)
+        .bind(site.k)
+        .bind(&site.weighting)
+        .bind(&site.missing)
+        .bind(site.window_ms)
+        .bind(site.delta_m)
+        .bind(Utc::now())
+        .fetch_one(&self.pool)
+        .await?;
+        Ok(row)
+    }
+
+    pub async fn list_sites(&self) -> StoreResult<Vec<Site>> {
+        Ok(
+            sqlx::query_as::<_, Site>(&format!("SELECT {SITE_COLUMNS} FROM sites ORDER BY id"))
+                .fetch_all(&self.pool)
+                .await?,
+        )
+    }
+
+    pub async fn site(&self, id: i64) -> StoreResult<Option<Site>> {
+        Ok(
+            sqlx::query_as::<_, Site>(&format!("SELECT {SITE_COLUMNS} FROM sites WHERE id = $1"))
+                .bind(id)
+                .fetch_optional(&self.pool)
+                .await?,
+        )
+    }
+
+    /// Writes every field of `site` (the caller has applied and validated a patch).
+    pub async fn update_site(&self, site: &Site) -> StoreResult<Site> {
+        let row = sqlx::query_as::<_, Site>(&format!(
+            "UPDATE sites SET name = $2, width_m = $3, length_m = $4, default_rssi_dbm = $5, k = $6,
+                 weighting = $7, missing = $8, window_ms = $9, delta_m = $10
+             WHERE id = $1 RETURNING {SITE_COLUMNS}"
+        ))
+        .bind(site.id)
+        .bind(&site.name)
+        .bind(site.width_m)
+        .bind(site.length_m)
+        .bind(site.default_rssi_dbm)
+        .bind(site.k)
+        .bind(&site.weighting)
+        .bind(&site.missing)
+        .bind(site.window_ms)
+        .bind(site.delta_m)
+        .fetch_one(&self.pool)
+        .await?;
+        Ok(row)
+    }
+
+    /// Deletes the site and, by cascade, everything in it. Returns whether it existed.
+    pub async fn delete_site(&self, id: i64) -> StoreResult<bool> {
+        let result = sqlx::query("DELETE FROM sites WHERE id = $1")
+            .bind(id)
+            .execute(&self.pool)
+            .await?;
+        Ok(result.rows_affected() > 0)
+    }
+}

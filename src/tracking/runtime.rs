@@ -1,0 +1,155 @@
+//! A site's immutable snapshot for the hot path: readers, survey, objects and parameters.
+
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+use crate::rfid::{self, LocateParams, MissingReaders, ReferencePoint, Survey, Weighting};
+use crate::store::{Fingerprint, Reader, Site, Store, StoreError};
+
+/// The RoS half-width used until a survey is large enough to derive one: the paper's
+/// measured RFID error (DESIGN section 1.3).
+pub const PAPER_DELTA_M: f64 = 1.04;
+
+/// An object as the tracker needs it.
+#[derive(Debug, Clone)]
+pub struct TrackedObject {
+    pub name: String,
+    pub tags: Vec<String>,
+    pub width_m: f64,
+    pub height_m: f64,
+}
+
+#[derive(Debug)]
+pub struct SiteRuntime {
+    pub site: Site,
+    /// In fingerprint-dimension order.
+    pub readers: Vec<Reader>,
+    reader_index: HashMap<String, usize>,
+    pub survey: Survey,
+    pub params: LocateParams,
+    pub objects: HashMap<i64, TrackedObject>,
+    tag_owner: HashMap<String, i64>,
+    derived_delta_m: OnceLock<Option<f64>>,
+}
+
+/// The locate parameters a site's settings stand for.
+pub fn site_params(site: &Site) -> LocateParams {
+    let missing = if site.missing == "fill" {
+        MissingReaders::Fill {
+            rssi_dbm: site.default_rssi_dbm,
+        }
+    } else {
+        MissingReaders::default()
+    };
+    LocateParams {
+        k: usize::try_from(site.k).unwrap_or(1).max(1),
+        weighting: site.weighting.parse().unwrap_or(Weighting::Idw),
+        missing,
+    }
+}
+
+/// The survey of `fingerprints` over `readers`; a reader a fingerprint does not name was not heard.
+pub fn build_survey(readers: &[Reader], fingerprints: &[Fingerprint]) -> Survey {
+    let mut survey = Survey::new(readers.iter().map(|r| r.name.clone()).collect());
+    for fp in fingerprints {
+        let rssi_dbm = readers
+            .iter()
+            .map(|r| {
+                fp.rssi
+                    .get(&r.name)
+                    .copied()
+                    .flatten()
+                    .map_or(f32::NAN, |v| v as f32)
+            })
+            .collect();
+        survey
+            .push(ReferencePoint {
+                id: fp.id,
+                x: fp.x,
+                y: fp.y,
+                z: fp.z,
+                rssi_dbm,
+            })
+            .expect("one value per reader by construction");
+    }
+    survey
+}
+
+impl SiteRuntime {
+    pub async fn load(store: &Store, site_id: i64) -> Result<Option<Self>, StoreError> {
+        let Some(site) = store.site(site_id).await? else {
+            return Ok(None);
+        };
+        let readers = store.list_readers(site_id).await?;
+        let fingerprints = store.list_fingerprints(site_id, None).await?;
+        let objects = store.list_objects(site_id, None).await?;
+        let survey = build_survey(&readers, &fingerprints);
+        let mut tag_owner = HashMap::new();
+        let objects = objects
+            .into_iter()
+            .map(|o| {
+                for epc in &o.tags {
+                    tag_owner.insert(epc.clone(), o.id);
+                }
+                let tracked = TrackedObject {
+                    name: o.name,
+                    tags: o.tags,
+                    width_m: o.width_m,
+                    height_m: o.height_m,
+                };
+                (o.id, tracked)
+            })
+            .collect();
+        Ok(Some(Self {
+            params: site_params(&site),
+            reader_index: readers
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (r.name.clone(), i))
+                .collect(),
+            site,
+            readers,
+            survey,
+            objects,
+            tag_owner,
+            derived_delta_m: OnceLock::new(),
+        }))
+    }
+
+    pub fn reader_index(&self, name: &str) -> Option<usize> {
+        self.reader_index.get(name).copied()
+    }
+
+    pub fn owner_of(&self, epc: &str) -> Option<i64> {
+        self.tag_owner.get(epc).copied()
+    }
+
+    /// The leave-one-out delta of DESIGN section 4, or `None` with fewer than two positions.
+    /// Costs a full leave-one-out the first time: call it off the async threads.
+    pub fn derived_delta_m(&self) -> Option<f64> {
+        *self.derived_delta_m.get_or_init(|| {
+            let evaluation = rfid::leave_one_out(&self.survey, &self.params);
+            (!evaluation.points.is_empty()).then(|| {
+                rfid::derive_delta_m(
+                    &evaluation,
+                    &self.survey,
+                    self.site.width_m,
+                    self.site.length_m,
+                )
+            })
+        })
+    }
+
+    /// The derived delta if it has been computed already.
+    pub fn cached_derived_delta_m(&self) -> Option<Option<f64>> {
+        self.derived_delta_m.get().copied()
+    }
+
+    /// The site's fixed delta, else the derived one, else the paper's.
+    pub fn delta_m_or_default(&self) -> f64 {
+        self.site
+            .delta_m
+            .or_else(|| self.derived_delta_m())
+            .unwrap_or(PAPER_DELTA_M)
+    }
+}

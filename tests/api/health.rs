@@ -1,0 +1,46 @@
+use reqwest::StatusCode;
+use serde_json::json;
+
+use crate::helpers::{assert_problem, spawn_app};
+
+#[tokio::test]
+async fn healthz_answers_ok() {
+    let app = spawn_app().await;
+    assert_eq!(app.get_ok("/healthz").await, json!({"status": "ok"}));
+    let status = tagsight::healthcheck::check(&app.base).await;
+    assert!(status.is_ok());
+}
+
+#[tokio::test]
+async fn healthcheck_fails_when_nothing_listens() {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap();
+    drop(listener);
+    assert!(
+        tagsight::healthcheck::check(&format!("http://{addr}"))
+            .await
+            .is_err()
+    );
+}
+
+#[tokio::test]
+async fn metrics_count_readings() {
+    let app = spawn_app().await;
+    let site = app.surveyed_site("hall").await;
+    let response = app
+        .post_readings(
+            site,
+            json!([{"epc": "E1", "reader": "r1", "rssi_dbm": -50.0}]),
+        )
+        .await;
+    assert_eq!(response.status(), StatusCode::ACCEPTED);
+    let text = app.get("/metrics").await.text().await.unwrap();
+    assert!(text.contains("tagsight_readings_total 1"), "{text}");
+}
+
+#[tokio::test]
+async fn unknown_api_path_is_not_a_500() {
+    let app = spawn_app().await;
+    let response = app.get("/api/v1/sites/not-a-number").await;
+    assert_problem(response, StatusCode::BAD_REQUEST).await;
+}

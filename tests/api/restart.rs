@@ -1,0 +1,89 @@
+use reqwest::StatusCode;
+use serde_json::json;
+
+use crate::helpers::spawn_app;
+
+#[tokio::test]
+async fn data_survives_a_restart() {
+    let mut app = spawn_app().await;
+    let site = app.surveyed_site("lab").await;
+    let object = app.create_object(site, "guitar", &["E1"]).await;
+    let readings = json!([
+        {"epc": "E1", "reader": "r1", "rssi_dbm": -60.0},
+        {"epc": "E1", "reader": "r2", "rssi_dbm": -60.0},
+    ]);
+    assert_eq!(
+        app.post_readings(site, readings).await.status(),
+        StatusCode::ACCEPTED
+    );
+    let before = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+
+    app.restart().await;
+
+    assert_eq!(
+        app.get_ok(&format!("/api/v1/sites/{site}")).await["name"],
+        "lab"
+    );
+    assert_eq!(
+        app.get_ok(&format!("/api/v1/sites/{site}/readers"))
+            .await
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
+    assert_eq!(
+        app.get_ok(&format!("/api/v1/sites/{site}/fingerprints"))
+            .await
+            .as_array()
+            .unwrap()
+            .len(),
+        4
+    );
+    assert_eq!(
+        app.get_ok(&format!("/api/v1/objects/{object}")).await["tags"],
+        json!(["E1"])
+    );
+    assert_eq!(
+        app.get_ok(&format!("/api/v1/objects/{object}/location"))
+            .await,
+        before
+    );
+    // and it still locates
+    let fix = app
+        .post_ok(
+            &format!("/api/v1/sites/{site}/locate"),
+            &json!({"rssi": {"r1": -40, "r2": -80}}),
+            StatusCode::OK,
+        )
+        .await;
+    assert_eq!(
+        (fix["x"].as_f64().unwrap(), fix["y"].as_f64().unwrap()),
+        (0.0, 0.0)
+    );
+}
+
+#[tokio::test]
+async fn a_capture_cut_by_a_restart_is_failed_not_lost() {
+    let mut app = spawn_app().await;
+    let site = app.create_site("lab").await;
+    app.create_reader(site, "r1", 0.0, 0.0).await;
+    let body = json!({"epc": "E", "x": 1, "y": 1, "duration_ms": 60000});
+    let id = app
+        .post_ok(
+            &format!("/api/v1/sites/{site}/captures"),
+            &body,
+            StatusCode::ACCEPTED,
+        )
+        .await["id"]
+        .as_i64()
+        .unwrap();
+    app.restart().await;
+    let capture = app
+        .get_ok(&format!("/api/v1/sites/{site}/captures/{id}"))
+        .await;
+    assert_eq!(capture["status"], "failed");
+    assert!(capture["error"].as_str().unwrap().contains("restarted"));
+}
