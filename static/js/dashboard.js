@@ -4,7 +4,7 @@
 import { api } from './api.js';
 import { CameraView } from './camera-view.js';
 import { FloorPlan, svg } from './floorplan.js';
-import { ago, html, metres } from './format.js';
+import { ago, deltaOf, html } from './format.js';
 import { cameraCentre, floorFootprint } from './geometry.js';
 import { siteChooser } from './sites.js';
 import { LiveStream } from './stream.js';
@@ -353,7 +353,7 @@ async function selectSite(site) {
   }
   $('site-summary').textContent =
     `${site.width_m} m × ${site.length_m} m, ${state.readers.length} readers, ${state.points.length} reference points, ` +
-    `${state.cameras.length} cameras, delta ${Number.isFinite(site.delta_m) ? metres(site.delta_m) : '—'}.`;
+    `${state.cameras.length} cameras, delta ${deltaOf(site).text}.`;
   renderCameras();
   scheduleRedraw();
   startStream();
@@ -369,6 +369,6 @@ setInterval(() => {
   if (state.objects.size) renderObjects();
 }, 5000);
 
-siteChooser($('site-select'), (site) => selectSite(site)).catch((error) => {
+siteChooser($('site-select'), (site) => selectSite(site))().catch((error) => {
   $('site-message').textContent = error.message;
 });

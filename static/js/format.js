@@ -5,7 +5,7 @@ export const metres = (value, digits = 2) =>
 
 export const dbm = (value) => (Number.isFinite(value) ? `${value.toFixed(1)} dBm` : 'not heard');
 
-export const millis = (value) => (Number.isFinite(value) ? `${value.toFixed(1)} ms` : '—');
+export const millis = (value) => (Number.isFinite(value) ? `${value.toFixed(value < 10 ? 2 : 1)} ms` : '—');
 
 /** "12 s ago" style age of an RFC 3339 timestamp; "never" for null. */
 export function ago(timestamp, now = Date.now()) {
@@ -55,4 +55,17 @@ export function html(tag, attributes = {}, ...children) {
     element.append(child instanceof Node ? child : String(child));
   }
   return element;
+}
+
+/**
+ * The RoS half-width in force for a site and where it comes from: fixed by the site, derived
+ * from the survey's leave-one-out error, or the paper's value until the survey can tell.
+ */
+export function deltaOf(site) {
+  const effective = site.effective_delta_m ?? site.delta_m ?? site.derived_delta_m;
+  let origin = 'default';
+  if (Number.isFinite(site.delta_m)) origin = 'fixed';
+  else if (Number.isFinite(site.derived_delta_m)) origin = 'derived';
+  const words = { fixed: 'fixed for the site', derived: 'derived from the survey', default: "the paper's value until the survey has two points" };
+  return { metres: effective, origin, text: `${metres(effective)} (${words[origin]})` };
 }

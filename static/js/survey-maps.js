@@ -110,6 +110,10 @@ export class ErrorMap {
     if (!plan.site) return;
     plan.drawReaders(this.readers);
     const points = (this.evaluation && this.evaluation.points) || [];
+    if (points.length === 0) {
+      this.legendElement.replaceChildren();
+      return;
+    }
     const worst = Math.max(0.01, ...points.map((point) => point.error_m));
     legend(this.legendElement, 0, worst, '0 m', `${worst.toFixed(2)} m error`);
     const px = plan.px;

@@ -4,7 +4,7 @@
 import { api } from './api.js';
 import { CaptureController } from './capture.js';
 import { FloorPlan } from './floorplan.js';
-import { html, metres } from './format.js';
+import { deltaOf, html, metres } from './format.js';
 import { siteChooser } from './sites.js';
 import { ErrorMap, HeatMap } from './survey-maps.js';
 import { SurveyGrid } from './survey-grid.js';
@@ -118,7 +118,7 @@ function renderSiteSummary() {
     $('site-summary').textContent = 'No site yet: create one below.';
     return;
   }
-  const delta = Number.isFinite(site.delta_m) ? metres(site.delta_m) : 'not derived yet';
+  const delta = deltaOf(site).text;
   $('site-summary').textContent =
     `${site.width_m} m × ${site.length_m} m, ${state.readers.length} ${state.readers.length === 1 ? 'reader' : 'readers'}, ` +
     `K ${site.k}, ${site.weighting} weighting, ${site.window_ms} ms window, delta ${delta}.`;
@@ -223,7 +223,7 @@ function renderEvaluation(error) {
   if (evaluation) {
     stats.push(['RMSE', metres(evaluation.rmse_m)], ['Mean', metres(evaluation.mean_m)], ['Median', metres(evaluation.p50_m)], ['90th percentile', metres(evaluation.p90_m)], ['Worst', metres(evaluation.max_m)]);
   }
-  if (site) stats.push(['Delta (RoS size)', Number.isFinite(site.delta_m) ? metres(site.delta_m) : '—']);
+  if (site) stats.push(['Delta (RoS size)', metres(deltaOf(site).metres)]);
   $('eval-stats').replaceChildren(
     ...stats.map(([name, value]) => html('div', {}, html('dt', {}, name), html('dd', { 'data-stat': name }, value))),
   );
@@ -234,7 +234,8 @@ function renderEvaluation(error) {
     message.textContent = 'Needs at least two fingerprints.';
   } else {
     message.className = 'message';
-    message.textContent = `${evaluation.points.length} fingerprints evaluated. Delta is the radius of the region searched in camera frames.`;
+    const unlocated = evaluation.unlocated ? ` ${evaluation.unlocated} could not be located from the others.` : '';
+    message.textContent = `${evaluation.points.length} fingerprints evaluated.${unlocated} Delta ${deltaOf(site).text} is the half-width of the region searched in camera frames.`;
   }
   errorMap.update({ evaluation, readers: state.readers });
 }
@@ -340,6 +341,7 @@ $('site-form').addEventListener('submit', async (event) => {
     width_m: $('site-width').valueAsNumber,
     length_m: $('site-length').valueAsNumber,
     weighting: $('site-weighting').value,
+    missing: $('site-missing').value,
   };
   for (const [key, input] of [['k', 'site-k'], ['window_ms', 'site-window'], ['default_rssi_dbm', 'site-default-rssi'], ['delta_m', 'site-delta']]) {
     const value = numberOrNull($(input));

@@ -23,13 +23,13 @@ const STOP_TIMEOUT_MS = 5_000;
 
 /**
  * Starts `tagsight serve` on 127.0.0.1 (port 0 unless given) with the database in `dataDir`
- * (a fresh temporary directory unless given). Resolves once it printed its address.
+ * (a fresh temporary directory unless given; `ownsDataDir` removes it on stop). Resolves once
+ * it printed its address.
  */
-export async function startServer({ port = 0, dataDir = null } = {}) {
+export async function startServer({ port = 0, dataDir = null, ownsDataDir = dataDir === null } = {}) {
   if (!fs.existsSync(binary)) {
     throw new Error(`tagsight binary not found at ${binary}: build it first (cargo build) or set TAGSIGHT_BIN`);
   }
-  const ownsDataDir = dataDir === null;
   const dir = dataDir ?? fs.mkdtempSync(path.join(os.tmpdir(), 'tagsight-browser-'));
   const child = spawn(binary, ['serve', '--bind', `127.0.0.1:${port}`, '--database', path.join(dir, 't.db')], {
     cwd: repoRoot,
@@ -132,6 +132,8 @@ export async function launchBrowser({ viewport = { width: 1280, height: 900 } } 
       // Chromium logs every 4xx answer; the pages show those to the user (a frame without a
       // stored image is a normal 404). Script errors and 5xx answers still count.
       if (/Failed to load resource: the server responded with a status of 4\d\d/.test(text)) return;
+      // While the server is away (the reconnection test) the pages keep retrying.
+      if (/ERR_CONNECTION_REFUSED|WebSocket connection to .* failed/.test(text)) return;
       errors.push(`console error: ${text} (${message.location().url || ''})`);
     });
   };

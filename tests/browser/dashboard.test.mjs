@@ -1,0 +1,153 @@
+// The dashboard, driven with a real server: readings posted through the API move an object's
+// RFID fix between two reference points and its marker follows over the WebSocket; the
+// connection indicator recovers when the server comes back.
+
+import assert from 'node:assert/strict';
+import { after, before, test } from 'node:test';
+import { createLabSite, eventually, launchBrowser, screenshot, startServer } from './helpers.mjs';
+import { lookAtCamera } from './scene.mjs';
+
+const OBJECT_EPC = 'E28011606000020AFEEDBEEF';
+// Fingerprints far apart in signal space, so a live vector equal to one of them is an exact
+// match and WKNN returns that point as is (DESIGN section 1.2).
+const REFERENCE_POINTS = [
+  { x: 0.8, y: 0.8, rssi: { A: -45, B: -72, C: -66 } },
+  { x: 4.0, y: 1.6, rssi: { A: -74, B: -47, C: -58 } },
+  { x: 2.4, y: 0.4, rssi: { A: -60, B: -61, C: -71 } },
+  { x: 2.4, y: 2.0, rssi: { A: -63, B: -62, C: -48 } },
+];
+const POSITION_TOLERANCE_M = 0.05;
+
+let server;
+let browser;
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+});
+
+async function setUpSite(name) {
+  const { site, readers } = await createLabSite(server.api, { name });
+  for (const point of REFERENCE_POINTS) {
+    await server.api.post(`/api/v1/sites/${site.id}/fingerprints`, point);
+  }
+  const object = await server.api.post(`/api/v1/sites/${site.id}/objects`, {
+    name: 'guitar',
+    tags: [OBJECT_EPC],
+    width_m: 0.4,
+    height_m: 1.0,
+  });
+  // A Kinect 1.5 m high behind the floor's near edge, looking at its middle.
+  const camera = await server.api.post(
+    `/api/v1/sites/${site.id}/cameras`,
+    lookAtCamera('kinect', { eye: [2.4, -1.0, 1.5], target: [2.4, 1.4, 0] }),
+  );
+  return { site, readers, object, camera };
+}
+
+/** Posts `count` readings per reader, 100 ms apart from `startMs`, with the given RSSI. */
+async function postReadings(siteId, rssi, startMs, count = 5) {
+  const readings = [];
+  for (let i = 0; i < count; i += 1) {
+    const timestamp = new Date(startMs + i * 100).toISOString();
+    for (const [reader, rssiDbm] of Object.entries(rssi)) {
+      readings.push({ epc: OBJECT_EPC, reader, rssi_dbm: rssiDbm, timestamp });
+    }
+  }
+  const answer = await server.api.post(`/api/v1/sites/${siteId}/readings`, { readings });
+  assert.equal(answer.accepted, readings.length);
+}
+
+async function markerAt(page, objectId, point) {
+  const marker = page.locator(`#dashboard-plan .object[data-object="${objectId}"]`);
+  return eventually(
+    async () => {
+      if ((await marker.count()) !== 1) return false;
+      const x = Number(await marker.getAttribute('data-x'));
+      const y = Number(await marker.getAttribute('data-y'));
+      return Math.hypot(x - point.x, y - point.y) <= POSITION_TOLERANCE_M ? { x, y } : false;
+    },
+    { what: `marker of object ${objectId} at (${point.x}, ${point.y})` },
+  );
+}
+
+const connectionState = (page) => page.locator('#connection').getAttribute('data-state');
+
+test('an object moves between two survey points on the dashboard', { timeout: 60_000 }, async () => {
+  const { site, object, camera } = await setUpSite('Dashboard lab');
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  await eventually(async () => (await connectionState(page)) === 'open', { what: 'live connection' });
+
+  assert.equal(await page.locator('#dashboard-plan .reader').count(), 3);
+  assert.equal(await page.locator('#dashboard-plan .ref-point').count(), REFERENCE_POINTS.length);
+  assert.equal(await page.locator(`#dashboard-plan .footprint[data-camera="${camera.id}"]`).count(), 1);
+  assert.equal(await page.locator(`.camera-card[data-camera="${camera.id}"] canvas`).getAttribute('width'), '640');
+  // Never located yet: listed, but without a marker.
+  assert.match(await page.locator(`#object-rows tr[data-object="${object.id}"]`).textContent(), /guitar.*not seen/);
+  assert.equal(await page.locator('#dashboard-plan .object').count(), 0);
+
+  const start = Date.now();
+  const [first, second] = REFERENCE_POINTS;
+  await postReadings(site.id, first.rssi, start);
+  await markerAt(page, object.id, first);
+  assert.equal(await page.locator(`#dashboard-plan .object[data-object="${object.id}"]`).getAttribute('data-source'), 'rfid');
+  await screenshot(page, 'dashboard-first-fix');
+
+  // Five seconds later by the readings' own clock, so the window holds only the new position.
+  await postReadings(site.id, second.rssi, start + 5000);
+  await markerAt(page, object.id, second);
+  await eventually(async () => (await page.locator('#dashboard-plan .trail').count()) === 1, { what: 'trail' });
+  const row = await page.locator(`#object-rows tr[data-object="${object.id}"]`).textContent();
+  assert.match(row, /guitar\s*4\.00\s*1\.60/);
+  await screenshot(page, 'dashboard-moved');
+
+  // The API agrees with what the page shows.
+  const location = await server.api.get(`/api/v1/objects/${object.id}/location`);
+  assert.ok(Math.hypot(location.x - second.x, location.y - second.y) <= POSITION_TOLERANCE_M);
+  assert.deepEqual(browser.errors, []);
+});
+
+test('device status is listed', { timeout: 30_000 }, async () => {
+  const { site } = await createLabSite(server.api, { name: 'Device lab' });
+  const device = await server.api.post(`/api/v1/sites/${site.id}/devices`, {
+    name: 'dock door',
+    kind: 'llrp',
+    host: '127.0.0.1',
+    antennas: { 1: 'A', 2: 'B' },
+    enabled: false,
+  });
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  const row = page.locator(`#device-rows tr[data-device="${device.id}"]`);
+  await row.waitFor();
+  assert.match(await row.textContent(), /dock door/);
+  assert.match(await row.locator('.badge').textContent(), /disabled/);
+  assert.deepEqual(browser.errors, []);
+});
+
+test('the connection indicator reconnects by itself when the server returns', { timeout: 60_000 }, async () => {
+  const { site, object } = await setUpSite('Reconnect lab');
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  await eventually(async () => (await connectionState(page)) === 'open', { what: 'live connection' });
+
+  const { port, dataDir } = server;
+  await server.stop({ keepData: true });
+  await eventually(async () => (await connectionState(page)) !== 'open', { what: 'disconnected indicator' });
+  assert.match(await page.locator('#connection-text').textContent(), /Disconnected|Connecting/);
+  await screenshot(page, 'dashboard-disconnected');
+
+  server = await startServer({ port, dataDir, ownsDataDir: true });
+  await eventually(async () => (await connectionState(page)) === 'open', { timeoutMs: 20_000, what: 'reconnected' });
+  // The new connection carries events again.
+  const point = REFERENCE_POINTS[2];
+  await postReadings(site.id, point.rssi, Date.now());
+  await markerAt(page, object.id, point);
+  assert.deepEqual(browser.errors, []);
+});
