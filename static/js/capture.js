@@ -43,6 +43,8 @@ export class CaptureController {
     this.running = run;
     el.panel.hidden = false;
     el.panel.dataset.status = 'recording';
+    // On a phone the panel sits below the plan: bring it into view without moving focus.
+    el.panel.scrollIntoView({ block: 'nearest', behavior: 'smooth' });
     el.title.textContent = `Capture at x ${point.x} m, y ${point.y} m`;
     el.error.textContent = '';
     el.result.replaceChildren();

@@ -353,6 +353,7 @@ $('site-form').addEventListener('submit', async (event) => {
     $('new-site').open = false;
     await reloadSites(site.id);
     showOk($('site-message'), `Created site “${site.name}”. Add its readers next.`);
+    $('readers-box').open = true;
     $('reader-name').focus();
   } catch (error) {
     showError($('site-message'), error);

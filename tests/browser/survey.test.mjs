@@ -38,6 +38,47 @@ async function feedReadings(siteId, rssi, stop, { timeoutMs = 15_000 } = {}) {
 
 const panelStatus = (page) => page.locator('#capture-panel').getAttribute('data-status');
 
+test('a site and its readers are created through the form', { timeout: 30_000 }, async () => {
+  const { page } = browser;
+  await page.goto(`${server.url}/survey`);
+  // With no site yet the page opens the form for one.
+  await eventually(async () => (await page.locator('#new-site').getAttribute('open')) !== null, { what: 'site form open' });
+  assert.match(await page.locator('#site-summary').textContent(), /No site yet/);
+  await page.getByLabel('Name', { exact: true }).first().fill('Hall');
+  await page.getByLabel('Width (m)').fill('6');
+  await page.getByLabel('Length (m)').fill('3.2');
+  await page.getByRole('button', { name: 'Create site' }).click();
+  await eventually(async () => /Created site “Hall”/.test(await page.locator('#site-message').textContent()), { what: 'site created' });
+  const sites = await server.api.get('/api/v1/sites');
+  const hall = sites.find((site) => site.name === 'Hall');
+  assert.equal(hall.width_m, 6);
+  assert.equal(hall.length_m, 3.2);
+  assert.equal(await page.locator('#site-select').inputValue(), String(hall.id));
+  // The address now names the site, so a reload or a shared link opens it.
+  assert.equal(new URL(page.url()).searchParams.get('site'), String(hall.id));
+
+  // Focus moved to the reader form; add one reader.
+  assert.equal(await page.evaluate(() => document.activeElement.id), 'reader-name');
+  await page.keyboard.type('R1');
+  await page.locator('#reader-x').fill('0');
+  await page.locator('#reader-y').fill('3.2');
+  await page.getByRole('button', { name: 'Add reader' }).click();
+  await eventually(async () => (await page.locator('#survey-plan .reader').count()) === 1, { what: 'reader drawn' });
+  const readers = await server.api.get(`/api/v1/sites/${hall.id}/readers`);
+  assert.deepEqual(readers.map((r) => [r.name, r.x, r.y, r.z]), [['R1', 0, 3.2, 1]]);
+
+  // A duplicate name is refused and the server's explanation is shown.
+  await page.locator('#reader-name').fill('R1');
+  await page.locator('#reader-x').fill('1');
+  await page.locator('#reader-y').fill('1');
+  await page.getByRole('button', { name: 'Add reader' }).click();
+  await eventually(async () => (await page.locator('#site-message').getAttribute('class')).includes('error'), { what: 'duplicate refused' });
+  assert.notEqual((await page.locator('#site-message').textContent()).trim(), '');
+  // 6 m x 3.2 m at 0.4 m: 14 x 7 grid nodes inside the walls.
+  assert.equal(await page.locator('.survey-point').count(), 98);
+  assert.deepEqual(browser.errors, []);
+});
+
 test('a survey point captured through the form becomes a fingerprint', { timeout: 60_000 }, async () => {
   const { site } = await createLabSite(server.api, { name: 'Survey lab' });
   const { page } = browser;
