@@ -1,0 +1,102 @@
+// Structural accessibility checks on both pages with real content: every control has a name,
+// pictures have text alternatives, the survey grid is a single tab stop, and nothing depends
+// on a mouse.
+
+import assert from 'node:assert/strict';
+import { after, before, test } from 'node:test';
+import { createLabSite, launchBrowser, startServer } from './helpers.mjs';
+import { lookAtCamera } from './scene.mjs';
+
+let server;
+let browser;
+let site;
+
+before(async () => {
+  server = await startServer();
+  browser = await launchBrowser();
+  ({ site } = await createLabSite(server.api, { name: 'Accessible lab' }));
+  await server.api.post(`/api/v1/sites/${site.id}/fingerprints`, { x: 0.4, y: 0.4, rssi: { A: -50, B: -70, C: null } });
+  await server.api.post(`/api/v1/sites/${site.id}/fingerprints`, { x: 2.0, y: 1.2, rssi: { A: -62, B: -58, C: -55 } });
+  await server.api.post(`/api/v1/sites/${site.id}/objects`, { name: 'keys', tags: ['E2000000000000000000AC01'], width_m: 0.1, height_m: 0.05 });
+  await server.api.post(`/api/v1/sites/${site.id}/cameras`, lookAtCamera('kinect', { eye: [2.4, -1.0, 1.5], target: [2.4, 1.4, 0] }));
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+});
+
+/** Problems found in the page's DOM, as readable strings. */
+function audit() {
+  const problems = [];
+  const describe = (element) => `${element.tagName.toLowerCase()}${element.id ? `#${element.id}` : ''}`;
+  const named = (element) =>
+    (element.getAttribute('aria-label') || '').trim() ||
+    (element.getAttribute('aria-labelledby') || '').trim() ||
+    (element.labels && [...element.labels].some((label) => label.textContent.trim())) ||
+    (element.textContent || '').trim();
+  if (!document.documentElement.lang) problems.push('html has no lang');
+  if (document.querySelectorAll('h1').length !== 1) problems.push('not exactly one h1');
+  for (const control of document.querySelectorAll('input, select, textarea')) {
+    if (control.type === 'hidden') continue;
+    const labelled = (control.labels && control.labels.length > 0) || control.getAttribute('aria-label');
+    if (!labelled) problems.push(`${describe(control)} has no label`);
+  }
+  for (const button of document.querySelectorAll('button, [role="button"]')) {
+    if (!named(button)) problems.push(`${describe(button)} has no name`);
+  }
+  for (const picture of document.querySelectorAll('svg.floorplan, canvas')) {
+    if (!picture.getAttribute('aria-label')) problems.push(`${describe(picture)} has no text alternative`);
+    if (!picture.getAttribute('role')) problems.push(`${describe(picture)} has no role`);
+  }
+  const ids = new Map();
+  for (const element of document.querySelectorAll('[id]')) ids.set(element.id, (ids.get(element.id) || 0) + 1);
+  for (const [id, count] of ids) if (count > 1) problems.push(`id ${id} used ${count} times`);
+  for (const label of document.querySelectorAll('label[for]')) {
+    if (!document.getElementById(label.htmlFor)) problems.push(`label for missing #${label.htmlFor}`);
+  }
+  return problems;
+}
+
+test('the survey page names every control and keeps the grid one tab stop', { timeout: 30_000 }, async () => {
+  const { page } = browser;
+  await page.goto(`${server.url}/survey?site=${site.id}`);
+  await page.locator('.survey-point').first().waitFor();
+  await page.locator('#heat-plan .heat-cell').first().waitFor();
+  assert.deepEqual(await page.evaluate(audit), []);
+  assert.equal(await page.locator('.survey-point[tabindex="0"]').count(), 1);
+  assert.equal(await page.locator('.survey-point[tabindex="-1"]').count(), 54);
+  // Points say where they are and whether they are done.
+  assert.equal(
+    await page.locator('[data-focus-key="0.400,0.400"]').getAttribute('aria-label'),
+    'Point x 0.4 m, y 0.4 m: done',
+  );
+  assert.equal(
+    await page.locator('[data-focus-key="0.800,0.400"]').getAttribute('aria-label'),
+    'Point x 0.8 m, y 0.4 m: missing',
+  );
+  // Progress is announced politely.
+  assert.equal(await page.locator('#capture-live').getAttribute('aria-live'), 'polite');
+
+  // Tab from the page top reaches the grid: the skip link, then controls, then one grid point.
+  await page.locator('body').focus();
+  let reachedGrid = false;
+  for (let i = 0; i < 40 && !reachedGrid; i += 1) {
+    await page.keyboard.press('Tab');
+    reachedGrid = await page.evaluate(() => document.activeElement.classList.contains('survey-point'));
+  }
+  assert.ok(reachedGrid, 'the grid cannot be reached with Tab');
+  assert.deepEqual(browser.errors, []);
+});
+
+test('the dashboard names every control and describes its pictures', { timeout: 30_000 }, async () => {
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  await page.locator('.camera-card canvas').waitFor();
+  await page.locator('#dashboard-plan .reader').first().waitFor();
+  assert.deepEqual(await page.evaluate(audit), []);
+  assert.match(await page.locator('#dashboard-plan svg').getAttribute('aria-label'), /3 readers, 2 reference points, 1 cameras/);
+  // The connection state is a status message, so changes are announced.
+  assert.equal(await page.locator('#connection-text').getAttribute('role'), 'status');
+  assert.deepEqual(browser.errors, []);
+});
