@@ -16,6 +16,8 @@ use crate::api::{self, ApiError};
 use crate::events::EventBus;
 use crate::metrics::Metrics;
 use crate::store::{Store, StoreError};
+use crate::store::Device;
+use crate::tracking::devices::{ConnectionState, DeviceRegistry};
 use crate::tracking::{SiteRuntime, Tracker};
 
 /// Shared by every handler; cheap to clone.
@@ -24,6 +26,7 @@ pub struct AppState {
     pub store: Store,
     pub tracker: Arc<Tracker>,
     pub metrics: Arc<Metrics>,
+    pub devices: Arc<DeviceRegistry>,
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
 }
@@ -35,6 +38,17 @@ impl AppState {
             .runtime(site_id)
             .await?
             .ok_or_else(|| ApiError::not_found("site", site_id))
+    }
+
+    /// Starts tracking a new device's status.
+    pub fn device_added(&self, device: &Device) {
+        if device.enabled && device.kind == "llrp" {
+            self.devices.set_state(device.id, ConnectionState::Connecting, None);
+        }
+    }
+
+    pub fn device_removed(&self, device_id: i64) {
+        self.devices.forget(device_id);
     }
 }
 

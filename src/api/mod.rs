@@ -1,9 +1,12 @@
 //! The HTTP API v1 (DESIGN section 3): one file per resource, problem+json errors.
 
+pub mod cameras;
 pub mod captures;
+pub mod devices;
 pub mod extract;
 pub mod fingerprints;
 pub mod health;
+pub mod impinj;
 pub mod locate;
 pub mod objects;
 pub mod openapi;
@@ -64,6 +67,14 @@ pub fn routes() -> Router<AppState> {
             get(captures::get),
         )
         .route("/api/v1/sites/{site}/readings", post(readings::post))
+        .route(
+            "/api/v1/sites/{site}/readings/impinj",
+            post(impinj::post).layer(DefaultBodyLimit::max(impinj::IMPINJ_BODY_LIMIT)),
+        )
+        .route("/api/v1/sites/{site}/cameras", post(cameras::create).get(cameras::list))
+        .route("/api/v1/cameras/{camera}", get(cameras::get).delete(cameras::delete))
+        .route("/api/v1/sites/{site}/devices", post(devices::create).get(devices::list))
+        .route("/api/v1/devices/{device}", get(devices::get).delete(devices::delete))
         .route(
             "/api/v1/sites/{site}/objects",
             post(objects::create).get(objects::list),

@@ -2,7 +2,7 @@
 
 use utoipa::OpenApi;
 
-use super::{captures, fingerprints, health, locate, objects, readers, readings, sites, stream};
+use super::{cameras, devices, impinj, captures, fingerprints, health, locate, objects, readers, readings, sites, stream};
 
 #[derive(OpenApi)]
 #[openapi(
@@ -14,7 +14,9 @@ use super::{captures, fingerprints, health, locate, objects, readers, readings, 
         fingerprints::create, fingerprints::import, fingerprints::list, fingerprints::delete, fingerprints::evaluation,
         locate::locate,
         captures::create, captures::get,
-        readings::post,
+        readings::post, impinj::post,
+        cameras::create, cameras::list, cameras::get, cameras::delete,
+        devices::create, devices::list, devices::get, devices::delete,
         objects::create, objects::list, objects::get, objects::delete, objects::location,
         stream::stream,
     ),
@@ -26,6 +28,8 @@ use super::{captures, fingerprints, health, locate, objects, readers, readings, 
         (name = "captures", description = "Surveying a point from live readings"),
         (name = "readings", description = "Live RSSI readings"),
         (name = "objects", description = "Tagged objects and where they are"),
+        (name = "cameras", description = "Calibrated RGB-D cameras"),
+        (name = "devices", description = "Real readers: LLRP and Impinj IoT"),
         (name = "stream", description = "Live events"),
         (name = "health", description = "Liveness and metrics"),
     )

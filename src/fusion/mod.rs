@@ -2,5 +2,6 @@
 
 pub mod guidance;
 pub mod location_state;
+pub mod pool;
 
 pub use location_state::{FixSource, LocationFix};

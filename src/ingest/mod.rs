@@ -1,1 +1,3 @@
-//! ingest
+//! Real reader protocols: LLRP clients and Impinj IoT events.
+
+pub mod impinj;

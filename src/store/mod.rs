@@ -3,9 +3,13 @@
 //! The SQL stays portable (numbered placeholders, no SQLite-only syntax beyond upserts), so a
 //! Postgres backend is a matter of another pool type.
 
+mod cameras;
 mod captures;
+mod detectors;
+mod devices;
 mod error;
 mod fingerprints;
+mod frames;
 mod locations;
 mod objects;
 mod readers;
@@ -18,9 +22,13 @@ use std::time::Duration;
 use sqlx::SqlitePool;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
 
+pub use cameras::{Camera, CameraIntrinsics, NewCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
 pub use error::StoreError;
+pub use detectors::{Sample, StoredDetector};
+pub use devices::{Device, NewDevice};
 pub use fingerprints::{Fingerprint, NewFingerprint};
+pub use frames::{FRAMES_KEPT_PER_CAMERA, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
 pub use readers::{NewReader, Reader};

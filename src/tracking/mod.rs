@@ -5,6 +5,7 @@
 //! the store and the event bus, and keeps the math in the core.
 
 mod capture;
+pub mod devices;
 mod runtime;
 
 use std::collections::{BTreeSet, HashMap};

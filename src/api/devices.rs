@@ -1,0 +1,143 @@
+//! Devices: real readers (LLRP, Impinj IoT) whose antennas feed a site's readers.
+
+use std::collections::BTreeMap;
+
+use axum::extract::State;
+use axum::http::StatusCode;
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::extract::{Json, Path};
+use super::problem::{ApiError, ApiResult, Problem};
+use super::validate;
+use crate::app::AppState;
+use crate::store::{Device, NewDevice};
+use crate::tracking::devices::DeviceStatus;
+
+/// IANA's port for LLRP.
+pub const LLRP_PORT: u16 = 5084;
+pub const DEVICE_KINDS: &[&str] = &["llrp", "impinj-iot"];
+
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CreateDevice {
+    pub name: String,
+    /// `llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).
+    pub kind: String,
+    /// The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+    pub host: Option<String>,
+    pub port: Option<u16>,
+    /// Antenna id as the reader numbers it -> one of the site's reader names.
+    pub antennas: BTreeMap<String, String>,
+    pub enabled: Option<bool>,
+}
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct DeviceView {
+    pub id: i64,
+    pub site_id: i64,
+    pub name: String,
+    pub kind: String,
+    pub host: Option<String>,
+    pub port: u16,
+    #[schema(value_type = BTreeMap<String, String>)]
+    pub antennas: BTreeMap<u16, String>,
+    pub enabled: bool,
+    pub created_at: DateTime<Utc>,
+    #[serde(flatten)]
+    pub status: DeviceStatus,
+}
+
+pub fn device_view(state: &AppState, device: Device) -> DeviceView {
+    let status = state.devices.status(device.id, device.enabled, device.kind == "impinj-iot", Utc::now().timestamp_millis());
+    DeviceView {
+        id: device.id,
+        site_id: device.site_id,
+        name: device.name,
+        kind: device.kind,
+        host: device.host,
+        port: device.port,
+        antennas: device.antennas,
+        enabled: device.enabled,
+        created_at: device.created_at,
+        status,
+    }
+}
+
+async fn existing_device(state: &AppState, id: i64) -> ApiResult<Device> {
+    state.store.device(id).await?.ok_or_else(|| ApiError::not_found("device", id))
+}
+
+#[utoipa::path(operation_id = "devices_create", post, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
+    request_body = CreateDevice,
+    responses((status = 201, description = "Device created; an enabled LLRP device is connected to at once", body = DeviceView),
+              (status = 404, description = "No such site", body = Problem),
+              (status = 409, description = "Name taken in the site", body = Problem),
+              (status = 422, description = "Invalid kind, host, antenna or unknown reader", body = Problem)))]
+pub async fn create(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+    Json(body): Json<CreateDevice>,
+) -> ApiResult<(StatusCode, Json<DeviceView>)> {
+    let runtime = state.runtime(site_id).await?;
+    let name = validate::name("name", &body.name)?;
+    let kind = validate::one_of("kind", &body.kind, DEVICE_KINDS)?.to_owned();
+    let host = body.host.as_deref().map(|h| validate::name("host", h)).transpose()?;
+    if kind == "llrp" && host.is_none() {
+        return Err(ApiError::invalid("host is required for an llrp device: tagsight connects to it"));
+    }
+    if body.antennas.is_empty() {
+        return Err(ApiError::invalid("antennas must map at least one antenna id to a reader name"));
+    }
+    let mut antennas = BTreeMap::new();
+    for (id, reader) in &body.antennas {
+        let antenna: u16 = id
+            .parse()
+            .ok()
+            .filter(|&a| a >= 1)
+            .ok_or_else(|| ApiError::invalid(format!("antennas: {id:?} is not an antenna id (1 to 65535)")))?;
+        if runtime.reader_index(reader).is_none() {
+            return Err(ApiError::invalid(format!("antennas.{id}: unknown reader {reader:?}")));
+        }
+        antennas.insert(antenna, reader.clone());
+    }
+    let device = NewDevice {
+        host: host.or_else(|| (kind == "impinj-iot").then(|| name.clone())),
+        name,
+        kind,
+        port: body.port.unwrap_or(LLRP_PORT),
+        antennas,
+        enabled: body.enabled.unwrap_or(true),
+    };
+    let device = state.store.create_device(site_id, &device).await?;
+    state.device_added(&device);
+    Ok((StatusCode::CREATED, Json(device_view(&state, device))))
+}
+
+#[utoipa::path(operation_id = "devices_list", get, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
+    responses((status = 200, description = "The site's devices with their status", body = [DeviceView]),
+              (status = 404, description = "No such site", body = Problem)))]
+pub async fn list(State(state): State<AppState>, Path(site_id): Path<i64>) -> ApiResult<Json<Vec<DeviceView>>> {
+    super::sites::existing_site(&state, site_id).await?;
+    let devices = state.store.list_devices(Some(site_id)).await?;
+    Ok(Json(devices.into_iter().map(|d| device_view(&state, d)).collect()))
+}
+
+#[utoipa::path(operation_id = "devices_get", get, path = "/api/v1/devices/{device}", tag = "devices", params(("device" = i64, Path)),
+    responses((status = 200, description = "The device with its status", body = DeviceView),
+              (status = 404, description = "No such device", body = Problem)))]
+pub async fn get(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<DeviceView>> {
+    let device = existing_device(&state, id).await?;
+    Ok(Json(device_view(&state, device)))
+}
+
+#[utoipa::path(operation_id = "devices_delete", delete, path = "/api/v1/devices/{device}", tag = "devices", params(("device" = i64, Path)),
+    responses((status = 204, description = "Deleted; its connection is closed"),
+              (status = 404, description = "No such device", body = Problem)))]
+pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
+    existing_device(&state, id).await?;
+    state.store.delete_device(id).await?;
+    state.device_removed(id);
+    Ok(StatusCode::NO_CONTENT)
+}

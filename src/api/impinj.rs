@@ -1,0 +1,79 @@
+//! POST /api/v1/sites/{site}/readings/impinj: Impinj IoT tag events, webhook or NDJSON.
+
+use std::collections::HashMap;
+
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::http::StatusCode;
+use chrono::Utc;
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use super::extract::{Json, Path};
+use super::problem::{ApiError, ApiResult, Problem};
+use super::validate;
+use crate::app::AppState;
+use crate::ingest::impinj;
+use crate::tracking::Reading;
+
+/// An R700 posting a few seconds of 130 reads/s stays far below this.
+pub const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ImpinjAccepted {
+    pub accepted: usize,
+    /// Tag events whose hostname or antenna maps to no reader of the site (see its devices).
+    pub unknown: usize,
+    /// Events that are not tag reads, or lack a field a tag read needs.
+    pub ignored: usize,
+}
+
+#[utoipa::path(operation_id = "impinj_post", post, path = "/api/v1/sites/{site}/readings/impinj", tag = "readings", params(("site" = i64, Path)),
+    request_body(content = String, description = "A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)",
+        content_type = "application/json"),
+    responses((status = 202, description = "Events accepted", body = ImpinjAccepted),
+              (status = 400, description = "Not JSON / NDJSON", body = Problem),
+              (status = 404, description = "No such site", body = Problem),
+              (status = 413, description = "Body too large", body = Problem),
+              (status = 422, description = "An RSSI out of range", body = Problem)))]
+pub async fn post(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+    body: Bytes,
+) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
+    let runtime = state.runtime(site_id).await?;
+    let parsed = impinj::parse_body(&body).map_err(|e| ApiError::BadRequest(e.to_string()))?;
+    let devices = state.store.list_devices(Some(site_id)).await?;
+    let by_host: HashMap<&str, _> = devices
+        .iter()
+        .filter(|d| d.kind == "impinj-iot" && d.enabled)
+        .filter_map(|d| Some((d.host.as_deref()?, d)))
+        .collect();
+    let mut readings = Vec::with_capacity(parsed.tags.len());
+    let mut per_device: HashMap<i64, u64> = HashMap::new();
+    let mut unknown = 0;
+    for (i, tag) in parsed.tags.iter().enumerate() {
+        let reader = by_host.get(tag.hostname.as_str()).and_then(|device| {
+            let name = device.antennas.get(&tag.antenna_port)?;
+            Some((device.id, runtime.reader_index(name)?))
+        });
+        let Some((device_id, reader)) = reader else {
+            unknown += 1;
+            continue;
+        };
+        readings.push(Reading {
+            epc: validate::epc(&format!("[{i}].epcHex"), &tag.epc)?,
+            reader,
+            rssi_dbm: validate::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm)?,
+            timestamp_ms: tag.timestamp.timestamp_millis(),
+        });
+        *per_device.entry(device_id).or_default() += 1;
+    }
+    let summary = state.tracker.ingest(&runtime, &readings).await?;
+    let now_ms = Utc::now().timestamp_millis();
+    for (device_id, reads) in per_device {
+        state.devices.report(device_id, reads, now_ms);
+    }
+    state.metrics.readings(summary.accepted as u64);
+    Ok((StatusCode::ACCEPTED, Json(ImpinjAccepted { accepted: summary.accepted, unknown, ignored: parsed.ignored })))
+}

@@ -1,0 +1,110 @@
+//! Cameras: an RGB-D sensor's intrinsics and its pose in the site.
+
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+use sqlx::Row;
+use utoipa::ToSchema;
+
+use super::{Store, StoreError, StoreResult};
+
+/// Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CameraIntrinsics {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distortion: Option<[f64; 5]>,
+}
+
+/// X_cam = R X_world + t (OpenCV's solvePnP convention); `rotation` is row-major.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WorldToCamera {
+    pub rotation: [[f64; 3]; 3],
+    pub translation: [f64; 3],
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+pub struct Camera {
+    pub id: i64,
+    pub site_id: i64,
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub intrinsics: CameraIntrinsics,
+    pub world_to_camera: WorldToCamera,
+    /// Metres per depth unit (0.001 for Kinect millimetres).
+    pub depth_scale_m: f64,
+    pub created_at: DateTime<Utc>,
+}
+
+#[derive(Debug, Clone)]
+pub struct NewCamera {
+    pub name: String,
+    pub width: u32,
+    pub height: u32,
+    pub intrinsics: CameraIntrinsics,
+    pub world_to_camera: WorldToCamera,
+    pub depth_scale_m: f64,
+}
+
+const CAMERA_COLUMNS: &str = "id, site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at";
+
+fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Camera> {
+    let corrupt = |e: serde_json::Error| StoreError::Corrupt(format!("camera: {e}"));
+    Ok(Camera {
+        id: row.try_get("id")?,
+        site_id: row.try_get("site_id")?,
+        name: row.try_get("name")?,
+        width: row.try_get::<i64, _>("width")? as u32,
+        height: row.try_get::<i64, _>("height")? as u32,
+        intrinsics: serde_json::from_str(row.try_get("intrinsics_json")?).map_err(corrupt)?,
+        world_to_camera: serde_json::from_str(row.try_get("pose_json")?).map_err(corrupt)?,
+        depth_scale_m: row.try_get("depth_scale_m")?,
+        created_at: row.try_get("created_at")?,
+    })
+}
+
+impl Store {
+    pub async fn create_camera(&self, site_id: i64, camera: &NewCamera) -> StoreResult<Camera> {
+        let row = sqlx::query(&format!(
+            "INSERT INTO cameras (site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {CAMERA_COLUMNS}"
+        ))
+        .bind(site_id)
+        .bind(&camera.name)
+        .bind(i64::from(camera.width))
+        .bind(i64::from(camera.height))
+        .bind(serde_json::to_string(&camera.intrinsics).expect("numbers serialise"))
+        .bind(serde_json::to_string(&camera.world_to_camera).expect("numbers serialise"))
+        .bind(camera.depth_scale_m)
+        .bind(Utc::now())
+        .fetch_one(&self.pool)
+        .await?;
+        camera_from_row(&row)
+    }
+
+    pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<Camera>> {
+        let rows = sqlx::query(&format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id"))
+            .bind(site_id)
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter().map(camera_from_row).collect()
+    }
+
+    pub async fn camera(&self, id: i64) -> StoreResult<Option<Camera>> {
+        let row = sqlx::query(&format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1"))
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        row.as_ref().map(camera_from_row).transpose()
+    }
+
+    pub async fn delete_camera(&self, id: i64) -> StoreResult<bool> {
+        let result = sqlx::query("DELETE FROM cameras WHERE id = $1").bind(id).execute(&self.pool).await?;
+        Ok(result.rows_affected() > 0)
+    }
+}
