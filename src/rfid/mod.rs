@@ -1,1 +1,22 @@
-//! rfid
+//! RFID fingerprint localization: a reference survey, WKNN matching with missing-reader handling,
+//! per-tag reading windows, and leave-one-out evaluation (DESIGN sections 1.1, 1.2 and 4).
+//!
+//! Plain synchronous Rust over plain data: the API and the store adapt it.
+
+mod distance;
+mod error;
+mod evaluation;
+mod locate;
+mod params;
+mod survey;
+mod window;
+
+pub use error::LocateError;
+pub use evaluation::{Evaluation, PointError, derive_delta_m, leave_one_out};
+pub use locate::{Fix, Neighbor, locate, mean_fix};
+pub use params::{
+    DEFAULT_MIN_SHARED_READERS, DEFAULT_PENALTY_DB, LocateParams, MissingReaders,
+    ParseWeightingError, Weighting,
+};
+pub use survey::{ReferencePoint, SAME_POSITION_TOLERANCE_M, Survey};
+pub use window::{CaptureSummary, Reading, ReadingWindows};

@@ -1,0 +1,263 @@
+//! Leave-one-out evaluation of a survey, and the RoS half-width delta derived from it (DESIGN 4).
+
+use serde::Serialize;
+
+use super::locate::{FALLBACK_GRID_CELL_M, locate_excluding};
+use super::{LocateParams, Survey};
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PointError {
+    pub id: i64,
+    pub x: f64,
+    pub y: f64,
+    pub est_x: f64,
+    pub est_y: f64,
+    /// Horizontal distance between the estimate and the true position.
+    pub error_m: f64,
+}
+
+/// Statistics over the located points; all NaN when none could be located. Percentiles
+/// interpolate linearly between order statistics (numpy's default), so p50 is the usual median.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Evaluation {
+    pub rmse_m: f64,
+    pub mean_m: f64,
+    pub p50_m: f64,
+    pub p90_m: f64,
+    pub max_m: f64,
+    pub points: Vec<PointError>,
+    /// Reference points that could not be located from the rest (too few shared readers, no
+    /// other position, or invalid parameters): left out of the statistics.
+    pub skipped: usize,
+}
+
+/// Locates every reference point from the others. All points at the held-out point's position are
+/// left out with it, since a site keeps one survey per tag orientation at each position. Points run
+/// in parallel; the result does not depend on the thread count.
+pub fn leave_one_out(survey: &Survey, params: &LocateParams) -> Evaluation {
+    use rayon::prelude::*;
+
+    let survey_points = survey.points();
+    let results: Vec<Option<PointError>> = survey_points
+        .par_iter()
+        .map(|held_out| {
+            let at_held_out =
+                |index: usize| survey_points[index].same_position(held_out.x, held_out.y);
+            let fix = locate_excluding(survey, &held_out.rssi_dbm, params, at_held_out).ok()?;
+            Some(PointError {
+                id: held_out.id,
+                x: held_out.x,
+                y: held_out.y,
+                est_x: fix.x,
+                est_y: fix.y,
+                error_m: (fix.x - held_out.x).hypot(fix.y - held_out.y),
+            })
+        })
+        .collect();
+    let skipped = results.iter().filter(|r| r.is_none()).count();
+    let points: Vec<PointError> = results.into_iter().flatten().collect();
+    let mut errors: Vec<f64> = points.iter().map(|p| p.error_m).collect();
+    errors.sort_by(f64::total_cmp);
+    let n = errors.len() as f64;
+    let (rmse_m, mean_m, p50_m, p90_m, max_m) = if errors.is_empty() {
+        (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN)
+    } else {
+        (
+            (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+            errors.iter().sum::<f64>() / n,
+            percentile_linear(&errors, 50.0),
+            percentile_linear(&errors, 90.0),
+            errors[errors.len() - 1],
+        )
+    };
+    Evaluation {
+        rmse_m,
+        mean_m,
+        p50_m,
+        p90_m,
+        max_m,
+        points,
+        skipped,
+    }
+}
+
+/// The RoS half-width delta for a site of `width_m` x `length_m`: the leave-one-out p90 error,
+/// clamped to [grid cell, half the site diagonal] (the grid cell wins if the two cross). With no
+/// located point there is no evidence of accuracy, so delta is the widest: half the diagonal.
+pub fn derive_delta_m(
+    evaluation: &Evaluation,
+    survey: &Survey,
+    width_m: f64,
+    length_m: f64,
+) -> f64 {
+    let half_diagonal_m = 0.5 * width_m.hypot(length_m);
+    let grid_cell_m = survey.grid_cell_m().unwrap_or(FALLBACK_GRID_CELL_M);
+    let p90_m = if evaluation.p90_m.is_nan() {
+        half_diagonal_m
+    } else {
+        evaluation.p90_m
+    };
+    p90_m.min(half_diagonal_m).max(grid_cell_m)
+}
+
+/// The p-th percentile (0..=100) of ascending `sorted` values, interpolating linearly between
+/// order statistics at rank p/100 * (n - 1). `sorted` must not be empty.
+pub(super) fn percentile_linear(sorted: &[f64], p: f64) -> f64 {
+    let rank = p / 100.0 * (sorted.len() - 1) as f64;
+    let lower = rank.floor() as usize;
+    let upper = (lower + 1).min(sorted.len() - 1);
+    sorted[lower] + (rank - lower as f64) * (sorted[upper] - sorted[lower])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rfid::{MissingReaders, ReferencePoint, Weighting};
+
+    const NAN: f32 = f32::NAN;
+
+    fn survey(points: &[(f64, f64, &[f32])]) -> Survey {
+        let mut survey = Survey::new((0..points[0].2.len()).map(|i| format!("r{i}")).collect());
+        for (i, &(x, y, rssi)) in points.iter().enumerate() {
+            survey
+                .push(ReferencePoint {
+                    id: i as i64,
+                    x,
+                    y,
+                    z: 0.0,
+                    rssi_dbm: rssi.to_vec(),
+                })
+                .unwrap();
+        }
+        survey
+    }
+
+    #[test]
+    fn percentiles_interpolate_linearly() {
+        // numpy.percentile([1, 2, 3, 4], [0, 50, 90, 100]) = 1, 2.5, 3.7, 4.
+        let values = [1.0, 2.0, 3.0, 4.0];
+        for (p, expected) in [(0.0, 1.0), (50.0, 2.5), (90.0, 3.7), (100.0, 4.0)] {
+            assert!(
+                (percentile_linear(&values, p) - expected).abs() < 1e-12,
+                "p{p}"
+            );
+        }
+        assert_eq!(percentile_linear(&[7.0], 90.0), 7.0);
+    }
+
+    #[test]
+    fn leave_one_out_by_hand() {
+        // Four positions on a line 1 m apart, one reader, RSSI falling 10 dB per metre, K=1.
+        // Each held-out point's nearest other fingerprint is 10 dB away at 1 m (ties: the earlier
+        // point), so every error is 1 m.
+        let s = survey(&[
+            (0.0, 0.0, &[-40.0]),
+            (1.0, 0.0, &[-50.0]),
+            (2.0, 0.0, &[-60.0]),
+            (3.0, 0.0, &[-70.0]),
+        ]);
+        let p = LocateParams {
+            k: 1,
+            weighting: Weighting::Idw,
+            missing: MissingReaders::Fill { rssi_dbm: -90.0 },
+        };
+        let eval = leave_one_out(&s, &p);
+        let estimates: Vec<f64> = eval.points.iter().map(|e| e.est_x).collect();
+        assert_eq!(estimates, vec![1.0, 0.0, 1.0, 2.0]);
+        assert_eq!(
+            (
+                eval.rmse_m,
+                eval.mean_m,
+                eval.p50_m,
+                eval.p90_m,
+                eval.max_m,
+                eval.skipped
+            ),
+            (1.0, 1.0, 1.0, 1.0, 1.0, 0)
+        );
+    }
+
+    #[test]
+    fn leave_one_out_drops_every_survey_at_the_held_out_position() {
+        // Two orientations at x = 0 with identical fingerprints, one point at x = 3. Held out, a
+        // point at x = 0 must not match its twin: its estimate is x = 3, error 3 m.
+        let s = survey(&[
+            (0.0, 0.0, &[-40.0]),
+            (0.0, 0.0, &[-40.0]),
+            (3.0, 0.0, &[-70.0]),
+        ]);
+        let p = LocateParams {
+            k: 1,
+            ..LocateParams::default()
+        };
+        let p = LocateParams {
+            missing: MissingReaders::Penalty {
+                penalty_db: 10.0,
+                min_shared: 1,
+            },
+            ..p
+        };
+        let eval = leave_one_out(&s, &p);
+        let errors: Vec<f64> = eval.points.iter().map(|e| e.error_m).collect();
+        assert_eq!(errors, vec![3.0, 3.0, 3.0]);
+    }
+
+    #[test]
+    fn points_that_cannot_be_located_are_counted() {
+        // Point 2 shares no heard reader with the others: skipped; the rest locate each other.
+        let s = survey(&[
+            (0.0, 0.0, &[-40.0, NAN]),
+            (1.0, 0.0, &[-45.0, NAN]),
+            (5.0, 0.0, &[NAN, -60.0]),
+        ]);
+        let p = LocateParams {
+            k: 1,
+            weighting: Weighting::Idw,
+            missing: MissingReaders::Penalty {
+                penalty_db: 10.0,
+                min_shared: 1,
+            },
+        };
+        let eval = leave_one_out(&s, &p);
+        assert_eq!(eval.skipped, 1);
+        assert_eq!(
+            eval.points.iter().map(|e| e.id).collect::<Vec<_>>(),
+            vec![0, 1]
+        );
+        // A single position has nothing to be located from.
+        let alone = survey(&[(0.0, 0.0, &[-40.0])]);
+        let eval = leave_one_out(&alone, &p);
+        assert_eq!((eval.skipped, eval.points.len()), (1, 0));
+        assert!(eval.rmse_m.is_nan() && eval.p90_m.is_nan());
+    }
+
+    #[test]
+    fn delta_is_the_p90_clamped_to_grid_and_half_diagonal() {
+        // Survey grid: positions 0, 1, 2 m on a line -> grid cell 1 m. Site 6 x 8 m -> half
+        // diagonal 5 m.
+        let s = survey(&[
+            (0.0, 0.0, &[-40.0]),
+            (1.0, 0.0, &[-50.0]),
+            (2.0, 0.0, &[-60.0]),
+        ]);
+        let eval = |p90_m| Evaluation {
+            rmse_m: 0.0,
+            mean_m: 0.0,
+            p50_m: 0.0,
+            p90_m,
+            max_m: 0.0,
+            points: vec![],
+            skipped: 0,
+        };
+        let cases = [(2.5, 2.5), (0.3, 1.0), (7.0, 5.0), (f64::NAN, 5.0)];
+        for (p90_m, expected) in cases {
+            assert_eq!(
+                derive_delta_m(&eval(p90_m), &s, 6.0, 8.0),
+                expected,
+                "p90 {p90_m}"
+            );
+        }
+        // A site smaller than its grid: the grid cell wins.
+        assert_eq!(derive_delta_m(&eval(0.5), &s, 0.6, 0.8), 1.0);
+    }
+}

@@ -1,0 +1,118 @@
+//! Leave-one-out on a real survey: Anyplace's hotel floor 0 (208 positions, 206 WiFi transmitters
+//! as readers), against the reference figures computed independently of tagsight
+//! (shared data README: K=1 4.08 m, K=3 plain 3.95 m, K=3 inverse distance 3.61 m).
+
+use tagsight::rfid::{
+    Evaluation, LocateParams, MissingReaders, ReferencePoint, Survey, Weighting, leave_one_out,
+};
+
+/// The radiomap's own "not heard" value (its `# NaN -110` header).
+const RADIOMAP_NOT_HEARD_DBM: f64 = -110.0;
+
+/// Parses the API-format CSV (x,y,z,survey,<reader>...; empty = not heard).
+fn load_survey() -> Survey {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/anyplace-hotelpitt/floor0-fingerprints.csv"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..4], ["x", "y", "z", "survey"]);
+    let mut survey = Survey::new(header[4..].iter().map(|s| s.to_string()).collect());
+    for (row, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        let number = |cell: &str| cell.parse::<f64>().unwrap();
+        let rssi_dbm = cells[4..]
+            .iter()
+            .map(|c| {
+                if c.is_empty() {
+                    f32::NAN
+                } else {
+                    c.parse().unwrap()
+                }
+            })
+            .collect();
+        let point = ReferencePoint {
+            id: row as i64 + 1,
+            x: number(cells[0]),
+            y: number(cells[1]),
+            z: number(cells[2]),
+            rssi_dbm,
+        };
+        survey.push(point).unwrap();
+    }
+    survey
+}
+
+fn evaluate(
+    survey: &Survey,
+    k: usize,
+    weighting: Weighting,
+    missing: MissingReaders,
+) -> Evaluation {
+    let eval = leave_one_out(
+        survey,
+        &LocateParams {
+            k,
+            weighting,
+            missing,
+        },
+    );
+    println!(
+        "K={k} {weighting} {missing:?}: mean {:.3} m, median {:.3} m, p90 {:.3} m, skipped {}",
+        eval.mean_m, eval.p50_m, eval.p90_m, eval.skipped
+    );
+    eval
+}
+
+fn assert_within_5_percent(got: f64, reference: f64, what: &str) {
+    assert!(
+        (got - reference).abs() <= 0.05 * reference,
+        "{what}: {got:.3} m vs reference {reference} m"
+    );
+}
+
+#[test]
+fn fill_at_the_radiomap_floor_reproduces_the_reference_figures() {
+    let survey = load_survey();
+    assert_eq!((survey.len(), survey.readers().len()), (208, 206));
+    let fill = MissingReaders::Fill {
+        rssi_dbm: RADIOMAP_NOT_HEARD_DBM,
+    };
+    let cases = [
+        (3, Weighting::Idw, 3.61, "K=3 inverse distance"),
+        (1, Weighting::Idw, 4.08, "K=1"),
+        (3, Weighting::Uniform, 3.95, "K=3 plain"),
+        (4, Weighting::Idw, 3.78, "K=4 inverse distance"),
+    ];
+    for (k, weighting, reference, what) in cases {
+        let eval = evaluate(&survey, k, weighting, fill);
+        assert_eq!(eval.skipped, 0);
+        assert_within_5_percent(eval.mean_m, reference, what);
+    }
+    // The reference's median for K=3 inverse distance is 2.31 m.
+    assert_within_5_percent(
+        evaluate(&survey, 3, Weighting::Idw, fill).p50_m,
+        2.31,
+        "K=3 inverse distance median",
+    );
+}
+
+#[test]
+fn penalty_mode_beats_the_fill_on_the_real_survey() {
+    // Comparing only shared transmitters, with the default penalty for one-sided ones, is what
+    // DESIGN 4 asks for; on this survey it cuts the K=3 mean error by about a third
+    // (3.61 m -> 2.39 m, worked out when the default was chosen).
+    let survey = load_survey();
+    let penalty = evaluate(&survey, 3, Weighting::Idw, MissingReaders::default());
+    assert_eq!(penalty.skipped, 0);
+    assert!(
+        (penalty.mean_m - 2.39).abs() < 0.05,
+        "penalty mean {:.3} m",
+        penalty.mean_m
+    );
+    // The paper's printed weights (farther = heavier) are worse than either.
+    let paper = evaluate(&survey, 3, Weighting::Paper, MissingReaders::default());
+    assert!(paper.mean_m > penalty.mean_m, "paper {:.3} m", paper.mean_m);
+}
