@@ -1,0 +1,906 @@
+//! Dense HOG that reproduces OpenCV 4.14's `HOGDescriptor` (DESIGN section 6) for any window,
+//! block, cell and bin configuration, on gray or RGB images.
+//!
+//! The work is done once per image, not once per window: gradients, block histograms and L2-Hys
+//! normalisation produce a [`BlockGrid`] (every block position on a grid), and a window's
+//! descriptor is a set of slices of it. The grid spacing is gcd(window stride, block stride), the
+//! same grid OpenCV caches blocks on.
+//!
+//! Each block histogram weights a pixel by a Gaussian times bilinear cell weights. Both factors
+//! are separable in x and y, so a row's votes are first summed horizontally per (block column,
+//! cell column) and then added, with the vertical weight, into every block row that contains the
+//! row. The horizontal pass is a few scattered adds per pixel; the vertical pass is long dense
+//! `axpy`s over whole block rows.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::cpu;
+use super::error::VisionError;
+use super::image::{ImageRef, LoadedImage};
+
+/// OpenCV's `L2HysThreshold` default: normalised values are clipped here before renormalising.
+const L2HYS_CLIP: f32 = 0.2;
+/// OpenCV's `normalizeBlockHistogram` adds `0.1 * block length` to the first L2 norm.
+const L2HYS_FIRST_EPS_PER_FEATURE: f32 = 0.1;
+/// ... and `1e-3` to the second.
+const L2HYS_SECOND_EPS: f32 = 1e-3;
+
+/// Window, block, block stride and cell sizes in pixels as `(width, height)`, and the number of
+/// unsigned orientation bins over 0..180 degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+pub struct HogParams {
+    pub window: (usize, usize),
+    pub block: (usize, usize),
+    pub block_stride: (usize, usize),
+    pub cell: (usize, usize),
+    pub bins: usize,
+}
+
+impl HogParams {
+    /// The paper's layout, `cv2.HOGDescriptor((32,80),(16,16),(8,8),(8,8),9)`: 972 features.
+    pub const PAPER: HogParams = HogParams {
+        window: (32, 80),
+        block: (16, 16),
+        block_stride: (8, 8),
+        cell: (8, 8),
+        bins: 9,
+    };
+
+    /// OpenCV's default people-detector layout (64x128 window, 3780 features).
+    pub const OPENCV_PEOPLE: HogParams = HogParams {
+        window: (64, 128),
+        ..HogParams::PAPER
+    };
+
+    /// The paper's block layout with another window size.
+    pub fn with_window(width: usize, height: usize) -> HogParams {
+        HogParams {
+            window: (width, height),
+            ..HogParams::PAPER
+        }
+    }
+
+    /// Checks the constraints OpenCV asserts: blocks are whole cells and tile the window.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        let fail = |why: String| Err(VisionError::HogParams(why));
+        let sizes = [self.window, self.block, self.block_stride, self.cell];
+        if sizes.iter().any(|&(w, h)| w == 0 || h == 0) || self.bins == 0 {
+            return fail(format!(
+                "all sizes and the bin count must be positive: {self:?}"
+            ));
+        }
+        if self.bins > 255 {
+            return fail(format!("at most 255 bins, got {}", self.bins));
+        }
+        if self.block.0 > self.window.0 || self.block.1 > self.window.1 {
+            return fail(format!(
+                "block {:?} is larger than window {:?}",
+                self.block, self.window
+            ));
+        }
+        if self.block.0 % self.cell.0 != 0 || self.block.1 % self.cell.1 != 0 {
+            return fail(format!(
+                "block {:?} is not a whole number of cells {:?}",
+                self.block, self.cell
+            ));
+        }
+        if (self.window.0 - self.block.0) % self.block_stride.0 != 0
+            || (self.window.1 - self.block.1) % self.block_stride.1 != 0
+        {
+            return fail(format!(
+                "blocks {:?} at stride {:?} do not tile window {:?}",
+                self.block, self.block_stride, self.window
+            ));
+        }
+        Ok(())
+    }
+
+    pub fn cells_per_block(&self) -> (usize, usize) {
+        (self.block.0 / self.cell.0, self.block.1 / self.cell.1)
+    }
+
+    /// Features per block: cells per block times bins.
+    pub fn block_len(&self) -> usize {
+        let (cx, cy) = self.cells_per_block();
+        cx * cy * self.bins
+    }
+
+    pub fn blocks_per_window(&self) -> (usize, usize) {
+        (
+            (self.window.0 - self.block.0) / self.block_stride.0 + 1,
+            (self.window.1 - self.block.1) / self.block_stride.1 + 1,
+        )
+    }
+
+    /// Features per window (OpenCV's `getDescriptorSize`).
+    pub fn descriptor_len(&self) -> usize {
+        let (bx, by) = self.blocks_per_window();
+        bx * by * self.block_len()
+    }
+
+    /// The block grid spacing that serves windows placed every `win_stride` pixels.
+    pub fn grid_step(&self, win_stride: (usize, usize)) -> (usize, usize) {
+        (
+            gcd(win_stride.0, self.block_stride.0),
+            gcd(win_stride.1, self.block_stride.1),
+        )
+    }
+
+    /// Top-left corners of the windows of an image, row-major (OpenCV's `compute` order).
+    pub fn window_positions(
+        &self,
+        width: usize,
+        height: usize,
+        win_stride: (usize, usize),
+    ) -> Vec<(usize, usize)> {
+        if width < self.window.0 || height < self.window.1 {
+            return Vec::new();
+        }
+        let nx = (width - self.window.0) / win_stride.0 + 1;
+        let ny = (height - self.window.1) / win_stride.1 + 1;
+        (0..ny)
+            .flat_map(|iy| (0..nx).map(move |ix| (ix * win_stride.0, iy * win_stride.1)))
+            .collect()
+    }
+}
+
+impl Default for HogParams {
+    fn default() -> Self {
+        HogParams::PAPER
+    }
+}
+
+fn gcd(mut a: usize, mut b: usize) -> usize {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a
+}
+
+/// Normalised block histograms of one image at every block position of a grid.
+///
+/// Block `(col, row)` has its top-left pixel at `(col * step.0, row * step.1)`; its features are
+/// in OpenCV's in-block order `(cell_x * cells_y + cell_y) * bins + bin`.
+#[derive(Debug, Clone, Default)]
+pub struct BlockGrid {
+    step: (usize, usize),
+    cols: usize,
+    rows: usize,
+    block_len: usize,
+    image_size: (usize, usize),
+    values: Vec<f32>,
+}
+
+impl BlockGrid {
+    pub fn step(&self) -> (usize, usize) {
+        self.step
+    }
+
+    /// Number of block positions across and down.
+    pub fn dims(&self) -> (usize, usize) {
+        (self.cols, self.rows)
+    }
+
+    pub fn image_size(&self) -> (usize, usize) {
+        self.image_size
+    }
+
+    pub fn block_len(&self) -> usize {
+        self.block_len
+    }
+
+    pub fn block(&self, col: usize, row: usize) -> &[f32] {
+        let start = (row * self.cols + col) * self.block_len;
+        &self.values[start..start + self.block_len]
+    }
+
+    /// `count` consecutive blocks of one grid row, as one slice.
+    pub fn blocks(&self, col: usize, row: usize, count: usize) -> &[f32] {
+        let start = (row * self.cols + col) * self.block_len;
+        &self.values[start..start + count * self.block_len]
+    }
+
+    /// Writes the descriptor of the window whose top-left corner is `(x, y)` (a multiple of the
+    /// grid step, window inside the image) in OpenCV's order: blocks column by column.
+    pub fn window_descriptor(&self, params: &HogParams, x: usize, y: usize, out: &mut Vec<f32>) {
+        let (nbx, nby) = params.blocks_per_window();
+        out.clear();
+        for kx in 0..nbx {
+            for ky in 0..nby {
+                let col = (x + kx * params.block_stride.0) / self.step.0;
+                let row = (y + ky * params.block_stride.1) / self.step.1;
+                out.extend_from_slice(self.block(col, row));
+            }
+        }
+    }
+}
+
+/// One horizontal weight of a block: pixel column `offset` votes into cell column `cell`.
+#[derive(Debug, Clone, Copy)]
+struct Tap {
+    offset: usize,
+    cell: usize,
+    weight: f32,
+}
+
+/// Tables derived from the parameters: separable Gaussian x bilinear weights.
+#[derive(Debug, Clone)]
+struct BlockKernel {
+    params: HogParams,
+    cells: (usize, usize),
+    /// Horizontal taps, sorted by pixel offset.
+    x_taps: Vec<Tap>,
+    /// For each block row offset, the cell rows it votes into with their weights.
+    y_taps: Vec<Vec<(usize, f32)>>,
+    /// OpenCV's `angleScale` for unsigned gradients: bins / pi, rounded to f32.
+    angle_scale: f32,
+}
+
+impl BlockKernel {
+    fn new(params: &HogParams) -> BlockKernel {
+        let sigma = (params.block.0 + params.block.1) as f64 / 8.0;
+        let gauss_scale = 1.0 / (2.0 * sigma * sigma);
+        let cells = params.cells_per_block();
+        // Per axis: Gaussian centred on the block middle (size / 2, not size / 2 - 0.5, as in
+        // OpenCV), times the bilinear weights to the two nearest cell centres inside the block.
+        let axis = |size: usize, cell: usize, count: usize| -> Vec<Vec<(usize, f32)>> {
+            (0..size)
+                .map(|j| {
+                    let d = j as f64 - size as f64 * 0.5;
+                    let gauss = (-(d * d) * gauss_scale).exp();
+                    let pos = (j as f32 + 0.5) / cell as f32 - 0.5;
+                    let first = pos.floor();
+                    let frac = f64::from(pos - first);
+                    let first = first as i64;
+                    let mut taps = Vec::with_capacity(2);
+                    for (c, w) in [(first, 1.0 - frac), (first + 1, frac)] {
+                        if c >= 0 && (c as usize) < count {
+                            taps.push((c as usize, (gauss * w) as f32));
+                        }
+                    }
+                    taps
+                })
+                .collect()
+        };
+        let x_axis = axis(params.block.0, params.cell.0, cells.0);
+        let x_taps = x_axis
+            .iter()
+            .enumerate()
+            .flat_map(|(offset, taps)| {
+                taps.iter().map(move |&(cell, weight)| Tap {
+                    offset,
+                    cell,
+                    weight,
+                })
+            })
+            .collect();
+        BlockKernel {
+            params: *params,
+            cells,
+            x_taps,
+            y_taps: axis(params.block.1, params.cell.1, cells.1),
+            angle_scale: (params.bins as f64 / std::f64::consts::PI) as f32,
+        }
+    }
+}
+
+/// Buffers reused from image to image (one per worker thread).
+#[derive(Debug, Clone, Default)]
+pub struct HogScratch {
+    kernel: Option<BlockKernel>,
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    bin0: Vec<u32>,
+    bin1: Vec<u32>,
+    vote0: Vec<f32>,
+    vote1: Vec<f32>,
+    row_hist: Vec<f32>,
+    ring: Vec<f32>,
+}
+
+impl HogScratch {
+    fn kernel_for(&mut self, params: &HogParams) -> BlockKernel {
+        match &self.kernel {
+            Some(kernel) if kernel.params == *params => kernel.clone(),
+            _ => {
+                let kernel = BlockKernel::new(params);
+                self.kernel = Some(kernel.clone());
+                kernel
+            }
+        }
+    }
+}
+
+/// Computes the normalised block histograms of `image` on a grid of spacing `step` (which must
+/// divide the block stride) into `grid`, reusing its allocation.
+pub fn block_grid(
+    image: ImageRef<'_>,
+    params: &HogParams,
+    step: (usize, usize),
+    scratch: &mut HogScratch,
+    grid: &mut BlockGrid,
+) -> Result<(), VisionError> {
+    params.validate()?;
+    if step.0 == 0
+        || step.1 == 0
+        || params.block_stride.0 % step.0 != 0
+        || params.block_stride.1 % step.1 != 0
+    {
+        return Err(VisionError::HogParams(format!(
+            "grid step {step:?} must divide the block stride {:?}",
+            params.block_stride
+        )));
+    }
+    let kernel = scratch.kernel_for(params);
+    #[cfg(target_arch = "x86_64")]
+    if cpu::has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+        unsafe { block_grid_avx2(image, &kernel, step, scratch, grid) };
+        return Ok(());
+    }
+    block_grid_impl::<false>(image, &kernel, step, scratch, grid);
+    Ok(())
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn block_grid_avx2(
+    image: ImageRef<'_>,
+    kernel: &BlockKernel,
+    step: (usize, usize),
+    scratch: &mut HogScratch,
+    grid: &mut BlockGrid,
+) {
+    block_grid_impl::<true>(image, kernel, step, scratch, grid);
+}
+
+#[inline(always)]
+fn block_grid_impl<const FMA: bool>(
+    image: ImageRef<'_>,
+    kernel: &BlockKernel,
+    step: (usize, usize),
+    scratch: &mut HogScratch,
+    grid: &mut BlockGrid,
+) {
+    let params = &kernel.params;
+    let (width, height) = (image.width(), image.height());
+    let (block_w, block_h) = params.block;
+    let bins = params.bins;
+    let (cells_x, cells_y) = kernel.cells;
+    let block_len = params.block_len();
+    let (cols, rows) = if width >= block_w && height >= block_h {
+        (
+            (width - block_w) / step.0 + 1,
+            (height - block_h) / step.1 + 1,
+        )
+    } else {
+        (0, 0)
+    };
+    grid.step = step;
+    grid.cols = cols;
+    grid.rows = rows;
+    grid.block_len = block_len;
+    grid.image_size = (width, height);
+    grid.values.clear();
+    grid.values.resize(cols * rows * block_len, 0.0);
+    if cols == 0 || rows == 0 {
+        return;
+    }
+
+    // Only pixels that some block covers are needed.
+    let used_w = (cols - 1) * step.0 + block_w;
+    let used_h = (rows - 1) * step.1 + block_h;
+    // One plane per cell row: [block column][cell column][bin].
+    let plane_len = cols * cells_x * bins;
+    let slot_len = plane_len * cells_y;
+    let ring_len = block_h.div_ceil(step.1);
+
+    let s = scratch;
+    for buf in [&mut s.dx, &mut s.dy, &mut s.vote0, &mut s.vote1] {
+        buf.resize(used_w, 0.0);
+    }
+    s.bin0.resize(used_w, 0);
+    s.bin1.resize(used_w, 0);
+    s.row_hist.resize(plane_len, 0.0);
+    s.ring.resize(slot_len * ring_len, 0.0);
+
+    for y in 0..used_h {
+        gradient_row(image, y, used_w, &mut s.dx, &mut s.dy);
+        orientation_votes(kernel, s);
+        horizontal_pass(kernel, step.0, cols, s);
+
+        // Block rows containing pixel row y: by <= y < by + block_h.
+        let first = (y + 1).saturating_sub(block_h).div_ceil(step.1);
+        let last = (y / step.1).min(rows - 1);
+        for block_row in first..=last {
+            let slot_start = (block_row % ring_len) * slot_len;
+            let slot = &mut s.ring[slot_start..slot_start + slot_len];
+            let offset = y - block_row * step.1;
+            if offset == 0 {
+                slot.fill(0.0);
+            }
+            for &(cell_row, weight) in &kernel.y_taps[offset] {
+                let plane = &mut slot[cell_row * plane_len..(cell_row + 1) * plane_len];
+                cpu::axpy::<FMA>(plane, weight, &s.row_hist);
+            }
+            if offset == block_h - 1 {
+                let out = &mut grid.values[block_row * cols * block_len..][..cols * block_len];
+                finish_block_row(slot, plane_len, cells_x, cells_y, bins, out);
+            }
+        }
+    }
+}
+
+/// OpenCV's BORDER_REFLECT_101 index (`gfedcb|abcdefgh|gfedcba`).
+fn reflect101(i: isize, len: usize) -> usize {
+    if len == 1 {
+        return 0;
+    }
+    let len = len as isize;
+    let mut i = i;
+    while i < 0 || i >= len {
+        i = if i < 0 { -i } else { 2 * len - 2 - i };
+    }
+    i as usize
+}
+
+/// Centred [-1, 0, 1] derivatives of row `y` for pixels `0..used_w`, borders reflected as in
+/// OpenCV (of the whole image). For RGB, each pixel keeps the channel with the largest
+/// dx^2 + dy^2, breaking ties as OpenCV 4.14 does: in its 4-lane loop (columns below
+/// 4 * floor(width / 4)) blue, then green win ties; in its scalar tail red, then green win.
+#[inline(always)]
+fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy: &mut [f32]) {
+    let (width, height) = (image.width(), image.height());
+    let row = image.row(y);
+    let prev = image.row(reflect101(y as isize - 1, height));
+    let next = image.row(reflect101(y as isize + 1, height));
+    let left = |x: usize| reflect101(x as isize - 1, width);
+    let right = |x: usize| reflect101(x as isize + 1, width);
+    if image.channels() == 1 {
+        for x in 0..used_w {
+            dy[x] = f32::from(next[x]) - f32::from(prev[x]);
+        }
+        // Interior columns have both neighbours inside the image.
+        let interior_end = used_w.min(width.saturating_sub(1));
+        if interior_end > 1 {
+            let out = &mut dx[1..interior_end];
+            for ((d, &r), &l) in out.iter_mut().zip(&row[2..]).zip(&row[..interior_end - 1]) {
+                *d = f32::from(r) - f32::from(l);
+            }
+        }
+        for x in [0, width - 1] {
+            if x < used_w {
+                dx[x] = f32::from(row[right(x)]) - f32::from(row[left(x)]);
+            }
+        }
+        return;
+    }
+    let lane_end = width / 4 * 4;
+    for x in 0..used_w {
+        let (l, r) = (left(x) * 3, right(x) * 3);
+        let c = x * 3;
+        let grad = |k: usize| {
+            let gx = f32::from(row[r + k]) - f32::from(row[l + k]);
+            let gy = f32::from(next[c + k]) - f32::from(prev[c + k]);
+            (gx, gy, gx * gx + gy * gy)
+        };
+        let (red, green, blue) = (grad(0), grad(1), grad(2));
+        let best = if x < lane_end {
+            let red_or_green = if red.2 > green.2 { red } else { green };
+            if red_or_green.2 > blue.2 {
+                red_or_green
+            } else {
+                blue
+            }
+        } else {
+            let mut best = red;
+            if best.2 < green.2 {
+                best = green;
+            }
+            if best.2 < blue.2 {
+                best = blue;
+            }
+            best
+        };
+        dx[x] = best.0;
+        dy[x] = best.1;
+    }
+}
+
+/// Coefficients of atan(t) ~ t * P(t^2) on [0, 1], fitted for this crate (max error 1.4e-7 rad,
+/// against ~1.7e-4 rad for OpenCV's own polynomial; DESIGN section 6 asks for an exact atan2).
+const ATAN_COEFFS: [f32; 8] = [
+    0.999_999_34,
+    -0.333_298_6,
+    0.199_465_66,
+    -0.139_086_3,
+    0.096_421_99,
+    -0.055_912_327,
+    0.021_862_948,
+    -0.004_054_563,
+];
+
+/// atan2(dy, dx) in [0, 2 pi), branch-free so that the vote loop vectorises.
+#[inline(always)]
+fn angle_0_2pi(dx: f32, dy: f32) -> f32 {
+    use std::f32::consts::{FRAC_PI_2, PI, TAU};
+    let (ax, ay) = (dx.abs(), dy.abs());
+    let t = ax.min(ay) / ax.max(ay).max(f32::MIN_POSITIVE);
+    let s = t * t;
+    let mut p = ATAN_COEFFS[7];
+    for &c in ATAN_COEFFS[..7].iter().rev() {
+        p = p * s + c;
+    }
+    let first_octant = p * t;
+    let quadrant = if ay > ax {
+        FRAC_PI_2 - first_octant
+    } else {
+        first_octant
+    };
+    let half = if dx < 0.0 { PI - quadrant } else { quadrant };
+    if dy < 0.0 { TAU - half } else { half }
+}
+
+/// Magnitude split between the two nearest bins, as OpenCV's `computeGradient` does.
+#[inline(always)]
+fn orientation_votes(kernel: &BlockKernel, s: &mut HogScratch) {
+    let bins = kernel.params.bins as i32;
+    let scale = kernel.angle_scale;
+    let n = s.dx.len();
+    let (dx, dy) = (&s.dx[..n], &s.dy[..n]);
+    let (vote0, vote1) = (&mut s.vote0[..n], &mut s.vote1[..n]);
+    let (bin0, bin1) = (&mut s.bin0[..n], &mut s.bin1[..n]);
+    for x in 0..n {
+        let (gx, gy) = (dx[x], dy[x]);
+        let magnitude = (gx * gx + gy * gy).sqrt();
+        let a = angle_0_2pi(gx, gy) * scale - 0.5;
+        let floor = a.floor();
+        let frac = a - floor;
+        vote0[x] = magnitude * (1.0 - frac);
+        vote1[x] = magnitude * frac;
+        let mut b = floor as i32;
+        b += if b < 0 { bins } else { 0 };
+        b -= if b >= bins { bins } else { 0 };
+        let b1 = if b + 1 == bins { 0 } else { b + 1 };
+        bin0[x] = b as u32;
+        bin1[x] = b1 as u32;
+    }
+}
+
+/// Sums one row's votes per (block column, cell column, bin) with the horizontal weights.
+#[inline(always)]
+fn horizontal_pass(kernel: &BlockKernel, step_x: usize, cols: usize, s: &mut HogScratch) {
+    let bins = kernel.params.bins;
+    let cells_x = kernel.cells.0;
+    let hist = &mut s.row_hist[..cols * cells_x * bins];
+    hist.fill(0.0);
+    let (bin0, bin1, vote0, vote1) = (&s.bin0, &s.bin1, &s.vote0, &s.vote1);
+    for col in 0..cols {
+        let x0 = col * step_x;
+        let base = col * cells_x * bins;
+        let block_hist = &mut hist[base..base + cells_x * bins];
+        for tap in &kernel.x_taps {
+            let x = x0 + tap.offset;
+            let cell = &mut block_hist[tap.cell * bins..(tap.cell + 1) * bins];
+            cell[bin0[x] as usize] += tap.weight * vote0[x];
+            cell[bin1[x] as usize] += tap.weight * vote1[x];
+        }
+    }
+}
+
+/// Reorders a finished block row into OpenCV's in-block order and L2-Hys normalises each block.
+fn finish_block_row(
+    slot: &[f32],
+    plane_len: usize,
+    cells_x: usize,
+    cells_y: usize,
+    bins: usize,
+    out: &mut [f32],
+) {
+    let block_len = cells_x * cells_y * bins;
+    for (col, block) in out.chunks_exact_mut(block_len).enumerate() {
+        for cx in 0..cells_x {
+            for cy in 0..cells_y {
+                let src = cy * plane_len + (col * cells_x + cx) * bins;
+                let dst = (cx * cells_y + cy) * bins;
+                block[dst..dst + bins].copy_from_slice(&slot[src..src + bins]);
+            }
+        }
+        l2_hys(block);
+    }
+}
+
+/// OpenCV's L2-Hys: scale by 1 / (||v|| + 0.1 * len), clip at 0.2, scale by 1 / (||v|| + 1e-3).
+fn l2_hys(block: &mut [f32]) {
+    let sum: f32 = block.iter().map(|v| v * v).sum();
+    let scale = 1.0 / (sum.sqrt() + L2HYS_FIRST_EPS_PER_FEATURE * block.len() as f32);
+    let mut sum = 0.0f32;
+    for v in block.iter_mut() {
+        *v = (*v * scale).min(L2HYS_CLIP);
+        sum += *v * *v;
+    }
+    let scale = 1.0 / (sum.sqrt() + L2HYS_SECOND_EPS);
+    for v in block.iter_mut() {
+        *v *= scale;
+    }
+}
+
+/// Descriptors of every window of an image, in OpenCV's `compute(img, winStride)` order.
+#[derive(Debug, Clone, Serialize)]
+pub struct HogDescriptors {
+    pub window: (usize, usize),
+    /// Top-left corner of each window, row-major.
+    pub positions: Vec<(usize, usize)>,
+    pub descriptor_len: usize,
+    /// `positions.len() * descriptor_len` values, one descriptor after the other.
+    pub values: Vec<f32>,
+}
+
+impl HogDescriptors {
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+
+    pub fn descriptor(&self, index: usize) -> &[f32] {
+        &self.values[index * self.descriptor_len..(index + 1) * self.descriptor_len]
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = ((usize, usize), &[f32])> {
+        self.positions
+            .iter()
+            .copied()
+            .zip(self.values.chunks_exact(self.descriptor_len.max(1)))
+    }
+}
+
+/// Dense HOG of a whole image: OpenCV's `HOGDescriptor::compute(img, winStride, padding=0)`.
+pub fn compute(
+    image: ImageRef<'_>,
+    params: &HogParams,
+    win_stride: (usize, usize),
+) -> Result<HogDescriptors, VisionError> {
+    compute_with(
+        image,
+        params,
+        win_stride,
+        &mut HogScratch::default(),
+        &mut BlockGrid::default(),
+    )
+}
+
+/// [`compute`] with caller-owned buffers.
+pub fn compute_with(
+    image: ImageRef<'_>,
+    params: &HogParams,
+    win_stride: (usize, usize),
+    scratch: &mut HogScratch,
+    grid: &mut BlockGrid,
+) -> Result<HogDescriptors, VisionError> {
+    if win_stride.0 == 0 || win_stride.1 == 0 {
+        return Err(VisionError::WindowStride(win_stride.0, win_stride.1));
+    }
+    params.validate()?;
+    let positions = params.window_positions(image.width(), image.height(), win_stride);
+    let descriptor_len = params.descriptor_len();
+    let mut values = Vec::with_capacity(positions.len() * descriptor_len);
+    if !positions.is_empty() {
+        block_grid(image, params, params.grid_step(win_stride), scratch, grid)?;
+        let mut descriptor = Vec::with_capacity(descriptor_len);
+        for &(x, y) in &positions {
+            grid.window_descriptor(params, x, y, &mut descriptor);
+            values.extend_from_slice(&descriptor);
+        }
+    }
+    Ok(HogDescriptors {
+        window: params.window,
+        positions,
+        descriptor_len,
+        values,
+    })
+}
+
+/// The HOG descriptor of an image that is exactly one window (e.g. a training crop).
+pub fn window_descriptor(
+    image: ImageRef<'_>,
+    params: &HogParams,
+    scratch: &mut HogScratch,
+    grid: &mut BlockGrid,
+    out: &mut Vec<f32>,
+) -> Result<(), VisionError> {
+    if (image.width(), image.height()) != params.window {
+        return Err(VisionError::HogParams(format!(
+            "image is {}x{} but the window is {}x{}",
+            image.width(),
+            image.height(),
+            params.window.0,
+            params.window.1
+        )));
+    }
+    block_grid(image, params, params.block_stride, scratch, grid)?;
+    grid.window_descriptor(params, 0, 0, out);
+    Ok(())
+}
+
+/// `tagsight inspect hog`: the dense descriptors of an image file as JSON
+/// `{"window":[w,h],"positions":[[x,y],...],"descriptors":[[...],...]}`, with the paper's block
+/// layout and the given window, in OpenCV's `compute(img, (stride, stride))` order. Gray files
+/// are used as gray, colour files as RGB (max-gradient channel).
+pub fn inspect_json(
+    image_path: &Path,
+    window: (usize, usize),
+    stride: usize,
+) -> Result<String, VisionError> {
+    let params = HogParams::with_window(window.0, window.1);
+    params.validate()?;
+    let image = LoadedImage::open(image_path)?;
+    let descriptors = compute(image.view(), &params, (stride, stride))?;
+    #[derive(Serialize)]
+    struct Inspect<'a> {
+        window: [usize; 2],
+        positions: Vec<[usize; 2]>,
+        descriptors: Vec<&'a [f32]>,
+    }
+    let out = Inspect {
+        window: [window.0, window.1],
+        positions: descriptors.positions.iter().map(|&(x, y)| [x, y]).collect(),
+        descriptors: descriptors.iter().map(|(_, d)| d).collect(),
+    };
+    Ok(serde_json::to_string(&out).expect("serialising numbers cannot fail"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn descriptor_sizes() {
+        // (params, descriptor length): OpenCV getDescriptorSize() for the same layouts.
+        let cases = [
+            (HogParams::PAPER, 972),
+            (HogParams::OPENCV_PEOPLE, 3780),
+            (
+                HogParams {
+                    window: (48, 40),
+                    block: (24, 16),
+                    block_stride: (12, 8),
+                    cell: (12, 8),
+                    bins: 7,
+                },
+                336,
+            ),
+        ];
+        for (params, len) in cases {
+            params.validate().unwrap();
+            assert_eq!(params.descriptor_len(), len, "{params:?}");
+        }
+    }
+
+    #[test]
+    fn rejects_layouts_opencv_rejects() {
+        let bad = [
+            HogParams {
+                cell: (6, 8),
+                ..HogParams::PAPER
+            }, // block 16 is not whole cells of 6
+            HogParams {
+                window: (36, 80),
+                ..HogParams::PAPER
+            }, // (36 - 16) % 8 != 0
+            HogParams {
+                bins: 0,
+                ..HogParams::PAPER
+            },
+            HogParams {
+                window: (8, 80),
+                ..HogParams::PAPER
+            }, // block wider than the window
+        ];
+        for params in bad {
+            assert!(params.validate().is_err(), "{params:?}");
+        }
+    }
+
+    #[test]
+    fn reflect_101_indices() {
+        // OpenCV borderInterpolate(BORDER_REFLECT_101) by hand: gfedcb|abcdefgh|gfedcba.
+        let cases = [
+            (-1, 5, 1),
+            (-2, 5, 2),
+            (0, 5, 0),
+            (4, 5, 4),
+            (5, 5, 3),
+            (6, 5, 2),
+            (-1, 1, 0),
+        ];
+        for (i, len, expected) in cases {
+            assert_eq!(reflect101(i, len), expected, "reflect101({i}, {len})");
+        }
+    }
+
+    #[test]
+    fn angle_matches_atan2_everywhere() {
+        // Integer gradients as the image gives them, all four quadrants and the axes.
+        let mut worst = 0.0f64;
+        for dx in -255..=255 {
+            for dy in (-255..=255).step_by(7) {
+                if dx == 0 && dy == 0 {
+                    continue;
+                }
+                let exact = f64::from(dy)
+                    .atan2(f64::from(dx))
+                    .rem_euclid(std::f64::consts::TAU);
+                let got = f64::from(angle_0_2pi(dx as f32, dy as f32));
+                let mut diff = (got - exact).abs();
+                diff = diff.min(std::f64::consts::TAU - diff);
+                worst = worst.max(diff);
+            }
+        }
+        assert!(worst < 1e-6, "worst angle error {worst}");
+    }
+
+    #[test]
+    fn kernel_weights_are_opencvs() {
+        // Block 16, cell 8: column 0 votes only into cell 0 with bilinear weight 0.5625
+        // ((0 + 0.5) / 8 - 0.5 = -0.4375, so 1 - 0.4375 goes to the cell inside) times the
+        // Gaussian exp(-(0 - 8)^2 / 32); column 8 splits 0.4375 / 0.5625 with Gaussian 1.
+        let kernel = BlockKernel::new(&HogParams::PAPER);
+        let at = |offset: usize| -> Vec<(usize, f32)> {
+            kernel
+                .x_taps
+                .iter()
+                .filter(|t| t.offset == offset)
+                .map(|t| (t.cell, t.weight))
+                .collect()
+        };
+        let g0 = (-64.0f64 / 32.0).exp() as f32;
+        assert_eq!(at(0).len(), 1);
+        assert!((at(0)[0].1 - 0.5625 * g0).abs() < 1e-6);
+        let mid = at(8);
+        assert_eq!(mid.len(), 2);
+        assert!((mid[0].1 - 0.4375).abs() < 1e-6 && (mid[1].1 - 0.5625).abs() < 1e-6);
+        assert_eq!(kernel.y_taps[15], vec![(1, kernel.y_taps[15][0].1)]);
+    }
+
+    #[test]
+    fn flat_image_has_zero_descriptor_and_vertical_edge_votes_one_bin() {
+        let params = HogParams::PAPER;
+        let flat = vec![128u8; 32 * 80];
+        let d = compute(ImageRef::new(32, 80, 1, &flat).unwrap(), &params, (8, 8)).unwrap();
+        assert_eq!(d.len(), 1);
+        assert!(d.values.iter().all(|&v| v == 0.0));
+
+        // A vertical step edge: gradient along +x, angle 0, which OpenCV splits half and half
+        // between bin 8 (170 deg) and bin 0 (10 deg): a = 0 * 9 / pi - 0.5 = -0.5.
+        let edge: Vec<u8> = (0..80)
+            .flat_map(|_| (0..32).map(|x| if x < 12 { 0 } else { 200 }))
+            .collect();
+        let d = compute(ImageRef::new(32, 80, 1, &edge).unwrap(), &params, (8, 8)).unwrap();
+        let block = &d.descriptor(0)[..36];
+        for cell in block.chunks(9) {
+            for (bin, &v) in cell.iter().enumerate() {
+                if bin != 0 && bin != 8 {
+                    assert_eq!(v, 0.0, "bin {bin}");
+                }
+            }
+            assert!((cell[0] - cell[8]).abs() < 1e-6);
+        }
+        assert!(block[0] > 0.0);
+    }
+
+    #[test]
+    fn image_smaller_than_the_window_has_no_windows() {
+        let data = vec![0u8; 20 * 20];
+        let d = compute(
+            ImageRef::new(20, 20, 1, &data).unwrap(),
+            &HogParams::PAPER,
+            (8, 8),
+        );
+        assert!(d.unwrap().is_empty());
+    }
+}
