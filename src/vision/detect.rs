@@ -1,0 +1,551 @@
+//! Sliding-window detection over an image region: OpenCV's `detect` (one scale) and
+//! `detectMultiScale` (pyramid, then grouping), for several detectors over one feature pyramid.
+//!
+//! Per pyramid level, one gradient/histogram pass ([`hog::block_grid`]) serves every detector.
+//! A window's score is a sum over its block rows of one contiguous dot product each: the weights
+//! are re-laid out once per call so that the window's blocks of one grid row line up with them.
+
+use serde::{Deserialize, Serialize};
+
+use super::cpu;
+use super::error::VisionError;
+use super::grouping::{Detection, Grouping};
+use super::hog::{self, BlockGrid, HogParams, HogScratch};
+use super::image::{ImageBuf, ImageRef};
+use super::pyramid::{self, ResizeScratch, cv_round};
+use super::svm::LinearSvm;
+use crate::geometry::PixelRect;
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DetectOptions {
+    /// A window is a hit when its score (w.x + bias) is at least this (OpenCV's hitThreshold).
+    pub hit_threshold: f32,
+    /// Window step in pixels at each level (OpenCV's winStride).
+    pub win_stride: (usize, usize),
+    /// Ratio between consecutive pyramid levels (OpenCV's `scale`, 1.05).
+    pub scale_step: f64,
+    /// At most this many levels (OpenCV's `nlevels`, 64).
+    pub max_levels: usize,
+    pub grouping: Grouping,
+}
+
+impl Default for DetectOptions {
+    /// `detectMultiScale(img, 0, (8, 8), (0, 0), 1.05, 2)`.
+    fn default() -> Self {
+        Self {
+            hit_threshold: 0.0,
+            win_stride: (8, 8),
+            scale_step: pyramid::OPENCV_SCALE_STEP,
+            max_levels: pyramid::OPENCV_MAX_LEVELS,
+            grouping: Grouping::OPENCV_DEFAULT,
+        }
+    }
+}
+
+impl DetectOptions {
+    fn validate(&self, params: &HogParams) -> Result<(), VisionError> {
+        params.validate()?;
+        let (sx, sy) = self.win_stride;
+        if sx == 0 || sy == 0 {
+            return Err(VisionError::WindowStride(sx, sy));
+        }
+        if !self.hit_threshold.is_finite() && self.hit_threshold != f32::NEG_INFINITY {
+            return Err(VisionError::DetectOptions(
+                "hit_threshold must be a number".into(),
+            ));
+        }
+        if !(self.scale_step.is_finite() && self.scale_step > 0.0) || self.max_levels == 0 {
+            return Err(VisionError::DetectOptions(format!(
+                "scale_step {} and max_levels {} must be positive",
+                self.scale_step, self.max_levels
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A detector's weights re-laid out for the block grid: for each block row of the window, the
+/// weights of its blocks left to right, contiguous.
+#[derive(Debug, Clone, Default)]
+struct PackedDetector {
+    rows: Vec<f32>,
+    bias: f32,
+}
+
+impl PackedDetector {
+    fn pack(&mut self, svm: &LinearSvm, params: &HogParams) {
+        let (nbx, nby) = params.blocks_per_window();
+        let len = params.block_len();
+        self.rows.clear();
+        for ky in 0..nby {
+            for kx in 0..nbx {
+                let start = (kx * nby + ky) * len;
+                self.rows
+                    .extend_from_slice(&svm.weights[start..start + len]);
+            }
+        }
+        self.bias = svm.bias;
+    }
+}
+
+/// Buffers for one worker: after the first frame of a given size, detection allocates nothing
+/// but its results.
+#[derive(Debug, Default)]
+pub struct DetectScratch {
+    hog: HogScratch,
+    grid: BlockGrid,
+    region: ImageBuf,
+    level: ImageBuf,
+    resize: ResizeScratch,
+    packed: Vec<PackedDetector>,
+    descriptor: Vec<f32>,
+}
+
+/// A raw hit at one level, in that level's pixels.
+#[derive(Debug, Clone, Copy)]
+struct LevelHit {
+    detector: usize,
+    x: usize,
+    y: usize,
+    score: f32,
+}
+
+/// Scores every window of a level with every detector.
+fn score_windows(
+    grid: &BlockGrid,
+    params: &HogParams,
+    win_stride: (usize, usize),
+    packed: &[PackedDetector],
+    threshold: f32,
+    hits: &mut impl FnMut(LevelHit),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if cpu::has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+        unsafe { score_windows_avx2(grid, params, win_stride, packed, threshold, hits) };
+        return;
+    }
+    score_windows_impl::<false>(grid, params, win_stride, packed, threshold, hits);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn score_windows_avx2(
+    grid: &BlockGrid,
+    params: &HogParams,
+    win_stride: (usize, usize),
+    packed: &[PackedDetector],
+    threshold: f32,
+    hits: &mut impl FnMut(LevelHit),
+) {
+    score_windows_impl::<true>(grid, params, win_stride, packed, threshold, hits);
+}
+
+#[inline(always)]
+fn score_windows_impl<const FMA: bool>(
+    grid: &BlockGrid,
+    params: &HogParams,
+    win_stride: (usize, usize),
+    packed: &[PackedDetector],
+    threshold: f32,
+    hits: &mut impl FnMut(LevelHit),
+) {
+    let (width, height) = grid.image_size();
+    if width < params.window.0 || height < params.window.1 {
+        return;
+    }
+    let step = grid.step();
+    let (nbx, nby) = params.blocks_per_window();
+    let len = params.block_len();
+    let col_step = params.block_stride.0 / step.0;
+    let row_step = params.block_stride.1 / step.1;
+    let nx = (width - params.window.0) / win_stride.0 + 1;
+    let ny = (height - params.window.1) / win_stride.1 + 1;
+    for iy in 0..ny {
+        let y = iy * win_stride.1;
+        let row0 = y / step.1;
+        for ix in 0..nx {
+            let x = ix * win_stride.0;
+            let col0 = x / step.0;
+            for (d, det) in packed.iter().enumerate() {
+                let mut score = det.bias;
+                for ky in 0..nby {
+                    let weights = &det.rows[ky * nbx * len..(ky + 1) * nbx * len];
+                    let row = row0 + ky * row_step;
+                    if col_step == 1 {
+                        score += cpu::dot::<FMA>(grid.blocks(col0, row, nbx), weights);
+                    } else {
+                        for kx in 0..nbx {
+                            let block = grid.block(col0 + kx * col_step, row);
+                            score += cpu::dot::<FMA>(block, &weights[kx * len..(kx + 1) * len]);
+                        }
+                    }
+                }
+                if score >= threshold {
+                    hits(LevelHit {
+                        detector: d,
+                        x,
+                        y,
+                        score,
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Checks inputs and returns the region clipped to the image (None if no window fits).
+fn prepare(
+    image: ImageRef<'_>,
+    region: PixelRect,
+    detectors: &[&LinearSvm],
+    params: &HogParams,
+    options: &DetectOptions,
+    scratch: &mut DetectScratch,
+) -> Result<Option<PixelRect>, VisionError> {
+    options.validate(params)?;
+    let expected = params.descriptor_len();
+    for svm in detectors {
+        if svm.weights.len() != expected {
+            return Err(VisionError::DetectorLength {
+                expected,
+                actual: svm.weights.len(),
+            });
+        }
+    }
+    scratch
+        .packed
+        .resize_with(detectors.len(), PackedDetector::default);
+    for (packed, svm) in scratch.packed.iter_mut().zip(detectors) {
+        packed.pack(svm, params);
+    }
+    let region = region.clip(image.width() as u32, image.height() as u32);
+    if region.w < params.window.0 as i32 || region.h < params.window.1 as i32 {
+        return Ok(None);
+    }
+    if region != image.bounds() {
+        scratch.region.copy_from(image, region);
+    }
+    Ok(Some(region))
+}
+
+/// OpenCV's `detect(img[region], hitThreshold, winStride, padding=0)` for each detector: every
+/// window at the original scale whose score reaches the threshold, in full-image coordinates,
+/// row-major. Not grouped.
+pub fn detect_single_scale(
+    image: ImageRef<'_>,
+    region: PixelRect,
+    detectors: &[&LinearSvm],
+    params: &HogParams,
+    options: &DetectOptions,
+    scratch: &mut DetectScratch,
+) -> Result<Vec<Vec<Detection>>, VisionError> {
+    let mut out = vec![Vec::new(); detectors.len()];
+    let Some(region) = prepare(image, region, detectors, params, options, scratch)? else {
+        return Ok(out);
+    };
+    let source = if region == image.bounds() {
+        image
+    } else {
+        scratch.region.view()
+    };
+    let step = params.grid_step(options.win_stride);
+    hog::block_grid(source, params, step, &mut scratch.hog, &mut scratch.grid)?;
+    let (ww, wh) = (params.window.0 as i32, params.window.1 as i32);
+    score_windows(
+        &scratch.grid,
+        params,
+        options.win_stride,
+        &scratch.packed,
+        options.hit_threshold,
+        &mut |hit| {
+            out[hit.detector].push(Detection {
+                rect: PixelRect::new(region.x + hit.x as i32, region.y + hit.y as i32, ww, wh),
+                score: hit.score,
+            })
+        },
+    );
+    Ok(out)
+}
+
+/// OpenCV's `detectMultiScale(img[region], hitThreshold, winStride, padding=0, scale,
+/// groupThreshold)` for each detector, all sharing one feature pyramid: the region is resized
+/// (bit-exact bilinear, from the region itself at every level) while a window fits, hits are
+/// mapped back with OpenCV's rounding, grouped per `options.grouping`, and clipped to the
+/// region. Rectangles are in full-image coordinates.
+pub fn detect_multiscale(
+    image: ImageRef<'_>,
+    region: PixelRect,
+    detectors: &[&LinearSvm],
+    params: &HogParams,
+    options: &DetectOptions,
+    scratch: &mut DetectScratch,
+) -> Result<Vec<Vec<Detection>>, VisionError> {
+    let mut raw = vec![Vec::new(); detectors.len()];
+    let Some(region) = scan_pyramid(
+        image,
+        region,
+        detectors,
+        params,
+        options,
+        scratch,
+        &mut |_, hit| {
+            raw[hit.0].push(hit.1);
+        },
+    )?
+    else {
+        return Ok(raw);
+    };
+    Ok(raw
+        .iter()
+        .map(|hits| {
+            options
+                .grouping
+                .apply(hits)
+                .into_iter()
+                .filter_map(|d| {
+                    let rect = d.rect.intersect(&region);
+                    (!rect.is_empty()).then_some(Detection { rect, ..d })
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// The level a hit was found on, for callers that need the window's features.
+struct LevelContext<'a> {
+    grid: &'a BlockGrid,
+    x: usize,
+    y: usize,
+}
+
+/// Runs the pyramid and reports every raw hit as (detector index, detection in full-image
+/// coordinates) along with its level. Returns the clipped region (None: nothing fits).
+fn scan_pyramid(
+    image: ImageRef<'_>,
+    region: PixelRect,
+    detectors: &[&LinearSvm],
+    params: &HogParams,
+    options: &DetectOptions,
+    scratch: &mut DetectScratch,
+    on_hit: &mut dyn FnMut(&LevelContext<'_>, (usize, Detection)),
+) -> Result<Option<PixelRect>, VisionError> {
+    let Some(region) = prepare(image, region, detectors, params, options, scratch)? else {
+        return Ok(None);
+    };
+    let DetectScratch {
+        hog: hog_scratch,
+        grid,
+        region: region_buf,
+        level,
+        resize,
+        packed,
+        ..
+    } = scratch;
+    let source = if region == image.bounds() {
+        image
+    } else {
+        region_buf.view()
+    };
+    let size = (region.w as usize, region.h as usize);
+    let scales = pyramid::level_scales(size, params.window, options.scale_step, options.max_levels);
+    let step = params.grid_step(options.win_stride);
+    let (ww, wh) = (params.window.0 as f64, params.window.1 as f64);
+    let mut hits = Vec::new();
+    for &scale in &scales {
+        let (w, h) = pyramid::level_size(size, scale);
+        let level_image = if (w, h) == size {
+            source
+        } else {
+            pyramid::resize_linear_exact(source, w, h, level, resize);
+            level.view()
+        };
+        hog::block_grid(level_image, params, step, hog_scratch, grid)?;
+        hits.clear();
+        score_windows(
+            grid,
+            params,
+            options.win_stride,
+            packed,
+            options.hit_threshold,
+            &mut |hit| hits.push(hit),
+        );
+        let (sw, sh) = (cv_round(ww * scale) as i32, cv_round(wh * scale) as i32);
+        for hit in &hits {
+            let rect = PixelRect::new(
+                region.x + cv_round(hit.x as f64 * scale) as i32,
+                region.y + cv_round(hit.y as f64 * scale) as i32,
+                sw,
+                sh,
+            );
+            let context = LevelContext {
+                grid,
+                x: hit.x,
+                y: hit.y,
+            };
+            on_hit(
+                &context,
+                (
+                    hit.detector,
+                    Detection {
+                        rect,
+                        score: hit.score,
+                    },
+                ),
+            );
+        }
+    }
+    Ok(Some(region))
+}
+
+/// Hard-negative mining: the descriptors of the windows where `detector` fires (score at least
+/// `options.hit_threshold`) anywhere in a scene that contains no object, strongest first, at
+/// most `max_windows`. They are the features the detector actually saw (no re-cropping).
+pub fn hard_negatives(
+    image: ImageRef<'_>,
+    detector: &LinearSvm,
+    params: &HogParams,
+    options: &DetectOptions,
+    max_windows: usize,
+    scratch: &mut DetectScratch,
+) -> Result<Vec<(f32, Vec<f32>)>, VisionError> {
+    let mut found: Vec<(f32, Vec<f32>)> = Vec::new();
+    let mut descriptor = std::mem::take(&mut scratch.descriptor);
+    let region = image.bounds();
+    scan_pyramid(
+        image,
+        region,
+        &[detector],
+        params,
+        options,
+        scratch,
+        &mut |level, (_, det)| {
+            level
+                .grid
+                .window_descriptor(params, level.x, level.y, &mut descriptor);
+            found.push((det.score, descriptor.clone()));
+        },
+    )?;
+    scratch.descriptor = descriptor;
+    found.sort_by(|a, b| b.0.total_cmp(&a.0));
+    found.truncate(max_windows);
+    Ok(found)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 96x160 gray image with a bright 32x80 bar whose edges give strong vertical gradients.
+    fn bar_image() -> Vec<u8> {
+        (0..160)
+            .flat_map(|y| {
+                (0..96).map(move |x| {
+                    if (40..56).contains(&x) && (40..120).contains(&y) {
+                        220
+                    } else {
+                        30
+                    }
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn scores_equal_the_dot_product_with_the_dense_descriptor() {
+        let data = bar_image();
+        let image = ImageRef::new(96, 160, 1, &data).unwrap();
+        let params = HogParams::PAPER;
+        let svm = LinearSvm {
+            weights: (0..972)
+                .map(|i| ((i * 7919) % 13) as f32 / 13.0 - 0.5)
+                .collect(),
+            bias: -0.25,
+        };
+        let options = DetectOptions {
+            hit_threshold: f32::NEG_INFINITY,
+            ..DetectOptions::default()
+        };
+        let mut scratch = DetectScratch::default();
+        let found = detect_single_scale(
+            image,
+            image.bounds(),
+            &[&svm, &svm],
+            &params,
+            &options,
+            &mut scratch,
+        )
+        .unwrap();
+        let dense = hog::compute(image, &params, (8, 8)).unwrap();
+        assert_eq!(found[0].len(), dense.len());
+        assert_eq!(found[0], found[1]);
+        for (det, (pos, descriptor)) in found[0].iter().zip(dense.iter()) {
+            assert_eq!((det.rect.x as usize, det.rect.y as usize), pos);
+            assert!((det.score - svm.score(descriptor)).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn region_offsets_results_and_rejects_bad_detectors() {
+        let data = bar_image();
+        let image = ImageRef::new(96, 160, 1, &data).unwrap();
+        let params = HogParams::PAPER;
+        let svm = LinearSvm {
+            weights: vec![0.01; 972],
+            bias: 0.0,
+        };
+        let options = DetectOptions {
+            hit_threshold: f32::NEG_INFINITY,
+            grouping: Grouping::None,
+            ..DetectOptions::default()
+        };
+        let mut scratch = DetectScratch::default();
+        let region = PixelRect::new(16, 24, 48, 96);
+        let found =
+            detect_single_scale(image, region, &[&svm], &params, &options, &mut scratch).unwrap();
+        // (48 - 32) / 8 + 1 = 3 by (96 - 80) / 8 + 1 = 3 windows, starting at the region corner.
+        assert_eq!(found[0].len(), 9);
+        assert_eq!(found[0][0].rect, PixelRect::new(16, 24, 32, 80));
+        // Multi-scale in the same region: every window stays inside it.
+        let found =
+            detect_multiscale(image, region, &[&svm], &params, &options, &mut scratch).unwrap();
+        assert!(found[0].iter().all(|d| d.rect.intersect(&region) == d.rect));
+        // A region too small for the window yields nothing.
+        let tiny = PixelRect::new(0, 0, 20, 20);
+        let found =
+            detect_multiscale(image, tiny, &[&svm], &params, &options, &mut scratch).unwrap();
+        assert!(found[0].is_empty());
+        let short = LinearSvm {
+            weights: vec![0.0; 10],
+            bias: 0.0,
+        };
+        assert!(matches!(
+            detect_multiscale(image, region, &[&short], &params, &options, &mut scratch),
+            Err(VisionError::DetectorLength { .. })
+        ));
+    }
+
+    #[test]
+    fn hard_negatives_are_the_windows_that_fire() {
+        let data = bar_image();
+        let image = ImageRef::new(96, 160, 1, &data).unwrap();
+        let params = HogParams::PAPER;
+        let svm = LinearSvm {
+            weights: (0..972)
+                .map(|i| if i % 9 == 0 { 0.5 } else { -0.05 })
+                .collect(),
+            bias: 0.0,
+        };
+        let options = DetectOptions::default();
+        let mut scratch = DetectScratch::default();
+        let negatives = hard_negatives(image, &svm, &params, &options, 5, &mut scratch).unwrap();
+        assert!(!negatives.is_empty() && negatives.len() <= 5);
+        for pair in negatives.windows(2) {
+            assert!(pair[0].0 >= pair[1].0);
+        }
+        for (score, descriptor) in &negatives {
+            assert_eq!(descriptor.len(), 972);
+            assert!((svm.score(descriptor) - score).abs() < 1e-4);
+        }
+    }
+}

@@ -1,0 +1,236 @@
+//! The image pyramid of `detectMultiScale`: level scales and OpenCV's bit-exact bilinear resize.
+
+use super::image::{ImageBuf, ImageRef};
+
+/// OpenCV's `HOGDescriptor::nlevels` default (`DEFAULT_NLEVELS`).
+pub const OPENCV_MAX_LEVELS: usize = 64;
+/// OpenCV's `detectMultiScale` default scale step.
+pub const OPENCV_SCALE_STEP: f64 = 1.05;
+
+/// Fractional bits of OpenCV's `ufixedpoint16` resize coefficients.
+const COEFF_BITS: u32 = 8;
+const COEFF_ONE: u32 = 1 << COEFF_BITS;
+
+/// OpenCV's `cvRound` (round half to even, as `_mm_cvtsd_si32` does).
+pub fn cv_round(value: f64) -> i64 {
+    value.round_ties_even() as i64
+}
+
+/// The scales of `detectMultiScale`'s levels for an image of `size`: 1, step, step^2, ... (by
+/// repeated multiplication, as OpenCV does) while the scaled image still holds a `window`.
+pub fn level_scales(
+    size: (usize, usize),
+    window: (usize, usize),
+    step: f64,
+    max_levels: usize,
+) -> Vec<f64> {
+    let mut scales = Vec::new();
+    let mut scale = 1.0f64;
+    for _ in 0..max_levels {
+        let (w, h) = level_size(size, scale);
+        if w < window.0 || h < window.1 {
+            break;
+        }
+        scales.push(scale);
+        if step <= 1.0 {
+            break;
+        }
+        scale *= step;
+    }
+    scales
+}
+
+/// The size of the level at `scale`: `cvRound(size / scale)`.
+pub fn level_size(size: (usize, usize), scale: f64) -> (usize, usize) {
+    (
+        cv_round(size.0 as f64 / scale).max(0) as usize,
+        cv_round(size.1 as f64 / scale).max(0) as usize,
+    )
+}
+
+/// Interpolation table of one axis: source index and 8-bit weights per destination index.
+#[derive(Debug, Clone, Default)]
+struct AxisTable {
+    offsets: Vec<usize>,
+    /// Weight of `src[offset + 1]`, out of 256; the left one is `256 - weight`.
+    weights: Vec<u32>,
+}
+
+impl AxisTable {
+    /// OpenCV's `interpolationLinear<uchar>::getCoeffs`: coordinates in double precision,
+    /// weights rounded to 8 bits; destinations that map before the first or past the last
+    /// source pixel copy that pixel.
+    fn build(&mut self, src: usize, dst: usize) {
+        let inv_scale = dst as f64 / src as f64;
+        let scale = 1.0 / inv_scale;
+        self.offsets.clear();
+        self.weights.clear();
+        for d in 0..dst {
+            let position = scale * (d as f64 + 0.5) - 0.5;
+            let first = position.floor();
+            let (offset, weight) = if first >= 0.0 && src > 1 {
+                let first = first as usize;
+                if first < src - 1 {
+                    let frac = position - first as f64;
+                    (
+                        first,
+                        cv_round(frac * f64::from(COEFF_ONE)).clamp(0, 256) as u32,
+                    )
+                } else {
+                    (src - 1, 0)
+                }
+            } else {
+                (0, 0)
+            };
+            self.offsets.push(offset);
+            self.weights.push(weight);
+        }
+    }
+}
+
+/// Buffers for [`resize_linear_exact`].
+#[derive(Debug, Clone, Default)]
+pub struct ResizeScratch {
+    x_table: AxisTable,
+    y_table: AxisTable,
+    /// Two horizontally resized rows in 8.8 fixed point.
+    lines: [Vec<u32>; 2],
+    line_rows: [usize; 2],
+}
+
+/// `cv::resize(src, dst, size, 0, 0, INTER_LINEAR_EXACT)` for 8-bit gray or RGB, bit for bit:
+/// the horizontal pass gives 8.8 fixed point, the vertical pass 16.16, rounded to nearest.
+/// An exact halving is a 2x2 box average, as OpenCV substitutes INTER_AREA there.
+pub fn resize_linear_exact(
+    src: ImageRef<'_>,
+    width: usize,
+    height: usize,
+    dst: &mut ImageBuf,
+    scratch: &mut ResizeScratch,
+) {
+    let cn = src.channels();
+    dst.reshape(width, height, cn);
+    if width == 0 || height == 0 {
+        return;
+    }
+    if src.width() == width * 2 && src.height() == height * 2 {
+        halve(src, dst);
+        return;
+    }
+    let s = scratch;
+    s.x_table.build(src.width(), width);
+    s.y_table.build(src.height(), height);
+    let line_len = width * cn;
+    for line in &mut s.lines {
+        line.resize(line_len, 0);
+    }
+    s.line_rows = [usize::MAX; 2];
+    let out = dst.data_mut();
+    for dy in 0..height {
+        let y0 = s.y_table.offsets[dy];
+        let wy = s.y_table.weights[dy];
+        let rows = if wy == 0 { [y0, y0] } else { [y0, y0 + 1] };
+        for &row in &rows {
+            if !s.line_rows.contains(&row) {
+                // Replace the line that is not the other needed row.
+                let slot = if s.line_rows[0] == rows[0] || s.line_rows[0] == rows[1] {
+                    1
+                } else {
+                    0
+                };
+                horizontal_line(src.row(row), cn, &s.x_table, &mut s.lines[slot]);
+                s.line_rows[slot] = row;
+            }
+        }
+        let top = &s.lines[if s.line_rows[0] == rows[0] { 0 } else { 1 }];
+        let bottom = &s.lines[if s.line_rows[0] == rows[1] { 0 } else { 1 }];
+        let out_row = &mut out[dy * line_len..(dy + 1) * line_len];
+        vertical_line(top, bottom, wy, out_row);
+    }
+}
+
+/// One source row resized horizontally into 8.8 fixed point.
+fn horizontal_line(src: &[u8], cn: usize, table: &AxisTable, line: &mut [u32]) {
+    let last = src.len() / cn - 1;
+    for (d, (&offset, &w1)) in table.offsets.iter().zip(&table.weights).enumerate() {
+        let w0 = COEFF_ONE - w1;
+        let right = (offset + 1).min(last);
+        for c in 0..cn {
+            let a = u32::from(src[offset * cn + c]);
+            let b = u32::from(src[right * cn + c]);
+            line[d * cn + c] = a * w0 + b * w1;
+        }
+    }
+}
+
+/// Blends two 8.8 lines with an 8-bit weight and rounds the 16.16 result to 8 bits.
+fn vertical_line(top: &[u32], bottom: &[u32], w1: u32, out: &mut [u8]) {
+    let w0 = COEFF_ONE - w1;
+    const HALF: u32 = 1 << (2 * COEFF_BITS - 1);
+    for ((o, &a), &b) in out.iter_mut().zip(top).zip(bottom) {
+        *o = ((a * w0 + b * w1 + HALF) >> (2 * COEFF_BITS)).min(255) as u8;
+    }
+}
+
+/// 2x2 box average with rounding (OpenCV's `resizeAreaFast_` for an exact halving).
+fn halve(src: ImageRef<'_>, dst: &mut ImageBuf) {
+    let cn = src.channels();
+    let (width, height) = (src.width() / 2, src.height() / 2);
+    let out = dst.data_mut();
+    for y in 0..height {
+        let (r0, r1) = (src.row(2 * y), src.row(2 * y + 1));
+        for x in 0..width {
+            for c in 0..cn {
+                let i = 2 * x * cn + c;
+                let sum = u32::from(r0[i])
+                    + u32::from(r0[i + cn])
+                    + u32::from(r1[i])
+                    + u32::from(r1[i + cn]);
+                out[(y * width + x) * cn + c] = ((sum + 2) >> 2) as u8;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn level_count_for_the_paper_window() {
+        // DESIGN section 6: 37 levels for 32x80 at 640x480 with scale 1.05.
+        let scales = level_scales((640, 480), (32, 80), OPENCV_SCALE_STEP, OPENCV_MAX_LEVELS);
+        assert_eq!(scales.len(), 37);
+        assert_eq!(scales[0], 1.0);
+        assert!((scales[36] - 1.05f64.powi(36)).abs() < 1e-9);
+        // A scale step of 1 (or less) means a single level.
+        assert_eq!(level_scales((640, 480), (32, 80), 1.0, 64), vec![1.0]);
+        // An image smaller than the window has none.
+        assert!(level_scales((20, 60), (32, 80), 1.05, 64).is_empty());
+    }
+
+    #[test]
+    fn axis_table_by_hand() {
+        // 4 -> 3: scale 4/3; d = 0 maps to 0.1667 (offset 0, weight round(0.1667 * 256) = 43),
+        // d = 1 to 1.5 (offset 1, weight 128), d = 2 to 2.8333 (offset 2, weight 213).
+        let mut table = AxisTable::default();
+        table.build(4, 3);
+        assert_eq!(table.offsets, vec![0, 1, 2]);
+        assert_eq!(table.weights, vec![43, 128, 213]);
+        // Upscaling 2 -> 4: d = 0 maps to -0.25 (copy the first pixel), d = 3 to 1.25 (copy the
+        // last).
+        table.build(2, 4);
+        assert_eq!(table.offsets, vec![0, 0, 0, 1]);
+        assert_eq!(table.weights, vec![0, 64, 192, 0]);
+    }
+
+    #[test]
+    fn halving_averages_with_rounding() {
+        let data = [0u8, 1, 2, 3, 10, 11, 12, 14];
+        let src = ImageRef::new(4, 2, 1, &data).unwrap();
+        let mut dst = ImageBuf::default();
+        resize_linear_exact(src, 2, 1, &mut dst, &mut ResizeScratch::default());
+        // (0 + 1 + 10 + 11 + 2) >> 2 = 6, (2 + 3 + 12 + 14 + 2) >> 2 = 8.
+        assert_eq!(dst.view().data(), &[6, 8]);
+    }
+}
