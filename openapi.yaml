@@ -7,6 +7,96 @@ info:
     identifier: MIT
   version: 0.1.0
 paths:
+  /api/v1/cameras/{camera}:
+    get:
+      tags:
+      - cameras
+      operationId: cameras_get
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The camera
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Camera'
+        '404':
+          description: No such camera
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - cameras
+      operationId: cameras_delete
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Deleted with its frames
+        '404':
+          description: No such camera
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/devices/{device}:
+    get:
+      tags:
+      - devices
+      operationId: devices_get
+      parameters:
+      - name: device
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The device with its status
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DeviceView'
+        '404':
+          description: No such device
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    delete:
+      tags:
+      - devices
+      operationId: devices_delete
+      parameters:
+      - name: device
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Deleted; its connection is closed
+        '404':
+          description: No such device
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}:
     get:
       tags:
@@ -239,6 +329,75 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/cameras:
+    get:
+      tags:
+      - cameras
+      operationId: cameras_list
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site's cameras
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/Camera'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - cameras
+      operationId: cameras_create
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CreateCamera'
+        required: true
+      responses:
+        '201':
+          description: Camera created
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Camera'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Name taken in the site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid intrinsics, rotation or size
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/captures:
     post:
       tags:
@@ -303,6 +462,75 @@ paths:
                 $ref: '#/components/schemas/CaptureView'
         '404':
           description: No such site or capture
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/devices:
+    get:
+      tags:
+      - devices
+      operationId: devices_list
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site's devices with their status
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/DeviceView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+    post:
+      tags:
+      - devices
+      operationId: devices_create
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CreateDevice'
+        required: true
+      responses:
+        '201':
+          description: Device created; an enabled LLRP device is connected to at once
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DeviceView'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Name taken in the site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid kind, host, antenna or unknown reader
           content:
             application/json:
               schema:
@@ -773,6 +1001,56 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/readings/impinj:
+    post:
+      tags:
+      - readings
+      operationId: impinj_post
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        description: A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)
+        content:
+          application/json:
+            schema:
+              type: string
+        required: true
+      responses:
+        '202':
+          description: Events accepted
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImpinjAccepted'
+        '400':
+          description: Not JSON / NDJSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: An RSSI out of range
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/stream:
     get:
       tags:
@@ -826,6 +1104,75 @@ paths:
                 type: string
 components:
   schemas:
+    Camera:
+      type: object
+      required:
+      - id
+      - site_id
+      - name
+      - width
+      - height
+      - intrinsics
+      - world_to_camera
+      - depth_scale_m
+      - created_at
+      properties:
+        created_at:
+          type: string
+          format: date-time
+        depth_scale_m:
+          type: number
+          format: double
+          description: Metres per depth unit (0.001 for Kinect millimetres).
+        height:
+          type: integer
+          format: int32
+          minimum: 0
+        id:
+          type: integer
+          format: int64
+        intrinsics:
+          $ref: '#/components/schemas/CameraIntrinsics'
+        name:
+          type: string
+        site_id:
+          type: integer
+          format: int64
+        width:
+          type: integer
+          format: int32
+          minimum: 0
+        world_to_camera:
+          $ref: '#/components/schemas/WorldToCamera'
+    CameraIntrinsics:
+      type: object
+      description: Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
+      required:
+      - fx
+      - fy
+      - cx
+      - cy
+      properties:
+        cx:
+          type: number
+          format: double
+        cy:
+          type: number
+          format: double
+        distortion:
+          type:
+          - array
+          - 'null'
+          items:
+            type: number
+            format: double
+        fx:
+          type: number
+          format: double
+        fy:
+          type: number
+          format: double
+      additionalProperties: false
     Capture:
       type: object
       required:
@@ -897,6 +1244,42 @@ components:
             - type: 'null'
             - $ref: '#/components/schemas/Fingerprint'
       description: A capture with its live read count and, once done, the fingerprint it made.
+    ConnectionState:
+      type: string
+      enum:
+      - connecting
+      - connected
+      - error
+      - disabled
+    CreateCamera:
+      type: object
+      required:
+      - name
+      - width
+      - height
+      - intrinsics
+      - world_to_camera
+      properties:
+        depth_scale_m:
+          type:
+          - number
+          - 'null'
+          format: double
+        height:
+          type: integer
+          format: int32
+          minimum: 0
+        intrinsics:
+          $ref: '#/components/schemas/CameraIntrinsics'
+        name:
+          type: string
+        width:
+          type: integer
+          format: int32
+          minimum: 0
+        world_to_camera:
+          $ref: '#/components/schemas/WorldToCamera'
+      additionalProperties: false
     CreateCapture:
       type: object
       required:
@@ -926,6 +1309,41 @@ components:
           - number
           - 'null'
           format: double
+      additionalProperties: false
+    CreateDevice:
+      type: object
+      required:
+      - name
+      - kind
+      - antennas
+      properties:
+        antennas:
+          type: object
+          description: Antenna id as the reader numbers it -> one of the site's reader names.
+          additionalProperties:
+            type: string
+          propertyNames:
+            type: string
+        enabled:
+          type:
+          - boolean
+          - 'null'
+        host:
+          type:
+          - string
+          - 'null'
+          description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+        kind:
+          type: string
+          description: '`llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).'
+        name:
+          type: string
+        port:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          minimum: 0
       additionalProperties: false
     CreateObject:
       type: object
@@ -1023,6 +1441,74 @@ components:
           - 'null'
           format: int64
       additionalProperties: false
+    DeviceStatus:
+      type: object
+      required:
+      - status
+      - reads_total
+      - reads_per_s
+      properties:
+        last_error:
+          type:
+          - string
+          - 'null'
+        last_report_at:
+          type:
+          - string
+          - 'null'
+          format: date-time
+        reads_per_s:
+          type: number
+          format: double
+        reads_total:
+          type: integer
+          format: int64
+          minimum: 0
+        status:
+          $ref: '#/components/schemas/ConnectionState'
+    DeviceView:
+      allOf:
+      - $ref: '#/components/schemas/DeviceStatus'
+      - type: object
+        required:
+        - id
+        - site_id
+        - name
+        - kind
+        - port
+        - antennas
+        - enabled
+        - created_at
+        properties:
+          antennas:
+            type: object
+            additionalProperties:
+              type: string
+            propertyNames:
+              type: string
+          created_at:
+            type: string
+            format: date-time
+          enabled:
+            type: boolean
+          host:
+            type:
+            - string
+            - 'null'
+          id:
+            type: integer
+            format: int64
+          kind:
+            type: string
+          name:
+            type: string
+          port:
+            type: integer
+            format: int32
+            minimum: 0
+          site_id:
+            type: integer
+            format: int64
     EvaluationView:
       type: object
       description: |-
@@ -1175,6 +1661,24 @@ components:
       properties:
         status:
           type: string
+    ImpinjAccepted:
+      type: object
+      required:
+      - accepted
+      - unknown
+      - ignored
+      properties:
+        accepted:
+          type: integer
+          minimum: 0
+        ignored:
+          type: integer
+          description: Events that are not tag reads, or lack a field a tag read needs.
+          minimum: 0
+        unknown:
+          type: integer
+          description: Tag events whose hostname or antenna maps to no reader of the site (see its devices).
+          minimum: 0
     ImportSummary:
       type: object
       required:
@@ -1576,6 +2080,26 @@ components:
           format: int32
           minimum: 0
       additionalProperties: false
+    WorldToCamera:
+      type: object
+      description: X_cam = R X_world + t (OpenCV's solvePnP convention); `rotation` is row-major.
+      required:
+      - rotation
+      - translation
+      properties:
+        rotation:
+          type: array
+          items:
+            type: array
+            items:
+              type: number
+              format: double
+        translation:
+          type: array
+          items:
+            type: number
+            format: double
+      additionalProperties: false
 tags:
 - name: sites
   description: Floors and their localisation settings
@@ -1591,6 +2115,10 @@ tags:
   description: Live RSSI readings
 - name: objects
   description: Tagged objects and where they are
+- name: cameras
+  description: Calibrated RGB-D cameras
+- name: devices
+  description: 'Real readers: LLRP and Impinj IoT'
 - name: stream
   description: Live events
 - name: health

@@ -23,15 +23,27 @@ async fn seeded_site(base: &str) -> Site {
         let client = client.clone();
         async move {
             let response = client.post(path).json(&body).send().await.unwrap();
-            assert!(response.status().is_success(), "{}", response.text().await.unwrap());
+            assert!(
+                response.status().is_success(),
+                "{}",
+                response.text().await.unwrap()
+            );
             response.json::<Value>().await.unwrap()
         }
     };
-    let site = post(format!("{base}/api/v1/sites"), json!({"name": "bench", "width_m": 10.0, "length_m": 10.0})).await;
+    let site = post(
+        format!("{base}/api/v1/sites"),
+        json!({"name": "bench", "width_m": 10.0, "length_m": 10.0}),
+    )
+    .await;
     let site = site["id"].as_i64().unwrap();
     for r in 0..READERS {
         let (x, y) = [(0.0, 0.0), (10.0, 0.0), (0.0, 10.0), (10.0, 10.0)][r];
-        post(format!("{base}/api/v1/sites/{site}/readers"), json!({"name": format!("r{r}"), "x": x, "y": y, "z": 1.0})).await;
+        post(
+            format!("{base}/api/v1/sites/{site}/readers"),
+            json!({"name": format!("r{r}"), "x": x, "y": y, "z": 1.0}),
+        )
+        .await;
     }
     // a 0.5 m grid: 400 fingerprints with log-distance RSSI from each reader
     let mut rows = Vec::new();
@@ -48,7 +60,11 @@ async fn seeded_site(base: &str) -> Site {
             rows.push(json!({"x": x, "y": y, "rssi": rssi}));
         }
     }
-    post(format!("{base}/api/v1/sites/{site}/fingerprints/import"), Value::Array(rows)).await;
+    post(
+        format!("{base}/api/v1/sites/{site}/fingerprints/import"),
+        Value::Array(rows),
+    )
+    .await;
     for o in 0..OBJECTS {
         post(
             format!("{base}/api/v1/sites/{site}/objects"),
@@ -56,7 +72,10 @@ async fn seeded_site(base: &str) -> Site {
         )
         .await;
     }
-    Site { client, readings_url: format!("{base}/api/v1/sites/{site}/readings") }
+    Site {
+        client,
+        readings_url: format!("{base}/api/v1/sites/{site}/readings"),
+    }
 }
 
 fn batch(sequence: u64) -> String {
@@ -74,14 +93,22 @@ fn batch(sequence: u64) -> String {
 }
 
 fn ingest(c: &mut Criterion) {
-    let server_runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().unwrap();
+    let server_runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let server = server_runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        tagsight::app::spawn(listener, &dir.path().join("bench.db")).await.unwrap()
+        tagsight::app::spawn(listener, &dir.path().join("bench.db"))
+            .await
+            .unwrap()
     });
     let base = format!("http://{}", server.addr);
-    let client_runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap();
+    let client_runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
     let site = client_runtime.block_on(seeded_site(&base));
     let bodies: Vec<String> = (0..64).map(batch).collect();
 
@@ -93,7 +120,11 @@ fn ingest(c: &mut Criterion) {
         b.to_async(&client_runtime).iter(|| {
             sequence += 1;
             let body = bodies[sequence % bodies.len()].clone();
-            let request = site.client.post(&site.readings_url).header("content-type", "application/json").body(body);
+            let request = site
+                .client
+                .post(&site.readings_url)
+                .header("content-type", "application/json")
+                .body(body);
             async move {
                 let response = request.send().await.unwrap();
                 assert_eq!(response.status(), reqwest::StatusCode::ACCEPTED);

@@ -15,8 +15,8 @@ use tower_http::trace::TraceLayer;
 use crate::api::{self, ApiError};
 use crate::events::EventBus;
 use crate::metrics::Metrics;
-use crate::store::{Store, StoreError};
 use crate::store::Device;
+use crate::store::{Store, StoreError};
 use crate::tracking::devices::{ConnectionState, DeviceRegistry};
 use crate::tracking::{SiteRuntime, Tracker};
 
@@ -43,7 +43,8 @@ impl AppState {
     /// Starts tracking a new device's status.
     pub fn device_added(&self, device: &Device) {
         if device.enabled && device.kind == "llrp" {
-            self.devices.set_state(device.id, ConnectionState::Connecting, None);
+            self.devices
+                .set_state(device.id, ConnectionState::Connecting, None);
         }
     }
 
@@ -115,6 +116,7 @@ pub async fn state(database: &Path) -> Result<(AppState, watch::Sender<bool>), S
             store,
             tracker,
             metrics: Arc::default(),
+            devices: Arc::default(),
             shutdown,
         },
         stopping,

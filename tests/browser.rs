@@ -17,5 +17,8 @@ fn pages_work_in_headless_chromium() {
         .env("TAGSIGHT_BIN", env!("CARGO_BIN_EXE_tagsight"))
         .status()
         .expect("node runs (install Node.js 20 or newer)");
-    assert!(status.success(), "the browser tests failed; screenshots are in artifacts/screenshots/");
+    assert!(
+        status.success(),
+        "the browser tests failed; screenshots are in artifacts/screenshots/"
+    );
 }

@@ -36,13 +36,19 @@ pub fn camera_model(camera: &Camera) -> Result<geometry::Camera, GeometryError> 
     let i = camera.intrinsics;
     let intrinsics = Intrinsics::new(i.fx, i.fy, i.cx, i.cy, i.distortion.unwrap_or([0.0; 5]))?;
     let r = camera.world_to_camera.rotation;
-    let rotation = Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2]);
+    let rotation = Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    );
     let pose = Pose::new(rotation, Vector3::from(camera.world_to_camera.translation))?;
     geometry::Camera::new(camera.width, camera.height, intrinsics, pose)
 }
 
 pub async fn existing_camera(state: &AppState, id: i64) -> ApiResult<Camera> {
-    state.store.camera(id).await?.ok_or_else(|| ApiError::not_found("camera", id))
+    state
+        .store
+        .camera(id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("camera", id))
 }
 
 #[utoipa::path(operation_id = "cameras_create", post, path = "/api/v1/sites/{site}/cameras", tag = "cameras", params(("site" = i64, Path)),
@@ -66,7 +72,12 @@ pub async fn create(
         height: body.height,
         intrinsics: body.intrinsics,
         world_to_camera: body.world_to_camera,
-        depth_scale_m: validate::in_range("depth_scale_m", body.depth_scale_m.unwrap_or(DEFAULT_DEPTH_SCALE_M), 1e-6, 1.0)?,
+        depth_scale_m: validate::in_range(
+            "depth_scale_m",
+            body.depth_scale_m.unwrap_or(DEFAULT_DEPTH_SCALE_M),
+            1e-6,
+            1.0,
+        )?,
     };
     let candidate = Camera {
         id: 0,
@@ -87,7 +98,10 @@ pub async fn create(
 #[utoipa::path(operation_id = "cameras_list", get, path = "/api/v1/sites/{site}/cameras", tag = "cameras", params(("site" = i64, Path)),
     responses((status = 200, description = "The site's cameras", body = [Camera]),
               (status = 404, description = "No such site", body = Problem)))]
-pub async fn list(State(state): State<AppState>, Path(site_id): Path<i64>) -> ApiResult<Json<Vec<Camera>>> {
+pub async fn list(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+) -> ApiResult<Json<Vec<Camera>>> {
     existing_site(&state, site_id).await?;
     Ok(Json(state.store.list_cameras(site_id).await?))
 }

@@ -50,7 +50,12 @@ pub struct DeviceView {
 }
 
 pub fn device_view(state: &AppState, device: Device) -> DeviceView {
-    let status = state.devices.status(device.id, device.enabled, device.kind == "impinj-iot", Utc::now().timestamp_millis());
+    let status = state.devices.status(
+        device.id,
+        device.enabled,
+        device.kind == "impinj-iot",
+        Utc::now().timestamp_millis(),
+    );
     DeviceView {
         id: device.id,
         site_id: device.site_id,
@@ -66,7 +71,11 @@ pub fn device_view(state: &AppState, device: Device) -> DeviceView {
 }
 
 async fn existing_device(state: &AppState, id: i64) -> ApiResult<Device> {
-    state.store.device(id).await?.ok_or_else(|| ApiError::not_found("device", id))
+    state
+        .store
+        .device(id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("device", id))
 }
 
 #[utoipa::path(operation_id = "devices_create", post, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
@@ -83,22 +92,32 @@ pub async fn create(
     let runtime = state.runtime(site_id).await?;
     let name = validate::name("name", &body.name)?;
     let kind = validate::one_of("kind", &body.kind, DEVICE_KINDS)?.to_owned();
-    let host = body.host.as_deref().map(|h| validate::name("host", h)).transpose()?;
+    let host = body
+        .host
+        .as_deref()
+        .map(|h| validate::name("host", h))
+        .transpose()?;
     if kind == "llrp" && host.is_none() {
-        return Err(ApiError::invalid("host is required for an llrp device: tagsight connects to it"));
+        return Err(ApiError::invalid(
+            "host is required for an llrp device: tagsight connects to it",
+        ));
     }
     if body.antennas.is_empty() {
-        return Err(ApiError::invalid("antennas must map at least one antenna id to a reader name"));
+        return Err(ApiError::invalid(
+            "antennas must map at least one antenna id to a reader name",
+        ));
     }
     let mut antennas = BTreeMap::new();
     for (id, reader) in &body.antennas {
-        let antenna: u16 = id
-            .parse()
-            .ok()
-            .filter(|&a| a >= 1)
-            .ok_or_else(|| ApiError::invalid(format!("antennas: {id:?} is not an antenna id (1 to 65535)")))?;
+        let antenna: u16 = id.parse().ok().filter(|&a| a >= 1).ok_or_else(|| {
+            ApiError::invalid(format!(
+                "antennas: {id:?} is not an antenna id (1 to 65535)"
+            ))
+        })?;
         if runtime.reader_index(reader).is_none() {
-            return Err(ApiError::invalid(format!("antennas.{id}: unknown reader {reader:?}")));
+            return Err(ApiError::invalid(format!(
+                "antennas.{id}: unknown reader {reader:?}"
+            )));
         }
         antennas.insert(antenna, reader.clone());
     }
@@ -118,16 +137,27 @@ pub async fn create(
 #[utoipa::path(operation_id = "devices_list", get, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
     responses((status = 200, description = "The site's devices with their status", body = [DeviceView]),
               (status = 404, description = "No such site", body = Problem)))]
-pub async fn list(State(state): State<AppState>, Path(site_id): Path<i64>) -> ApiResult<Json<Vec<DeviceView>>> {
+pub async fn list(
+    State(state): State<AppState>,
+    Path(site_id): Path<i64>,
+) -> ApiResult<Json<Vec<DeviceView>>> {
     super::sites::existing_site(&state, site_id).await?;
     let devices = state.store.list_devices(Some(site_id)).await?;
-    Ok(Json(devices.into_iter().map(|d| device_view(&state, d)).collect()))
+    Ok(Json(
+        devices
+            .into_iter()
+            .map(|d| device_view(&state, d))
+            .collect(),
+    ))
 }
 
 #[utoipa::path(operation_id = "devices_get", get, path = "/api/v1/devices/{device}", tag = "devices", params(("device" = i64, Path)),
     responses((status = 200, description = "The device with its status", body = DeviceView),
               (status = 404, description = "No such device", body = Problem)))]
-pub async fn get(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<DeviceView>> {
+pub async fn get(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<DeviceView>> {
     let device = existing_device(&state, id).await?;
     Ok(Json(device_view(&state, device)))
 }

@@ -75,5 +75,12 @@ pub async fn post(
         state.devices.report(device_id, reads, now_ms);
     }
     state.metrics.readings(summary.accepted as u64);
-    Ok((StatusCode::ACCEPTED, Json(ImpinjAccepted { accepted: summary.accepted, unknown, ignored: parsed.ignored })))
+    Ok((
+        StatusCode::ACCEPTED,
+        Json(ImpinjAccepted {
+            accepted: summary.accepted,
+            unknown,
+            ignored: parsed.ignored,
+        }),
+    ))
 }

@@ -71,10 +71,22 @@ pub fn routes() -> Router<AppState> {
             "/api/v1/sites/{site}/readings/impinj",
             post(impinj::post).layer(DefaultBodyLimit::max(impinj::IMPINJ_BODY_LIMIT)),
         )
-        .route("/api/v1/sites/{site}/cameras", post(cameras::create).get(cameras::list))
-        .route("/api/v1/cameras/{camera}", get(cameras::get).delete(cameras::delete))
-        .route("/api/v1/sites/{site}/devices", post(devices::create).get(devices::list))
-        .route("/api/v1/devices/{device}", get(devices::get).delete(devices::delete))
+        .route(
+            "/api/v1/sites/{site}/cameras",
+            post(cameras::create).get(cameras::list),
+        )
+        .route(
+            "/api/v1/cameras/{camera}",
+            get(cameras::get).delete(cameras::delete),
+        )
+        .route(
+            "/api/v1/sites/{site}/devices",
+            post(devices::create).get(devices::list),
+        )
+        .route(
+            "/api/v1/devices/{device}",
+            get(devices::get).delete(devices::delete),
+        )
         .route(
             "/api/v1/sites/{site}/objects",
             post(objects::create).get(objects::list),

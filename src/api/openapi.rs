@@ -2,7 +2,10 @@
 
 use utoipa::OpenApi;
 
-use super::{cameras, devices, impinj, captures, fingerprints, health, locate, objects, readers, readings, sites, stream};
+use super::{
+    cameras, captures, devices, fingerprints, health, impinj, locate, objects, readers, readings,
+    sites, stream,
+};
 
 #[derive(OpenApi)]
 #[openapi(

@@ -54,20 +54,31 @@ impl<S: Default + 'static> WorkerPool<S> {
                     .expect("the OS starts a worker thread")
             })
             .collect();
-        Self { sender: Some(sender), workers: handles, pending, capacity: queue_capacity }
+        Self {
+            sender: Some(sender),
+            workers: handles,
+            pending,
+            capacity: queue_capacity,
+        }
     }
 }
 
 impl<S> WorkerPool<S> {
     /// Queues `job`, or refuses at once when every worker is busy and the queue is full.
     pub fn try_submit(&self, job: impl FnOnce(&mut S) + Send + 'static) -> Result<(), QueueFull> {
-        let sender = self.sender.as_ref().expect("the pool is running until dropped");
+        let sender = self
+            .sender
+            .as_ref()
+            .expect("the pool is running until dropped");
         self.pending.fetch_add(1, Ordering::AcqRel);
         match sender.try_send(Box::new(job)) {
             Ok(()) => Ok(()),
             Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
                 self.pending.fetch_sub(1, Ordering::AcqRel);
-                Err(QueueFull { workers: self.workers.len(), queued: self.capacity })
+                Err(QueueFull {
+                    workers: self.workers.len(),
+                    queued: self.capacity,
+                })
             }
         }
     }
@@ -131,7 +142,13 @@ mod tests {
         started.wait(); // the worker is busy
         pool.try_submit(|_| {}).unwrap(); // one waits in the queue
         let refused = pool.try_submit(|_| {}).unwrap_err();
-        assert_eq!(refused, QueueFull { workers: 1, queued: 1 });
+        assert_eq!(
+            refused,
+            QueueFull {
+                workers: 1,
+                queued: 1
+            }
+        );
         assert_eq!(pool.pending(), 2);
         gate.wait();
     }

@@ -88,7 +88,10 @@ fn collect(values: impl IntoIterator<Item = serde_json::Value>) -> ParsedEvents 
 /// A webhook body (a JSON array of events).
 pub fn parse_webhook(body: &[u8]) -> Result<ParsedEvents, ImpinjError> {
     let value: serde_json::Value =
-        serde_json::from_slice(body).map_err(|e| ImpinjError::NotJson { line: e.line(), message: e.to_string() })?;
+        serde_json::from_slice(body).map_err(|e| ImpinjError::NotJson {
+            line: e.line(),
+            message: e.to_string(),
+        })?;
     match value {
         serde_json::Value::Array(events) => Ok(collect(events)),
         _ => Err(ImpinjError::NotAnArray),
@@ -104,8 +107,10 @@ pub fn parse_ndjson(body: &[u8]) -> Result<ParsedEvents, ImpinjError> {
         if line.is_empty() {
             continue;
         }
-        let value = serde_json::from_str(line)
-            .map_err(|e| ImpinjError::NotJson { line: index + 1, message: e.to_string() })?;
+        let value = serde_json::from_str(line).map_err(|e| ImpinjError::NotJson {
+            line: index + 1,
+            message: e.to_string(),
+        })?;
         values.push(value);
     }
     Ok(collect(values))
@@ -137,7 +142,10 @@ mod tests {
         assert_eq!(tag.antenna_port, 1);
         assert_eq!(tag.epc, "E2801190A5021F80055817CA");
         assert_eq!(tag.rssi_dbm, -26.5);
-        assert_eq!(tag.timestamp.to_rfc3339(), "2021-07-09T23:35:59.278427551+00:00");
+        assert_eq!(
+            tag.timestamp.to_rfc3339(),
+            "2021-07-09T23:35:59.278427551+00:00"
+        );
     }
 
     #[test]
@@ -154,14 +162,24 @@ mod tests {
         let second = &parsed.tags[1];
         assert_eq!(second.epc, "E2801190", "base64 4oARkA== is E2 80 11 90");
         assert_eq!(second.rssi_dbm, -70.12);
-        assert_eq!(second.timestamp.to_rfc3339(), "2021-07-09T23:35:59.900+00:00", "lastSeenTime wins");
+        assert_eq!(
+            second.timestamp.to_rfc3339(),
+            "2021-07-09T23:35:59.900+00:00",
+            "lastSeenTime wins"
+        );
     }
 
     #[test]
     fn malformed_bodies_are_errors() {
-        assert!(matches!(parse_body(b"[{"), Err(ImpinjError::NotJson { .. })));
+        assert!(matches!(
+            parse_body(b"[{"),
+            Err(ImpinjError::NotJson { .. })
+        ));
         assert_eq!(parse_webhook(b"{}"), Err(ImpinjError::NotAnArray));
-        assert!(matches!(parse_ndjson(b"{}\nnot json\n"), Err(ImpinjError::NotJson { line: 2, .. })));
+        assert!(matches!(
+            parse_ndjson(b"{}\nnot json\n"),
+            Err(ImpinjError::NotJson { line: 2, .. })
+        ));
     }
 
     #[test]

@@ -51,7 +51,8 @@ pub struct NewCamera {
     pub depth_scale_m: f64,
 }
 
-const CAMERA_COLUMNS: &str = "id, site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at";
+const CAMERA_COLUMNS: &str =
+    "id, site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at";
 
 fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Camera> {
     let corrupt = |e: serde_json::Error| StoreError::Corrupt(format!("camera: {e}"));
@@ -88,23 +89,30 @@ impl Store {
     }
 
     pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<Camera>> {
-        let rows = sqlx::query(&format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id"))
-            .bind(site_id)
-            .fetch_all(&self.pool)
-            .await?;
+        let rows = sqlx::query(&format!(
+            "SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id"
+        ))
+        .bind(site_id)
+        .fetch_all(&self.pool)
+        .await?;
         rows.iter().map(camera_from_row).collect()
     }
 
     pub async fn camera(&self, id: i64) -> StoreResult<Option<Camera>> {
-        let row = sqlx::query(&format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1"))
-            .bind(id)
-            .fetch_optional(&self.pool)
-            .await?;
+        let row = sqlx::query(&format!(
+            "SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1"
+        ))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?;
         row.as_ref().map(camera_from_row).transpose()
     }
 
     pub async fn delete_camera(&self, id: i64) -> StoreResult<bool> {
-        let result = sqlx::query("DELETE FROM cameras WHERE id = $1").bind(id).execute(&self.pool).await?;
+        let result = sqlx::query("DELETE FROM cameras WHERE id = $1")
+            .bind(id)
+            .execute(&self.pool)
+            .await?;
         Ok(result.rows_affected() > 0)
     }
 }

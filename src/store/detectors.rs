@@ -24,7 +24,11 @@ pub struct StoredDetector {
 
 impl Store {
     /// Stores the samples in one transaction; `(label, width, height, encoded image)`.
-    pub async fn add_samples(&self, object_id: i64, samples: &[(String, u32, u32, Vec<u8>)]) -> StoreResult<()> {
+    pub async fn add_samples(
+        &self,
+        object_id: i64,
+        samples: &[(String, u32, u32, Vec<u8>)],
+    ) -> StoreResult<()> {
         let mut tx = self.pool.begin().await?;
         let now = Utc::now();
         for (label, width, height, image) in samples {
@@ -47,10 +51,12 @@ impl Store {
 
     /// Sample counts per label: (frontal, side, negative).
     pub async fn sample_counts(&self, object_id: i64) -> StoreResult<(i64, i64, i64)> {
-        let rows = sqlx::query("SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label")
-            .bind(object_id)
-            .fetch_all(&self.pool)
-            .await?;
+        let rows = sqlx::query(
+            "SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label",
+        )
+        .bind(object_id)
+        .fetch_all(&self.pool)
+        .await?;
         let mut counts = (0, 0, 0);
         for row in rows {
             let n: i64 = row.try_get("n")?;
@@ -64,17 +70,29 @@ impl Store {
     }
 
     pub async fn samples(&self, object_id: i64) -> StoreResult<Vec<Sample>> {
-        let rows = sqlx::query("SELECT label, image FROM detector_samples WHERE object_id = $1 ORDER BY id")
-            .bind(object_id)
-            .fetch_all(&self.pool)
-            .await?;
+        let rows = sqlx::query(
+            "SELECT label, image FROM detector_samples WHERE object_id = $1 ORDER BY id",
+        )
+        .bind(object_id)
+        .fetch_all(&self.pool)
+        .await?;
         rows.iter()
-            .map(|row| Ok(Sample { label: row.try_get("label")?, image: row.try_get("image")? }))
+            .map(|row| {
+                Ok(Sample {
+                    label: row.try_get("label")?,
+                    image: row.try_get("image")?,
+                })
+            })
             .collect()
     }
 
     /// Stores a new version of the object's detector and returns its version number.
-    pub async fn save_detector(&self, object_id: i64, model_json: &str, summary_json: &str) -> StoreResult<i64> {
+    pub async fn save_detector(
+        &self,
+        object_id: i64,
+        model_json: &str,
+        summary_json: &str,
+    ) -> StoreResult<i64> {
         let version: i64 = sqlx::query_scalar(
             "INSERT INTO detectors (object_id, version, model_json, summary_json, created_at)
              VALUES ($1, (SELECT COALESCE(MAX(version), 0) + 1 FROM detectors WHERE object_id = $1), $2, $3, $4)

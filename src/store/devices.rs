@@ -32,7 +32,8 @@ pub struct NewDevice {
     pub enabled: bool,
 }
 
-const DEVICE_COLUMNS: &str = "id, site_id, name, kind, host, port, antennas_json, enabled, created_at";
+const DEVICE_COLUMNS: &str =
+    "id, site_id, name, kind, host, port, antennas_json, enabled, created_at";
 
 fn device_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Device> {
     Ok(Device {
@@ -80,15 +81,20 @@ impl Store {
     }
 
     pub async fn device(&self, id: i64) -> StoreResult<Option<Device>> {
-        let row = sqlx::query(&format!("SELECT {DEVICE_COLUMNS} FROM devices WHERE id = $1"))
-            .bind(id)
-            .fetch_optional(&self.pool)
-            .await?;
+        let row = sqlx::query(&format!(
+            "SELECT {DEVICE_COLUMNS} FROM devices WHERE id = $1"
+        ))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?;
         row.as_ref().map(device_from_row).transpose()
     }
 
     pub async fn delete_device(&self, id: i64) -> StoreResult<bool> {
-        let result = sqlx::query("DELETE FROM devices WHERE id = $1").bind(id).execute(&self.pool).await?;
+        let result = sqlx::query("DELETE FROM devices WHERE id = $1")
+            .bind(id)
+            .execute(&self.pool)
+            .await?;
         Ok(result.rows_affected() > 0)
     }
 }

@@ -20,7 +20,12 @@ pub struct StoredFrame {
 
 impl Store {
     /// Records an accepted frame before it is processed; returns its id.
-    pub async fn create_frame(&self, camera_id: i64, mode: &str, captured_at: DateTime<Utc>) -> StoreResult<i64> {
+    pub async fn create_frame(
+        &self,
+        camera_id: i64,
+        mode: &str,
+        captured_at: DateTime<Utc>,
+    ) -> StoreResult<i64> {
         let id: i64 = sqlx::query_scalar(
             "INSERT INTO frames (camera_id, mode, status, captured_at) VALUES ($1, $2, 'queued', $3) RETURNING id",
         )

@@ -24,9 +24,9 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 
 pub use cameras::{Camera, CameraIntrinsics, NewCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
-pub use error::StoreError;
 pub use detectors::{Sample, StoredDetector};
 pub use devices::{Device, NewDevice};
+pub use error::StoreError;
 pub use fingerprints::{Fingerprint, NewFingerprint};
 pub use frames::{FRAMES_KEPT_PER_CAMERA, StoredFrame};
 pub use locations::StoredLocation;

@@ -67,7 +67,11 @@ impl DeviceRegistry {
         live.reads_total += reads;
         live.last_report_ms = Some(now_ms);
         live.recent.push_back((now_ms, reads));
-        while live.recent.front().is_some_and(|&(t, _)| t < now_ms - READ_RATE_WINDOW_MS) {
+        while live
+            .recent
+            .front()
+            .is_some_and(|&(t, _)| t < now_ms - READ_RATE_WINDOW_MS)
+        {
             live.recent.pop_front();
         }
     }
@@ -82,7 +86,13 @@ impl DeviceRegistry {
         let devices = lock(&self.devices);
         let live = devices.get(&device_id);
         let recent_reads: u64 = live
-            .map(|l| l.recent.iter().filter(|&&(t, _)| t >= now_ms - READ_RATE_WINDOW_MS).map(|&(_, n)| n).sum())
+            .map(|l| {
+                l.recent
+                    .iter()
+                    .filter(|&&(t, _)| t >= now_ms - READ_RATE_WINDOW_MS)
+                    .map(|&(_, n)| n)
+                    .sum()
+            })
             .unwrap_or(0);
         let last_report_ms = live.and_then(|l| l.last_report_ms);
         let status = if !enabled {
@@ -93,7 +103,8 @@ impl DeviceRegistry {
                 _ => ConnectionState::Connecting,
             }
         } else {
-            live.and_then(|l| l.state).unwrap_or(ConnectionState::Connecting)
+            live.and_then(|l| l.state)
+                .unwrap_or(ConnectionState::Connecting)
         };
         DeviceStatus {
             status,
@@ -121,17 +132,29 @@ mod tests {
         assert_eq!(status.status, ConnectionState::Connected);
         // the first report falls out of the window
         assert_eq!(registry.status(1, true, true, 5_500).reads_per_s, 30.0);
-        assert_eq!(registry.status(1, true, true, 100_000).status, ConnectionState::Connecting);
-        assert_eq!(registry.status(1, false, true, 4_500).status, ConnectionState::Disabled);
+        assert_eq!(
+            registry.status(1, true, true, 100_000).status,
+            ConnectionState::Connecting
+        );
+        assert_eq!(
+            registry.status(1, false, true, 4_500).status,
+            ConnectionState::Disabled
+        );
     }
 
     #[test]
     fn errors_stay_until_connected_again() {
         let registry = DeviceRegistry::default();
         registry.set_state(2, ConnectionState::Error, Some("connection refused".into()));
-        assert_eq!(registry.status(2, true, false, 0).last_error.as_deref(), Some("connection refused"));
+        assert_eq!(
+            registry.status(2, true, false, 0).last_error.as_deref(),
+            Some("connection refused")
+        );
         registry.set_state(2, ConnectionState::Connecting, None);
-        assert_eq!(registry.status(2, true, false, 0).status, ConnectionState::Connecting);
+        assert_eq!(
+            registry.status(2, true, false, 0).status,
+            ConnectionState::Connecting
+        );
         assert!(registry.status(2, true, false, 0).last_error.is_some());
         registry.set_state(2, ConnectionState::Connected, None);
         assert_eq!(registry.status(2, true, false, 0).last_error, None);

@@ -30,13 +30,21 @@ async fn hotelpitt_leave_one_out_matches_the_reference() {
         app.create_reader(site, mac, 0.0, 0.0).await;
     }
     let response = app
-        .post_raw(&format!("/api/v1/sites/{site}/fingerprints/import"), "text/csv", SURVEY_CSV)
+        .post_raw(
+            &format!("/api/v1/sites/{site}/fingerprints/import"),
+            "text/csv",
+            SURVEY_CSV,
+        )
         .await;
     assert_eq!(response.status(), StatusCode::CREATED);
-    let imported = response.json::<serde_json::Value>().await.unwrap()["imported"].as_u64().unwrap();
+    let imported = response.json::<serde_json::Value>().await.unwrap()["imported"]
+        .as_u64()
+        .unwrap();
     assert_eq!(imported, 208, "one fingerprint per surveyed position");
 
-    let evaluation = app.get_ok(&format!("/api/v1/sites/{site}/fingerprints/evaluation")).await;
+    let evaluation = app
+        .get_ok(&format!("/api/v1/sites/{site}/fingerprints/evaluation"))
+        .await;
     let mean = evaluation["mean_m"].as_f64().unwrap();
     assert!(
         (mean - REFERENCE_MEAN_M).abs() <= 0.05 * REFERENCE_MEAN_M,

@@ -1,10 +1,12 @@
 //! Integration tests over a real port with a real SQLite file: one binary, one module per resource.
 
+mod cameras;
 mod captures;
+mod devices;
 mod fingerprints;
 mod health;
 mod helpers;
-// mod hotelpitt;
+mod hotelpitt;
 mod objects;
 mod openapi;
 mod readers;
