@@ -78,6 +78,7 @@ async fn seeded_site(base: &str) -> Site {
     }
 }
 
+/// A batch stamped 10 ms after the previous one, as a reader streaming in real time would send.
 fn batch(sequence: u64) -> String {
     let readings: Vec<Value> = (0..BATCH)
         .map(|i| {
@@ -110,16 +111,15 @@ fn ingest(c: &mut Criterion) {
         .build()
         .unwrap();
     let site = client_runtime.block_on(seeded_site(&base));
-    let bodies: Vec<String> = (0..64).map(batch).collect();
 
     let mut group = c.benchmark_group("readings_ingestion");
     group.throughput(Throughput::Elements(BATCH as u64));
     group.measurement_time(Duration::from_secs(8));
-    let mut sequence = 0usize;
+    let mut sequence = 0u64;
     group.bench_function("http_batch_500", |b| {
         b.to_async(&client_runtime).iter(|| {
             sequence += 1;
-            let body = bodies[sequence % bodies.len()].clone();
+            let body = batch(sequence);
             let request = site
                 .client
                 .post(&site.readings_url)

@@ -6,6 +6,11 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 
 use serde::Serialize;
 
+/// Most readings kept per (tag, reader). Real readers manage about 130 reads/s in total, so a
+/// 1 s window never comes near it; it bounds memory when a client sends many readings with one
+/// timestamp (a replay, a clock stuck at zero), which time-based pruning cannot.
+pub const MAX_READINGS_PER_READER: usize = 2048;
+
 /// One reading of a tag, as kept in a window.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Reading {
@@ -100,7 +105,9 @@ impl ReadingWindows {
             }
             _ => readings.push_back((timestamp_ms, rssi_dbm)),
         }
-        while readings.front().is_some_and(|&(t, _)| t < horizon_ms) {
+        while readings.front().is_some_and(|&(t, _)| t < horizon_ms)
+            || readings.len() > MAX_READINGS_PER_READER
+        {
             readings.pop_front();
         }
         true
@@ -212,6 +219,15 @@ fn summarize(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn readings_with_one_timestamp_stay_bounded() {
+        let mut windows = ReadingWindows::new(1000);
+        for i in 0..(3 * MAX_READINGS_PER_READER) {
+            windows.push("E1", 0, -50.0 - (i % 2) as f64, 42);
+        }
+        assert_eq!(windows.readings_between("E1", 0, 100).len(), MAX_READINGS_PER_READER);
+    }
 
     const EPC: &str = "300833b2ddd9014000000001";
 
