@@ -4,6 +4,7 @@ use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::error::GeometryError;
+use super::plane::Plane;
 
 /// How far `R^T R` may stray from the identity, and `det R` from +1, for `R` to count as a
 /// rotation. Calibration tools print about 9 significant digits, well inside this.
@@ -108,6 +109,22 @@ impl Pose {
         })
     }
 
+    /// A world frame built from the floor as the camera sees it (e.g. a RANSAC fit, normal up):
+    /// origin on the floor below the camera, z up, x along the camera's x axis laid on the
+    /// floor. `None` when the camera's x axis is perpendicular to the floor.
+    pub fn from_camera_floor(floor: &Plane) -> Option<Self> {
+        let up = floor.normal.into_inner();
+        let x_axis = Unit::try_new(Vector3::x() - up * up.x, 1e-9)?;
+        let y_axis = up.cross(&x_axis);
+        // Columns: the world axes in camera coordinates.
+        let rotation = Matrix3::from_columns(&[x_axis.into_inner(), y_axis, up]);
+        let camera_centre_world = Vector3::new(0.0, 0.0, floor.offset);
+        Some(Self {
+            rotation,
+            translation: -(rotation * camera_centre_world),
+        })
+    }
+
     pub fn world_to_camera(&self, world: &Point3<f64>) -> Point3<f64> {
         Point3::from(self.rotation * world.coords + self.translation)
     }
@@ -182,6 +199,19 @@ mod tests {
         let world = Point3::new(1.2, -0.4, 3.3);
         let back = pose.camera_to_world(&pose.world_to_camera(&world));
         assert!((back - world).norm() < 1e-12);
+    }
+
+    #[test]
+    fn frame_from_the_camera_floor_reproduces_it() {
+        // A camera 1.5 m up, pitched 30 degrees down: up in its frame is (0, -cos, -sin).
+        let pitch = 30f64.to_radians();
+        let floor = Plane::from_coefficients(0.0, -pitch.cos(), -pitch.sin(), 1.5).unwrap();
+        let pose = Pose::from_camera_floor(&floor).unwrap();
+        validate_rotation(&pose.rotation).unwrap();
+        let again = Plane::world_floor().world_to_camera(&pose);
+        assert!((again.normal.into_inner() - floor.normal.into_inner()).norm() < 1e-12);
+        assert!((again.offset - 1.5).abs() < 1e-12);
+        assert!((pose.camera_centre_world() - Point3::new(0.0, 0.0, 1.5)).norm() < 1e-12);
     }
 
     #[test]
