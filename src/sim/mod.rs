@@ -1,1 +1,5 @@
 //! sim
+
+pub mod raycast;
+pub mod scene;
+pub mod texture;

@@ -47,8 +47,10 @@ pub struct DepthParams {
     /// Accepted image-plane width, as a fraction of the object's width (narrow from the side).
     pub min_width_ratio: f64,
     pub max_width_ratio: f64,
-    /// RoS2 grows by this fraction of its size on every side, as context for the detector.
+    /// RoS2 grows by this fraction of its size on every side, and at least `min_padding_px`,
+    /// as context for the detector and for object edges that lost depth.
     pub padding_fraction: f64,
+    pub min_padding_px: i32,
     /// Object position: pixels whose horizontal distance from the camera lies within this band
     /// of the nearest dense cluster in the window count as the object.
     pub surface_band_m: f64,
@@ -67,11 +69,12 @@ impl Default for DepthParams {
             min_component_pixels: 25,
             fragment_merge_widths: 1.0,
             max_footprint_ratio: 1.3,
-            min_height_ratio: 0.5,
+            min_height_ratio: 0.75,
             max_height_ratio: 1.35,
             min_width_ratio: 0.1,
             max_width_ratio: 1.6,
             padding_fraction: 0.1,
+            min_padding_px: 8,
             surface_band_m: 0.25,
             min_surface_share: 0.2,
         }
@@ -452,8 +455,10 @@ impl DepthSegmenter {
             pixels += g.pixels;
         }
         let tight = tight?.clip(camera.width, camera.height);
-        let pad_x = (f64::from(tight.w) * params.padding_fraction).round() as i32;
-        let pad_y = (f64::from(tight.h) * params.padding_fraction).round() as i32;
+        let pad = |size: i32| {
+            ((f64::from(size) * params.padding_fraction).round() as i32).max(params.min_padding_px)
+        };
+        let (pad_x, pad_y) = (pad(tight.w), pad(tight.h));
         let rect = PixelRect::new(
             tight.x - pad_x,
             tight.y - pad_y,
