@@ -1,7 +1,9 @@
 //! Fusing RFID and vision: which fix an object's location is, and the per-frame pipeline.
 
+pub mod decode;
 pub mod guidance;
 pub mod location_state;
+pub mod pipeline;
 pub mod pool;
 
 pub use location_state::{FixSource, LocationFix};

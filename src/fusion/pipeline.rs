@@ -1,0 +1,227 @@
+//! The per-frame pipeline (DESIGN section 1): RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the
+//! region -> back-projection, with the fallbacks of missing depth, and per-stage timings.
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::location_state::FixSource;
+use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
+use crate::vision::depth::{DepthSegmenter, ObjectSize};
+use crate::vision::{DetectOptions, DetectScratch, Detection, HogParams, ImageRef, LinearSvm, VisionError, detect_multiscale};
+
+/// Depth of the object's visible face behind its axis, seen from the front: half the body
+/// thickness of the guitar-like targets (DESIGN section 1 setup; sim::raycast's 0.1 m body).
+pub const FRONT_SURFACE_TO_AXIS_M: f64 = 0.05;
+/// Error of a floor-intersection (no depth) fix beyond the window's own spread: a foot point a
+/// few pixels off at 3 m is a few centimetres off on the floor.
+pub const FLOOR_INTERSECTION_ERROR_M: f64 = 0.05;
+
+/// What a frame is searched for (DESIGN section 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Each object with an RFID estimate in view, inside its region of search.
+    #[default]
+    Fused,
+    /// The whole image for every object with a detector: the paper's RGB-only baseline.
+    Rgb,
+    /// No vision: RFID estimates only.
+    Rfid,
+}
+
+impl Mode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Fused => "fused",
+            Self::Rgb => "rgb",
+            Self::Rfid => "rfid",
+        }
+    }
+}
+
+/// An object's two view detectors, sharing one HOG layout (and so one feature pyramid).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectDetector {
+    pub params: HogParams,
+    pub frontal: LinearSvm,
+    pub side: LinearSvm,
+    pub options: DetectOptions,
+}
+
+/// One object to look for in a frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Target<'a> {
+    pub object_id: i64,
+    pub size: ObjectSize,
+    /// The RFID floor estimate (x, y), if any.
+    pub rfid: Option<(f64, f64)>,
+    /// Half-width of the RFID error square.
+    pub delta_m: f64,
+    pub detector: Option<&'a ObjectDetector>,
+}
+
+/// A decoded frame: RGB (or gray) pixels and depth registered to them.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameData<'a> {
+    pub rgb: ImageRef<'a>,
+    pub depth: Option<DepthView<'a>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipelineOptions {
+    pub ros1_rule: Ros1Rule,
+}
+
+impl Default for PipelineOptions {
+    fn default() -> Self {
+        Self { ros1_rule: Ros1Rule::ObjectVolume }
+    }
+}
+
+/// Buffers reused across frames by one worker.
+#[derive(Debug, Default)]
+pub struct Scratch {
+    detect: DetectScratch,
+    depth: DepthSegmenter,
+}
+
+/// Milliseconds spent per stage (decoding is timed by the caller, which does it).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimings {
+    pub rfid: f64,
+    pub depth: f64,
+    pub hog: f64,
+}
+
+/// An object found in a frame, world metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Found {
+    pub object_id: i64,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub error_m: f64,
+    pub source: FixSource,
+    pub score: f32,
+    pub bbox: PixelRect,
+    pub ros1: PixelRect,
+    pub ros2: Option<PixelRect>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct FrameOutcome {
+    pub found: Vec<Found>,
+    pub timings: StageTimings,
+}
+
+fn elapsed_ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
+
+/// Runs the pipeline over one frame for every target.
+pub fn process_frame(
+    camera: &Camera,
+    frame: &FrameData<'_>,
+    targets: &[Target<'_>],
+    mode: Mode,
+    options: &PipelineOptions,
+    scratch: &mut Scratch,
+) -> Result<FrameOutcome, VisionError> {
+    let mut outcome = FrameOutcome::default();
+    if mode == Mode::Rfid {
+        return Ok(outcome);
+    }
+    let floor = camera.floor_in_camera();
+    let whole = frame.rgb.bounds();
+    for target in targets {
+        let Some(detector) = target.detector else { continue };
+        let started = Instant::now();
+        let (ros1, square) = match (mode, target.rfid) {
+            (Mode::Rgb, _) => (whole, None),
+            (_, Some((x, y))) => {
+                let square = FloorSquare::new(x, y, target.delta_m);
+                if !camera.floor_square_in_view(&square) {
+                    outcome.timings.rfid += elapsed_ms(started);
+                    continue;
+                }
+                (camera.ros1(options.ros1_rule, &square, target.size.height_m).clip(camera.width, camera.height), Some(square))
+            }
+            (_, None) => continue,
+        };
+        outcome.timings.rfid += elapsed_ms(started);
+        if ros1.is_empty() {
+            continue;
+        }
+
+        let started = Instant::now();
+        let ros2 = match (frame.depth.as_ref(), square) {
+            (Some(depth), Some(square)) => scratch.depth.ros2(depth, camera, &floor, ros1, &square, &target.size).map(|r| r.rect),
+            _ => None,
+        };
+        outcome.timings.depth += elapsed_ms(started);
+
+        let started = Instant::now();
+        let region = ros2.unwrap_or(ros1);
+        let views = detect_multiscale(
+            frame.rgb,
+            region,
+            &[&detector.frontal, &detector.side],
+            &detector.params,
+            &detector.options,
+            &mut scratch.detect,
+        )?;
+        outcome.timings.hog += elapsed_ms(started);
+        let best = views
+            .iter()
+            .enumerate()
+            .flat_map(|(view, hits)| hits.iter().map(move |hit| (view, *hit)))
+            .max_by(|a, b| a.1.score.total_cmp(&b.1.score));
+        let Some((view, hit)) = best else { continue };
+
+        let started = Instant::now();
+        let found = back_project(camera, frame, &floor, target, view, hit, ros1, ros2, scratch);
+        outcome.timings.depth += elapsed_ms(started);
+        outcome.found.extend(found);
+    }
+    Ok(outcome)
+}
+
+/// The world position of a detection: its depth pixels when there are enough, else the floor
+/// point under the window's bottom centre.
+#[allow(clippy::too_many_arguments)]
+fn back_project(
+    camera: &Camera,
+    frame: &FrameData<'_>,
+    floor: &crate::geometry::Plane,
+    target: &Target<'_>,
+    view: usize,
+    hit: Detection,
+    ros1: PixelRect,
+    ros2: Option<PixelRect>,
+    scratch: &mut Scratch,
+) -> Option<Found> {
+    let surface_to_axis = if view == 0 { FRONT_SURFACE_TO_AXIS_M } else { target.size.width_m / 2.0 };
+    let bbox = hit.rect;
+    let from_depth = frame
+        .depth
+        .as_ref()
+        .and_then(|depth| scratch.depth.object_position(depth, camera, Some(floor), bbox, surface_to_axis));
+    let (x, y, z, error_m, source) = match from_depth {
+        Some(fix) => (fix.world.x, fix.world.y, fix.world.z, fix.error_m, FixSource::Depth),
+        None => {
+            let u = f64::from(bbox.x) + f64::from(bbox.w) / 2.0;
+            let v = f64::from(bbox.bottom());
+            let foot = camera.floor_point(u, v)?;
+            let error_m = (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M);
+            (foot.x, foot.y, 0.0, error_m, FixSource::Rgb)
+        }
+    };
+    Some(Found { object_id: target.object_id, x, y, z, error_m, source, score: hit.score, bbox, ros1, ros2 })
+}
+
+/// Default detection options for trained object detectors: OpenCV's multi-scale defaults with
+/// non-maximum suppression, since one object is expected per region.
+pub fn default_detect_options() -> DetectOptions {
+    DetectOptions { grouping: crate::vision::Grouping::Nms { iou: 0.3 }, ..DetectOptions::default() }
+}
