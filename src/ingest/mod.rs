@@ -1,1 +1,3 @@
-//! ingest
+//! Real reader protocols: tag reads arriving from RFID readers on the network.
+
+pub mod llrp;
