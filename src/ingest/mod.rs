@@ -1,3 +1,4 @@
 //! Real reader protocols: LLRP clients and Impinj IoT events.
 
 pub mod impinj;
+pub mod llrp;
