@@ -52,6 +52,150 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /api/v1/cameras/{camera}/frames:
+    post:
+      tags:
+      - frames
+      operationId: frames_upload
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: wait
+        in: query
+        description: Answer with the result (200) instead of 202 at once.
+        required: false
+        schema:
+          type:
+          - boolean
+          - 'null'
+      - name: mode
+        in: query
+        description: '`fused` (default), `rgb` (whole image, no RFID) or `rfid` (no vision).'
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      requestBody:
+        description: 'multipart/form-data: `rgb` (PNG or JPEG, the camera''s size), `depth` (optional 16-bit PNG), `timestamp` (optional RFC 3339)'
+        content:
+          multipart/form-data:
+            schema:
+              type: string
+        required: true
+      responses:
+        '200':
+          description: 'With wait=true: the result'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FrameResult'
+        '202':
+          description: Queued
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FrameAccepted'
+        '400':
+          description: Malformed multipart body
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such camera
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not multipart, or an image neither PNG nor JPEG
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong image size, 8-bit depth, truncated image, bad mode
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The worker queue is full; retry after the Retry-After seconds
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/cameras/{camera}/frames/{frame}:
+    get:
+      tags:
+      - frames
+      operationId: frames_get
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: frame
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The frame's result (status queued until processed)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FrameResult'
+        '404':
+          description: No such camera or frame
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/cameras/{camera}/frames/{frame}/rgb:
+    get:
+      tags:
+      - frames
+      operationId: frames_rgb
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: frame
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The uploaded image of one of the camera's latest frames
+          content:
+            image/png: {}
+        '404':
+          description: No such frame, or no longer kept
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/devices/{device}:
     get:
       tags:
@@ -142,6 +286,74 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /api/v1/objects/{object}/detector:
+    get:
+      tags:
+      - detectors
+      operationId: detectors_get
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The newest detector's summary
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorSummary'
+        '404':
+          description: No such object, or not trained yet
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/objects/{object}/detector/train:
+    post:
+      tags:
+      - detectors
+      operationId: detectors_train
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TrainRequest'
+        required: true
+      responses:
+        '200':
+          description: Trained and stored as the newest version
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorSummary'
+        '404':
+          description: No such object
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Samples missing for a view, or invalid C
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The worker queue is full
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/location:
     get:
       tags:
@@ -195,6 +407,56 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/objects/{object}/samples:
+    post:
+      tags:
+      - detectors
+      operationId: detectors_add_samples
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        description: 'multipart/form-data: `label` (frontal, side or negative) then one or more `image` parts (PNG or JPEG); positives are resized to the window, negatives may be whole scenes'
+        content:
+          multipart/form-data:
+            schema:
+              type: string
+        required: true
+      responses:
+        '201':
+          description: Stored; the object's sample counts
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SampleCounts'
+        '400':
+          description: Malformed multipart body
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not multipart, or an image neither PNG nor JPEG
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Missing or unknown label, no image, corrupt image
           content:
             application/json:
               schema:
@@ -1441,6 +1703,73 @@ components:
           - 'null'
           format: int64
       additionalProperties: false
+    DetectionView:
+      type: object
+      required:
+      - object_id
+      - x
+      - y
+      - z
+      - error_m
+      - source
+      - score
+      - bbox
+      - ros1
+      properties:
+        bbox:
+          $ref: '#/components/schemas/RectView'
+        error_m:
+          type: number
+          format: double
+        object_id:
+          type: integer
+          format: int64
+        ros1:
+          $ref: '#/components/schemas/RectView'
+        ros2:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/RectView'
+        score:
+          type: number
+          format: float
+        source:
+          type: string
+          description: '`depth` or `rgb`.'
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+    DetectorSummary:
+      type: object
+      required:
+      - object_id
+      - version
+      - window
+      - views
+      - trained_at
+      properties:
+        object_id:
+          type: integer
+          format: int64
+        trained_at:
+          type: string
+          format: date-time
+        version:
+          type: integer
+          format: int64
+        views:
+          $ref: '#/components/schemas/Views'
+        window:
+          type: array
+          items:
+            type: integer
+            minimum: 0
     DeviceStatus:
       type: object
       required:
@@ -1654,6 +1983,49 @@ components:
           - 'null'
           format: double
       additionalProperties: false
+    FrameAccepted:
+      type: object
+      required:
+      - frame_id
+      properties:
+        frame_id:
+          type: integer
+          format: int64
+    FrameResult:
+      type: object
+      required:
+      - frame_id
+      - camera_id
+      - status
+      - mode
+      - captured_at
+      - timings_ms
+      - detections
+      properties:
+        camera_id:
+          type: integer
+          format: int64
+        captured_at:
+          type: string
+          format: date-time
+        detections:
+          type: array
+          items:
+            $ref: '#/components/schemas/DetectionView'
+        error:
+          type:
+          - string
+          - 'null'
+        frame_id:
+          type: integer
+          format: int64
+        mode:
+          type: string
+        status:
+          type: string
+          description: '`queued`, `done` or `failed`.'
+        timings_ms:
+          $ref: '#/components/schemas/TimingsMs'
     Health:
       type: object
       required:
@@ -1949,6 +2321,42 @@ components:
           items:
             $ref: '#/components/schemas/ReadingInput'
       additionalProperties: false
+    RectView:
+      type: object
+      required:
+      - x
+      - y
+      - w
+      - h
+      properties:
+        h:
+          type: integer
+          format: int32
+        w:
+          type: integer
+          format: int32
+        x:
+          type: integer
+          format: int32
+        y:
+          type: integer
+          format: int32
+    SampleCounts:
+      type: object
+      required:
+      - frontal
+      - side
+      - negative
+      properties:
+        frontal:
+          type: integer
+          format: int64
+        negative:
+          type: integer
+          format: int64
+        side:
+          type: integer
+          format: int64
     Site:
       type: object
       description: A surveyed floor. `delta_m` is the fixed RoS half-width, or null when derived from the survey.
@@ -2018,6 +2426,40 @@ components:
             format: double
             description: '`delta_m` if fixed, else the derived value, else the paper''s 1.04 m.'
       description: A site with the RoS half-width in force.
+    TimingsMs:
+      type: object
+      required:
+      - decode
+      - rfid
+      - depth
+      - hog
+      - total
+      properties:
+        decode:
+          type: number
+          format: double
+        depth:
+          type: number
+          format: double
+        hog:
+          type: number
+          format: double
+        rfid:
+          type: number
+          format: double
+        total:
+          type: number
+          format: double
+    TrainRequest:
+      type: object
+      properties:
+        c:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: SVM cost; absent = chosen by 5-fold cross-validation.
+      additionalProperties: false
     UpdateSite:
       type: object
       properties:
@@ -2065,6 +2507,45 @@ components:
           - 'null'
           format: int64
       additionalProperties: false
+    ViewSummary:
+      type: object
+      required:
+      - positives
+      - negatives
+      - hard_negatives
+      - c
+      - train_accuracy
+      properties:
+        c:
+          type: number
+          format: double
+        cv_accuracy:
+          type:
+          - number
+          - 'null'
+          format: double
+        hard_negatives:
+          type: integer
+          minimum: 0
+        negatives:
+          type: integer
+          minimum: 0
+        positives:
+          type: integer
+          minimum: 0
+        train_accuracy:
+          type: number
+          format: double
+    Views:
+      type: object
+      required:
+      - frontal
+      - side
+      properties:
+        frontal:
+          $ref: '#/components/schemas/ViewSummary'
+        side:
+          $ref: '#/components/schemas/ViewSummary'
     WindowInput:
       type: object
       required:
@@ -2117,6 +2598,10 @@ tags:
   description: Tagged objects and where they are
 - name: cameras
   description: Calibrated RGB-D cameras
+- name: frames
+  description: RGB-D frames through the fused pipeline
+- name: detectors
+  description: HOG-SVM detector training
 - name: devices
   description: 'Real readers: LLRP and Impinj IoT'
 - name: stream

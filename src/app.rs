@@ -18,6 +18,7 @@ use crate::metrics::Metrics;
 use crate::store::Device;
 use crate::store::{Store, StoreError};
 use crate::tracking::devices::{ConnectionState, DeviceRegistry};
+use crate::tracking::vision::{QUEUE_PER_WORKER, VisionWorkers};
 use crate::tracking::{SiteRuntime, Tracker};
 
 /// Shared by every handler; cheap to clone.
@@ -27,6 +28,7 @@ pub struct AppState {
     pub tracker: Arc<Tracker>,
     pub metrics: Arc<Metrics>,
     pub devices: Arc<DeviceRegistry>,
+    pub vision: Arc<VisionWorkers>,
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
 }
@@ -106,8 +108,38 @@ pub enum StartError {
     Io(#[from] std::io::Error),
 }
 
+/// How the server runs, beyond where it listens and keeps its data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Settings {
+    /// Frame and training worker threads.
+    pub workers: usize,
+    /// Frames that may wait per worker before uploads get 503.
+    pub queue_per_worker: usize,
+}
+
+impl Default for Settings {
+    /// One worker per core (DESIGN section 7), or `TAGSIGHT_WORKERS`.
+    fn default() -> Self {
+        let workers = std::env::var("TAGSIGHT_WORKERS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        Self {
+            workers,
+            queue_per_worker: QUEUE_PER_WORKER,
+        }
+    }
+}
+
 /// Builds the state over the database at `database`.
 pub async fn state(database: &Path) -> Result<(AppState, watch::Sender<bool>), StoreError> {
+    state_with(database, Settings::default()).await
+}
+
+pub async fn state_with(
+    database: &Path,
+    settings: Settings,
+) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
     let tracker = Arc::new(Tracker::new(store.clone(), EventBus::default()).await?);
     let (stopping, shutdown) = watch::channel(false);
@@ -117,6 +149,10 @@ pub async fn state(database: &Path) -> Result<(AppState, watch::Sender<bool>), S
             tracker,
             metrics: Arc::default(),
             devices: Arc::default(),
+            vision: Arc::new(VisionWorkers::new(
+                settings.workers,
+                settings.queue_per_worker,
+            )),
             shutdown,
         },
         stopping,
@@ -145,8 +181,16 @@ pub async fn serve(
 
 /// Starts a server on `listener` in the background (tests, the demo).
 pub async fn spawn(listener: TcpListener, database: &Path) -> Result<Server, StartError> {
+    spawn_with(listener, database, Settings::default()).await
+}
+
+pub async fn spawn_with(
+    listener: TcpListener,
+    database: &Path,
+    settings: Settings,
+) -> Result<Server, StartError> {
     let addr = listener.local_addr()?;
-    let (state, stopping) = self::state(database).await?;
+    let (state, stopping) = self::state_with(database, settings).await?;
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let task = tokio::spawn(serve(listener, state.clone(), stopping, async move {
         let _ = stopped.await;

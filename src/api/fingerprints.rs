@@ -115,11 +115,6 @@ fn check_fingerprint(
         Ok(())
     };
     check_map("rssi", &input.rssi, true)?;
-    if input.rssi.values().all(Option::is_none) {
-        return Err(ApiError::invalid(format!(
-            "{at}rssi: at least one reader must have heard the tag"
-        )));
-    }
     if let Some(std) = &input.rssi_std {
         check_map("rssi_std", std, false)?;
     }

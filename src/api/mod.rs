@@ -2,9 +2,11 @@
 
 pub mod cameras;
 pub mod captures;
+pub mod detectors;
 pub mod devices;
 pub mod extract;
 pub mod fingerprints;
+pub mod frames;
 pub mod health;
 pub mod impinj;
 pub mod locate;
@@ -97,4 +99,29 @@ pub fn routes() -> Router<AppState> {
             get(objects::get).delete(objects::delete),
         )
         .route("/api/v1/objects/{object}/location", get(objects::location))
+        .route(
+            "/api/v1/cameras/{camera}/frames",
+            post(frames::upload).layer(DefaultBodyLimit::max(frames::FRAME_BODY_LIMIT)),
+        )
+        .route("/api/v1/cameras/{camera}/frames/{frame}", get(frames::get))
+        .route(
+            "/api/v1/cameras/{camera}/frames/{frame}/rgb",
+            get(frames::rgb),
+        )
+        .route(
+            "/api/v1/objects/{object}/samples",
+            post(detectors::add_samples)
+                .layer(DefaultBodyLimit::max(detectors::SAMPLES_BODY_LIMIT)),
+        )
+        .route(
+            "/api/v1/objects/{object}/detector/train",
+            post(detectors::train),
+        )
+        .route("/api/v1/objects/{object}/detector", get(detectors::get))
+        .route("/api/{*rest}", axum::routing::any(no_such_route))
+}
+
+/// Unrouted API paths answer 404 problem+json rather than falling through to the pages.
+async fn no_such_route(uri: axum::http::Uri) -> ApiError {
+    ApiError::NotFound(format!("no API route {}", uri.path()))
 }

@@ -3,8 +3,8 @@
 use utoipa::OpenApi;
 
 use super::{
-    cameras, captures, devices, fingerprints, health, impinj, locate, objects, readers, readings,
-    sites, stream,
+    cameras, captures, detectors, devices, fingerprints, frames, health, impinj, locate, objects,
+    readers, readings, sites, stream,
 };
 
 #[derive(OpenApi)]
@@ -20,6 +20,8 @@ use super::{
         readings::post, impinj::post,
         cameras::create, cameras::list, cameras::get, cameras::delete,
         devices::create, devices::list, devices::get, devices::delete,
+        frames::upload, frames::get, frames::rgb,
+        detectors::add_samples, detectors::train, detectors::get,
         objects::create, objects::list, objects::get, objects::delete, objects::location,
         stream::stream,
     ),
@@ -32,6 +34,8 @@ use super::{
         (name = "readings", description = "Live RSSI readings"),
         (name = "objects", description = "Tagged objects and where they are"),
         (name = "cameras", description = "Calibrated RGB-D cameras"),
+        (name = "frames", description = "RGB-D frames through the fused pipeline"),
+        (name = "detectors", description = "HOG-SVM detector training"),
         (name = "devices", description = "Real readers: LLRP and Impinj IoT"),
         (name = "stream", description = "Live events"),
         (name = "health", description = "Liveness and metrics"),

@@ -206,3 +206,16 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
     state.tracker.forget_site(id, &objects);
     Ok(StatusCode::NO_CONTENT)
 }
+
+/// The site's delta in force, computing the derived one off the async threads when needed.
+pub async fn effective_delta_m(
+    runtime: &std::sync::Arc<crate::tracking::SiteRuntime>,
+) -> ApiResult<f64> {
+    if runtime.site.delta_m.is_none() && runtime.cached_derived_delta_m().is_none() {
+        let runtime = runtime.clone();
+        tokio::task::spawn_blocking(move || runtime.derived_delta_m())
+            .await
+            .map_err(ApiError::internal)?;
+    }
+    Ok(runtime.delta_m_or_default())
+}

@@ -8,7 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::location_state::FixSource;
 use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
 use crate::vision::depth::{DepthSegmenter, ObjectSize};
-use crate::vision::{DetectOptions, DetectScratch, Detection, HogParams, ImageRef, LinearSvm, VisionError, detect_multiscale};
+use crate::vision::{
+    DetectOptions, DetectScratch, Detection, HogParams, ImageRef, LinearSvm, VisionError,
+    detect_multiscale,
+};
 
 /// Depth of the object's visible face behind its axis, seen from the front: half the body
 /// thickness of the guitar-like targets (DESIGN section 1 setup; sim::raycast's 0.1 m body).
@@ -75,7 +78,9 @@ pub struct PipelineOptions {
 
 impl Default for PipelineOptions {
     fn default() -> Self {
-        Self { ros1_rule: Ros1Rule::ObjectVolume }
+        Self {
+            ros1_rule: Ros1Rule::ObjectVolume,
+        }
     }
 }
 
@@ -135,7 +140,9 @@ pub fn process_frame(
     let floor = camera.floor_in_camera();
     let whole = frame.rgb.bounds();
     for target in targets {
-        let Some(detector) = target.detector else { continue };
+        let Some(detector) = target.detector else {
+            continue;
+        };
         let started = Instant::now();
         let (ros1, square) = match (mode, target.rfid) {
             (Mode::Rgb, _) => (whole, None),
@@ -145,7 +152,12 @@ pub fn process_frame(
                     outcome.timings.rfid += elapsed_ms(started);
                     continue;
                 }
-                (camera.ros1(options.ros1_rule, &square, target.size.height_m).clip(camera.width, camera.height), Some(square))
+                (
+                    camera
+                        .ros1(options.ros1_rule, &square, target.size.height_m)
+                        .clip(camera.width, camera.height),
+                    Some(square),
+                )
             }
             (_, None) => continue,
         };
@@ -156,7 +168,10 @@ pub fn process_frame(
 
         let started = Instant::now();
         let ros2 = match (frame.depth.as_ref(), square) {
-            (Some(depth), Some(square)) => scratch.depth.ros2(depth, camera, &floor, ros1, &square, &target.size).map(|r| r.rect),
+            (Some(depth), Some(square)) => scratch
+                .depth
+                .ros2(depth, camera, &floor, ros1, &square, &target.size)
+                .map(|r| r.rect),
             _ => None,
         };
         outcome.timings.depth += elapsed_ms(started);
@@ -180,7 +195,9 @@ pub fn process_frame(
         let Some((view, hit)) = best else { continue };
 
         let started = Instant::now();
-        let found = back_project(camera, frame, &floor, target, view, hit, ros1, ros2, scratch);
+        let found = back_project(
+            camera, frame, &floor, target, view, hit, ros1, ros2, scratch,
+        );
         outcome.timings.depth += elapsed_ms(started);
         outcome.found.extend(found);
     }
@@ -201,14 +218,25 @@ fn back_project(
     ros2: Option<PixelRect>,
     scratch: &mut Scratch,
 ) -> Option<Found> {
-    let surface_to_axis = if view == 0 { FRONT_SURFACE_TO_AXIS_M } else { target.size.width_m / 2.0 };
+    let surface_to_axis = if view == 0 {
+        FRONT_SURFACE_TO_AXIS_M
+    } else {
+        target.size.width_m / 2.0
+    };
     let bbox = hit.rect;
-    let from_depth = frame
-        .depth
-        .as_ref()
-        .and_then(|depth| scratch.depth.object_position(depth, camera, Some(floor), bbox, surface_to_axis));
+    let from_depth = frame.depth.as_ref().and_then(|depth| {
+        scratch
+            .depth
+            .object_position(depth, camera, Some(floor), bbox, surface_to_axis)
+    });
     let (x, y, z, error_m, source) = match from_depth {
-        Some(fix) => (fix.world.x, fix.world.y, fix.world.z, fix.error_m, FixSource::Depth),
+        Some(fix) => (
+            fix.world.x,
+            fix.world.y,
+            fix.world.z,
+            fix.error_m,
+            FixSource::Depth,
+        ),
         None => {
             let u = f64::from(bbox.x) + f64::from(bbox.w) / 2.0;
             let v = f64::from(bbox.bottom());
@@ -217,11 +245,25 @@ fn back_project(
             (foot.x, foot.y, 0.0, error_m, FixSource::Rgb)
         }
     };
-    Some(Found { object_id: target.object_id, x, y, z, error_m, source, score: hit.score, bbox, ros1, ros2 })
+    Some(Found {
+        object_id: target.object_id,
+        x,
+        y,
+        z,
+        error_m,
+        source,
+        score: hit.score,
+        bbox,
+        ros1,
+        ros2,
+    })
 }
 
 /// Default detection options for trained object detectors: OpenCV's multi-scale defaults with
 /// non-maximum suppression, since one object is expected per region.
 pub fn default_detect_options() -> DetectOptions {
-    DetectOptions { grouping: crate::vision::Grouping::Nms { iou: 0.3 }, ..DetectOptions::default() }
+    DetectOptions {
+        grouping: crate::vision::Grouping::Nms { iou: 0.3 },
+        ..DetectOptions::default()
+    }
 }

@@ -226,7 +226,10 @@ mod tests {
         for i in 0..(3 * MAX_READINGS_PER_READER) {
             windows.push("E1", 0, -50.0 - (i % 2) as f64, 42);
         }
-        assert_eq!(windows.readings_between("E1", 0, 100).len(), MAX_READINGS_PER_READER);
+        assert_eq!(
+            windows.readings_between("E1", 0, 100).len(),
+            MAX_READINGS_PER_READER
+        );
     }
 
     const EPC: &str = "300833b2ddd9014000000001";

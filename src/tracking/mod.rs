@@ -7,6 +7,7 @@
 mod capture;
 pub mod devices;
 mod runtime;
+pub mod vision;
 
 use std::collections::{BTreeSet, HashMap};
 use std::sync::{Arc, Mutex, MutexGuard};
@@ -77,6 +78,9 @@ pub struct Tracker {
     runtimes: Mutex<HashMap<i64, Arc<SiteRuntime>>>,
     live: Mutex<HashMap<i64, LiveSite>>,
     locations: Mutex<HashMap<i64, (LocationFix, FixOrigin)>>,
+    /// The newest RFID fix of each object, whether or not it became the location: frames
+    /// search around it.
+    rfid_fixes: Mutex<HashMap<i64, LocationFix>>,
 }
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -125,6 +129,7 @@ impl Tracker {
             runtimes: Mutex::default(),
             live: Mutex::default(),
             locations: Mutex::new(locations),
+            rfid_fixes: Mutex::default(),
         })
     }
 
@@ -167,6 +172,7 @@ impl Tracker {
     pub fn forget_object(&self, site_id: i64, object_id: i64) {
         self.invalidate(site_id);
         lock(&self.locations).remove(&object_id);
+        lock(&self.rfid_fixes).remove(&object_id);
     }
 
     /// Adds readings to the site's windows and captures, then re-locates every object whose
@@ -212,6 +218,12 @@ impl Tracker {
                 })
                 .collect::<Vec<_>>()
         };
+        {
+            let mut rfid_fixes = lock(&self.rfid_fixes);
+            for (object_id, fix) in &fixes {
+                rfid_fixes.insert(*object_id, *fix);
+            }
+        }
         for (object_id, fix) in fixes {
             self.offer(runtime, object_id, fix, FixOrigin::default())
                 .await?;
@@ -299,6 +311,11 @@ impl Tracker {
         self.events
             .publish(runtime.site.id, vec![object_id], &event);
         Ok(true)
+    }
+
+    /// The newest RFID estimate of the object.
+    pub fn latest_rfid_fix(&self, object_id: i64) -> Option<LocationFix> {
+        lock(&self.rfid_fixes).get(&object_id).copied()
     }
 
     /// The object's current location as the tracker holds it.

@@ -11,28 +11,34 @@ pub struct TestApp {
     pub base: String,
     pub client: reqwest::Client,
     server: Option<Server>,
+    settings: app::Settings,
     db_path: PathBuf,
     _dir: TempDir,
 }
 
 pub async fn spawn_app() -> TestApp {
+    spawn_app_with(app::Settings::default()).await
+}
+
+pub async fn spawn_app_with(settings: app::Settings) -> TestApp {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let db_path = dir.path().join("tagsight.db");
-    let server = start(&db_path).await;
+    let server = start(&db_path, settings).await;
     TestApp {
         base: format!("http://{}", server.addr),
         client: reqwest::Client::new(),
         server: Some(server),
+        settings,
         db_path,
         _dir: dir,
     }
 }
 
-async fn start(db_path: &std::path::Path) -> Server {
+async fn start(db_path: &std::path::Path, settings: app::Settings) -> Server {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
         .await
         .expect("a free port");
-    app::spawn(listener, db_path)
+    app::spawn_with(listener, db_path, settings)
         .await
         .expect("the server starts")
 }
@@ -75,7 +81,7 @@ impl TestApp {
             .stop()
             .await
             .expect("a clean stop");
-        let server = start(&self.db_path).await;
+        let server = start(&self.db_path, self.settings).await;
         self.base = format!("http://{}", server.addr);
         self.server = Some(server);
     }

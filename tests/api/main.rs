@@ -4,6 +4,7 @@ mod cameras;
 mod captures;
 mod devices;
 mod fingerprints;
+mod frames;
 mod health;
 mod helpers;
 mod hotelpitt;
