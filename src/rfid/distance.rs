@@ -6,7 +6,7 @@
 //! RSSI magnitudes above 2^-10 dB, which makes distances independent of summation order and an
 //! exact match exactly 0.
 
-use super::{LocateError, MissingReaders};
+use super::{LocateError, MissingReaders, Survey};
 
 /// One point's distance, or why it is not a candidate.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,41 +88,168 @@ impl Query {
         }
     }
 
-    /// Distance to a reference point that heard `readers` (ascending indices) at `rssi_dbm`.
-    pub(super) fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
+    /// Calls `visit(index, distance)` for every reference point not `excluded`, in survey order.
+    /// The mode is chosen once, outside the loop over points.
+    pub(super) fn scan(
+        &self,
+        survey: &Survey,
+        excluded: impl Fn(usize) -> bool,
+        visit: impl FnMut(usize, Distance),
+    ) {
         match &self.metric {
-            Metric::Penalty { penalty_db, needed } => {
-                let mut sum = 0.0;
-                let mut shared = 0usize;
-                for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
-                    // NaN when the query did not hear this reader.
-                    let diff = self.rssi_dbm[reader as usize] - f64::from(rssi);
-                    if !diff.is_nan() {
-                        sum += diff.abs();
-                        shared += 1;
-                    }
-                }
-                if shared < *needed {
-                    return Distance::TooFewShared(shared);
-                }
-                let one_sided = readers.len() + self.heard - 2 * shared;
-                Distance::Candidate(sum / shared as f64 + penalty_db * one_sided as f64)
+            &Metric::Penalty { penalty_db, needed } => {
+                scan_points(survey, excluded, visit, |readers, rssi| {
+                    self.penalty(readers, rssi, penalty_db, needed)
+                })
             }
             Metric::Fill {
                 filled,
                 heard_cost,
                 base,
-            } => {
-                // Readers the point heard replace their "point not heard" cost by the real one.
-                let mut sum = *base;
-                for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
-                    let reader = reader as usize;
-                    sum += (filled[reader] - f64::from(rssi)).abs() - heard_cost[reader];
-                }
-                Distance::Candidate(sum)
-            }
+            } => scan_points(survey, excluded, visit, |readers, rssi| {
+                Distance::Candidate(fill_distance(filled, heard_cost, *base, readers, rssi))
+            }),
         }
     }
+
+    /// Distance to a reference point that heard `readers` (ascending indices) at `rssi_dbm`.
+    #[cfg(test)]
+    pub(super) fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
+        match &self.metric {
+            &Metric::Penalty { penalty_db, needed } => {
+                self.penalty(readers, rssi_dbm, penalty_db, needed)
+            }
+            Metric::Fill {
+                filled,
+                heard_cost,
+                base,
+            } => Distance::Candidate(fill_distance(filled, heard_cost, *base, readers, rssi_dbm)),
+        }
+    }
+
+    fn penalty(
+        &self,
+        readers: &[u32],
+        rssi_dbm: &[f32],
+        penalty_db: f64,
+        needed: usize,
+    ) -> Distance {
+        let (sum, shared) = if readers.len() == self.rssi_dbm.len() {
+            shared_abs_diff_dense(&self.rssi_dbm, rssi_dbm)
+        } else {
+            shared_abs_diff_sparse(&self.rssi_dbm, readers, rssi_dbm)
+        };
+        if shared < needed {
+            return Distance::TooFewShared(shared);
+        }
+        let one_sided = readers.len() + self.heard - 2 * shared;
+        Distance::Candidate(sum / shared as f64 + penalty_db * one_sided as f64)
+    }
+}
+
+fn scan_points(
+    survey: &Survey,
+    excluded: impl Fn(usize) -> bool,
+    mut visit: impl FnMut(usize, Distance),
+    distance: impl Fn(&[u32], &[f32]) -> Distance,
+) {
+    for index in 0..survey.len() {
+        if !excluded(index) {
+            let (readers, rssi) = survey.heard(index);
+            visit(index, distance(readers, rssi));
+        }
+    }
+}
+
+/// Independent partial sums per lane let the compiler vectorise the dense loops; with exact sums
+/// (see the module comment) the lane split does not change the result.
+const LANES: usize = 8;
+
+/// Sum of |query - point| over readers heard on both sides, and their count; `query` is NaN where
+/// not heard. For a point that heard `readers`.
+fn shared_abs_diff_sparse(query: &[f64], readers: &[u32], rssi_dbm: &[f32]) -> (f64, usize) {
+    let mut sum = 0.0;
+    let mut shared = 0usize;
+    for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
+        let diff = query[reader as usize] - f64::from(rssi);
+        if !diff.is_nan() {
+            sum += diff.abs();
+            shared += 1;
+        }
+    }
+    (sum, shared)
+}
+
+/// `shared_abs_diff_sparse` for a point that heard every reader: a contiguous loop.
+fn shared_abs_diff_dense(query: &[f64], rssi_dbm: &[f32]) -> (f64, usize) {
+    let mut sum = [0.0f64; LANES];
+    let mut shared = [0u64; LANES];
+    let query_chunks = query.chunks_exact(LANES);
+    let rssi_chunks = rssi_dbm.chunks_exact(LANES);
+    let tail = shared_abs_diff_scalar(query_chunks.remainder(), rssi_chunks.remainder());
+    for (q, r) in query_chunks.zip(rssi_chunks) {
+        for lane in 0..LANES {
+            let diff = q[lane] - f64::from(r[lane]);
+            let heard = !diff.is_nan();
+            sum[lane] += if heard { diff.abs() } else { 0.0 };
+            shared[lane] += u64::from(heard);
+        }
+    }
+    (
+        sum.iter().sum::<f64>() + tail.0,
+        shared.iter().sum::<u64>() as usize + tail.1,
+    )
+}
+
+fn shared_abs_diff_scalar(query: &[f64], rssi_dbm: &[f32]) -> (f64, usize) {
+    let mut sum = 0.0;
+    let mut shared = 0usize;
+    for (&q, &r) in query.iter().zip(rssi_dbm) {
+        let diff = q - f64::from(r);
+        if !diff.is_nan() {
+            sum += diff.abs();
+            shared += 1;
+        }
+    }
+    (sum, shared)
+}
+
+/// Fill-mode L1: `base` plus, for each reader the point heard, the real cost in place of the
+/// "point not heard" cost.
+fn fill_distance(
+    filled: &[f64],
+    heard_cost: &[f64],
+    base: f64,
+    readers: &[u32],
+    rssi_dbm: &[f32],
+) -> f64 {
+    if readers.len() == filled.len() {
+        let mut sum = [0.0f64; LANES];
+        let filled_chunks = filled.chunks_exact(LANES);
+        let cost_chunks = heard_cost.chunks_exact(LANES);
+        let rssi_chunks = rssi_dbm.chunks_exact(LANES);
+        let mut total = base;
+        for ((&f, &c), &r) in filled_chunks
+            .remainder()
+            .iter()
+            .zip(cost_chunks.remainder())
+            .zip(rssi_chunks.remainder())
+        {
+            total += (f - f64::from(r)).abs() - c;
+        }
+        for ((f, c), r) in filled_chunks.zip(cost_chunks).zip(rssi_chunks) {
+            for lane in 0..LANES {
+                sum[lane] += (f[lane] - f64::from(r[lane])).abs() - c[lane];
+            }
+        }
+        return total + sum.iter().sum::<f64>();
+    }
+    let mut sum = base;
+    for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
+        let reader = reader as usize;
+        sum += (filled[reader] - f64::from(rssi)).abs() - heard_cost[reader];
+    }
+    sum
 }
 
 #[cfg(test)]
@@ -249,6 +376,32 @@ mod tests {
         assert_eq!(
             distance(&query, &point, MissingReaders::Fill { rssi_dbm: -90.0 }),
             Distance::Candidate(dense)
+        );
+    }
+
+    #[test]
+    fn dense_rows_match_the_sparse_loop_and_the_textbook() {
+        // 13 readers (a partial lane chunk), values with fractional parts, query missing two.
+        let point: Vec<f32> = (0..13).map(|i| -40.0 - 3.37 * i as f32).collect();
+        let mut query: Vec<f32> = (0..13).map(|i| -45.5 - 2.91 * i as f32).collect();
+        query[3] = NAN;
+        query[11] = NAN;
+        let query64: Vec<f64> = query.iter().map(|&v| f64::from(v)).collect();
+        let readers: Vec<u32> = (0..13).collect();
+        assert_eq!(
+            shared_abs_diff_dense(&query64, &point),
+            shared_abs_diff_sparse(&query64, &readers, &point)
+        );
+        let fill = -90.0f32;
+        let textbook: f64 = query
+            .iter()
+            .zip(&point)
+            .map(|(&q, &p)| (f64::from(if q.is_nan() { fill } else { q }) - f64::from(p)).abs())
+            .sum();
+        let fill_mode = MissingReaders::Fill { rssi_dbm: -90.0 };
+        assert_eq!(
+            distance(&query, &point, fill_mode),
+            Distance::Candidate(textbook)
         );
     }
 

@@ -100,20 +100,16 @@ fn nearest(
     k: usize,
     excluded: impl Fn(usize) -> bool,
 ) -> Result<Vec<Candidate>, LocateError> {
-    let mut heap: BinaryHeap<Candidate> = BinaryHeap::with_capacity(k + 1);
+    let mut heap: BinaryHeap<Candidate> = BinaryHeap::with_capacity(k.min(survey.len()));
     let mut considered = 0usize;
     let mut best_shared = 0usize;
-    for index in 0..survey.len() {
-        if excluded(index) {
-            continue;
-        }
+    query.scan(survey, excluded, |index, distance| {
         considered += 1;
-        let (readers, rssi) = survey.heard(index);
-        let distance = match query.distance(readers, rssi) {
+        let distance = match distance {
             Distance::Candidate(distance) => distance,
             Distance::TooFewShared(shared) => {
                 best_shared = best_shared.max(shared);
-                continue;
+                return;
             }
         };
         let candidate = Candidate { distance, index };
@@ -125,7 +121,7 @@ fn nearest(
                 *worst = candidate;
             }
         }
-    }
+    });
     if considered == 0 {
         return Err(LocateError::EmptySurvey);
     }
