@@ -161,6 +161,14 @@ fn locate_benches(c: &mut Criterion) {
         (200, 100),
         penalty,
     );
+
+    bench_locate(
+        c,
+        "locate/20k_x_520_all_heard/fill",
+        &open,
+        (200, 100),
+        fill,
+    );
 }
 
 fn evaluation_benches(c: &mut Criterion) {

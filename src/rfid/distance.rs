@@ -27,9 +27,13 @@ pub(super) struct Query {
 
 #[derive(Clone, Debug)]
 enum Metric {
+    /// `rssi_or_zero` and `heard_mask` (1 heard, 0 not) compare a point that heard every reader
+    /// without a branch: such a point shares exactly the query's heard readers.
     Penalty {
         penalty_db: f64,
         needed: usize,
+        rssi_or_zero: Vec<f64>,
+        heard_mask: Vec<f64>,
     },
     /// `filled[r]` is the query's RSSI with not-heard replaced by the fill; `heard_cost[r]` is what
     /// reader r adds to the distance when the point did not hear it: |query - fill|, 0 when the
@@ -57,6 +61,14 @@ impl Query {
             } => Metric::Penalty {
                 penalty_db,
                 needed: min_shared.clamp(1, rssi.len()),
+                rssi_or_zero: rssi
+                    .iter()
+                    .map(|&v| if v.is_nan() { 0.0 } else { v })
+                    .collect(),
+                heard_mask: rssi
+                    .iter()
+                    .map(|v| if v.is_nan() { 0.0 } else { 1.0 })
+                    .collect(),
             },
             MissingReaders::Fill { rssi_dbm: fill_dbm } => {
                 let fill = f64::from(fill_dbm as f32);
@@ -82,8 +94,8 @@ impl Query {
 
     /// The minimum shared readers a Penalty candidate needs (1 in Fill mode, which has no minimum).
     pub(super) fn needed_shared(&self) -> usize {
-        match self.metric {
-            Metric::Penalty { needed, .. } => needed,
+        match &self.metric {
+            Metric::Penalty { needed, .. } => *needed,
             Metric::Fill { .. } => 1,
         }
     }
@@ -97,11 +109,9 @@ impl Query {
         visit: impl FnMut(usize, Distance),
     ) {
         match &self.metric {
-            &Metric::Penalty { penalty_db, needed } => {
-                scan_points(survey, excluded, visit, |readers, rssi| {
-                    self.penalty(readers, rssi, penalty_db, needed)
-                })
-            }
+            Metric::Penalty { .. } => scan_points(survey, excluded, visit, |readers, rssi| {
+                self.penalty(readers, rssi)
+            }),
             Metric::Fill {
                 filled,
                 heard_cost,
@@ -116,9 +126,7 @@ impl Query {
     #[cfg(test)]
     pub(super) fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
         match &self.metric {
-            &Metric::Penalty { penalty_db, needed } => {
-                self.penalty(readers, rssi_dbm, penalty_db, needed)
-            }
+            Metric::Penalty { .. } => self.penalty(readers, rssi_dbm),
             Metric::Fill {
                 filled,
                 heard_cost,
@@ -127,19 +135,23 @@ impl Query {
         }
     }
 
-    fn penalty(
-        &self,
-        readers: &[u32],
-        rssi_dbm: &[f32],
-        penalty_db: f64,
-        needed: usize,
-    ) -> Distance {
+    fn penalty(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
+        let Metric::Penalty {
+            penalty_db,
+            needed,
+            rssi_or_zero,
+            heard_mask,
+        } = &self.metric
+        else {
+            unreachable!("a penalty distance for a fill-mode query")
+        };
         let (sum, shared) = if readers.len() == self.rssi_dbm.len() {
-            shared_abs_diff_dense(&self.rssi_dbm, rssi_dbm)
+            let sum = masked_abs_diff_dense(rssi_or_zero, heard_mask, rssi_dbm);
+            (sum, self.heard)
         } else {
             shared_abs_diff_sparse(&self.rssi_dbm, readers, rssi_dbm)
         };
-        if shared < needed {
+        if shared < *needed {
             return Distance::TooFewShared(shared);
         }
         let one_sided = readers.len() + self.heard - 2 * shared;
@@ -180,38 +192,28 @@ fn shared_abs_diff_sparse(query: &[f64], readers: &[u32], rssi_dbm: &[f32]) -> (
     (sum, shared)
 }
 
-/// `shared_abs_diff_sparse` for a point that heard every reader: a contiguous loop.
-fn shared_abs_diff_dense(query: &[f64], rssi_dbm: &[f32]) -> (f64, usize) {
-    let mut sum = [0.0f64; LANES];
-    let mut shared = [0u64; LANES];
-    let query_chunks = query.chunks_exact(LANES);
+/// Sum of |query - point| over the query's heard readers, for a point that heard every reader: a
+/// contiguous, branch-free loop (`mask` is 1 where the query heard, else 0).
+fn masked_abs_diff_dense(query_or_zero: &[f64], mask: &[f64], rssi_dbm: &[f32]) -> f64 {
+    let query_chunks = query_or_zero.chunks_exact(LANES);
+    let mask_chunks = mask.chunks_exact(LANES);
     let rssi_chunks = rssi_dbm.chunks_exact(LANES);
-    let tail = shared_abs_diff_scalar(query_chunks.remainder(), rssi_chunks.remainder());
-    for (q, r) in query_chunks.zip(rssi_chunks) {
+    let mut total = 0.0;
+    for ((&q, &m), &r) in query_chunks
+        .remainder()
+        .iter()
+        .zip(mask_chunks.remainder())
+        .zip(rssi_chunks.remainder())
+    {
+        total += m * (q - f64::from(r)).abs();
+    }
+    let mut sum = [0.0f64; LANES];
+    for ((q, m), r) in query_chunks.zip(mask_chunks).zip(rssi_chunks) {
         for lane in 0..LANES {
-            let diff = q[lane] - f64::from(r[lane]);
-            let heard = !diff.is_nan();
-            sum[lane] += if heard { diff.abs() } else { 0.0 };
-            shared[lane] += u64::from(heard);
+            sum[lane] += m[lane] * (q[lane] - f64::from(r[lane])).abs();
         }
     }
-    (
-        sum.iter().sum::<f64>() + tail.0,
-        shared.iter().sum::<u64>() as usize + tail.1,
-    )
-}
-
-fn shared_abs_diff_scalar(query: &[f64], rssi_dbm: &[f32]) -> (f64, usize) {
-    let mut sum = 0.0;
-    let mut shared = 0usize;
-    for (&q, &r) in query.iter().zip(rssi_dbm) {
-        let diff = q - f64::from(r);
-        if !diff.is_nan() {
-            sum += diff.abs();
-            shared += 1;
-        }
-    }
-    (sum, shared)
+    total + sum.iter().sum::<f64>()
 }
 
 /// Fill-mode L1: `base` plus, for each reader the point heard, the real cost in place of the
@@ -224,7 +226,6 @@ fn fill_distance(
     rssi_dbm: &[f32],
 ) -> f64 {
     if readers.len() == filled.len() {
-        let mut sum = [0.0f64; LANES];
         let filled_chunks = filled.chunks_exact(LANES);
         let cost_chunks = heard_cost.chunks_exact(LANES);
         let rssi_chunks = rssi_dbm.chunks_exact(LANES);
@@ -237,6 +238,7 @@ fn fill_distance(
         {
             total += (f - f64::from(r)).abs() - c;
         }
+        let mut sum = [0.0f64; LANES];
         for ((f, c), r) in filled_chunks.zip(cost_chunks).zip(rssi_chunks) {
             for lane in 0..LANES {
                 sum[lane] += (f[lane] - f64::from(r[lane])).abs() - c[lane];
@@ -387,9 +389,17 @@ mod tests {
         query[3] = NAN;
         query[11] = NAN;
         let query64: Vec<f64> = query.iter().map(|&v| f64::from(v)).collect();
+        let or_zero: Vec<f64> = query64
+            .iter()
+            .map(|&v| if v.is_nan() { 0.0 } else { v })
+            .collect();
+        let mask: Vec<f64> = query64
+            .iter()
+            .map(|v| if v.is_nan() { 0.0 } else { 1.0 })
+            .collect();
         let readers: Vec<u32> = (0..13).collect();
         assert_eq!(
-            shared_abs_diff_dense(&query64, &point),
+            (masked_abs_diff_dense(&or_zero, &mask, &point), 11),
             shared_abs_diff_sparse(&query64, &readers, &point)
         );
         let fill = -90.0f32;
