@@ -18,32 +18,32 @@ pub(super) enum Distance {
 
 /// A query prepared once for matching against every reference point.
 #[derive(Clone, Debug)]
-pub(super) struct Query {
-    /// The query's RSSI per reader as f64; NaN = not heard.
-    rssi_dbm: Vec<f64>,
-    heard: usize,
-    metric: Metric,
+pub(super) enum Query {
+    Penalty(PenaltyQuery),
+    Fill(FillQuery),
 }
 
 #[derive(Clone, Debug)]
-enum Metric {
-    /// `rssi_or_zero` and `heard_mask` (1 heard, 0 not) compare a point that heard every reader
-    /// without a branch: such a point shares exactly the query's heard readers.
-    Penalty {
-        penalty_db: f64,
-        needed: usize,
-        rssi_or_zero: Vec<f64>,
-        heard_mask: Vec<f64>,
-    },
-    /// `filled[r]` is the query's RSSI with not-heard replaced by the fill; `heard_cost[r]` is what
-    /// reader r adds to the distance when the point did not hear it: |query - fill|, 0 when the
-    /// query did not hear it either; `base` is the sum of `heard_cost`, the distance to a point
-    /// that heard nothing.
-    Fill {
-        filled: Vec<f64>,
-        heard_cost: Vec<f64>,
-        base: f64,
-    },
+pub(super) struct PenaltyQuery {
+    penalty_db: f64,
+    needed: usize,
+    readers: usize,
+    /// Readers the query heard.
+    heard: usize,
+    /// The query's RSSI (0 where not heard) and 1/0 heard flags, so that sums need no branch.
+    rssi_or_zero: Vec<f64>,
+    heard_mask: Vec<f64>,
+}
+
+/// `filled[r]` is the query's RSSI with not-heard replaced by the fill; `heard_cost[r]` is what
+/// reader r adds to the distance when the point did not hear it: |query - fill|, 0 when the query
+/// did not hear it either; `base` is the sum of `heard_cost`, the distance to a point that heard
+/// nothing.
+#[derive(Clone, Debug)]
+pub(super) struct FillQuery {
+    filled: Vec<f64>,
+    heard_cost: Vec<f64>,
+    base: f64,
 }
 
 impl Query {
@@ -54,13 +54,15 @@ impl Query {
         if heard == 0 {
             return Err(LocateError::NoReadersHeard);
         }
-        let metric = match missing {
+        Ok(match missing {
             MissingReaders::Penalty {
                 penalty_db,
                 min_shared,
-            } => Metric::Penalty {
+            } => Query::Penalty(PenaltyQuery {
                 penalty_db,
                 needed: min_shared.clamp(1, rssi.len()),
+                readers: rssi.len(),
+                heard,
                 rssi_or_zero: rssi
                     .iter()
                     .map(|&v| if v.is_nan() { 0.0 } else { v })
@@ -69,7 +71,7 @@ impl Query {
                     .iter()
                     .map(|v| if v.is_nan() { 0.0 } else { 1.0 })
                     .collect(),
-            },
+            }),
             MissingReaders::Fill { rssi_dbm: fill_dbm } => {
                 let fill = f64::from(fill_dbm as f32);
                 let filled: Vec<f64> = rssi
@@ -78,25 +80,20 @@ impl Query {
                     .collect();
                 let heard_cost: Vec<f64> = filled.iter().map(|&v| (v - fill).abs()).collect();
                 let base = heard_cost.iter().sum();
-                Metric::Fill {
+                Query::Fill(FillQuery {
                     filled,
                     heard_cost,
                     base,
-                }
+                })
             }
-        };
-        Ok(Query {
-            rssi_dbm: rssi,
-            heard,
-            metric,
         })
     }
 
     /// The minimum shared readers a Penalty candidate needs (1 in Fill mode, which has no minimum).
     pub(super) fn needed_shared(&self) -> usize {
-        match &self.metric {
-            Metric::Penalty { needed, .. } => *needed,
-            Metric::Fill { .. } => 1,
+        match self {
+            Query::Penalty(penalty) => penalty.needed,
+            Query::Fill(_) => 1,
         }
     }
 
@@ -108,16 +105,12 @@ impl Query {
         excluded: impl Fn(usize) -> bool,
         visit: impl FnMut(usize, Distance),
     ) {
-        match &self.metric {
-            Metric::Penalty { .. } => scan_points(survey, excluded, visit, |readers, rssi| {
-                self.penalty(readers, rssi)
+        match self {
+            Query::Penalty(penalty) => scan_points(survey, excluded, visit, |readers, rssi| {
+                penalty.distance(readers, rssi)
             }),
-            Metric::Fill {
-                filled,
-                heard_cost,
-                base,
-            } => scan_points(survey, excluded, visit, |readers, rssi| {
-                Distance::Candidate(fill_distance(filled, heard_cost, *base, readers, rssi))
+            Query::Fill(fill) => scan_points(survey, excluded, visit, |readers, rssi| {
+                Distance::Candidate(fill.distance(readers, rssi))
             }),
         }
     }
@@ -125,37 +118,62 @@ impl Query {
     /// Distance to a reference point that heard `readers` (ascending indices) at `rssi_dbm`.
     #[cfg(test)]
     pub(super) fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
-        match &self.metric {
-            Metric::Penalty { .. } => self.penalty(readers, rssi_dbm),
-            Metric::Fill {
-                filled,
-                heard_cost,
-                base,
-            } => Distance::Candidate(fill_distance(filled, heard_cost, *base, readers, rssi_dbm)),
+        match self {
+            Query::Penalty(penalty) => penalty.distance(readers, rssi_dbm),
+            Query::Fill(fill) => Distance::Candidate(fill.distance(readers, rssi_dbm)),
         }
     }
+}
 
-    fn penalty(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
-        let Metric::Penalty {
-            penalty_db,
-            needed,
-            rssi_or_zero,
-            heard_mask,
-        } = &self.metric
-        else {
-            unreachable!("a penalty distance for a fill-mode query")
-        };
-        let (sum, shared) = if readers.len() == self.rssi_dbm.len() {
-            let sum = masked_abs_diff_dense(rssi_or_zero, heard_mask, rssi_dbm);
+impl PenaltyQuery {
+    fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
+        let (sum, shared) = if readers.len() == self.readers {
+            // A point that heard every reader shares exactly the query's heard readers.
+            let sum = masked_abs_diff_dense(&self.rssi_or_zero, &self.heard_mask, rssi_dbm);
             (sum, self.heard)
         } else {
-            shared_abs_diff_sparse(&self.rssi_dbm, readers, rssi_dbm)
+            masked_abs_diff_sparse(&self.rssi_or_zero, &self.heard_mask, readers, rssi_dbm)
         };
-        if shared < *needed {
+        if shared < self.needed {
             return Distance::TooFewShared(shared);
         }
         let one_sided = readers.len() + self.heard - 2 * shared;
-        Distance::Candidate(sum / shared as f64 + penalty_db * one_sided as f64)
+        Distance::Candidate(sum / shared as f64 + self.penalty_db * one_sided as f64)
+    }
+}
+
+impl FillQuery {
+    /// `base` plus, for each reader the point heard, the real cost in place of the "point not
+    /// heard" cost.
+    fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> f64 {
+        let (filled, heard_cost) = (&self.filled[..], &self.heard_cost[..]);
+        if readers.len() == filled.len() {
+            let filled_chunks = filled.chunks_exact(LANES);
+            let cost_chunks = heard_cost.chunks_exact(LANES);
+            let rssi_chunks = rssi_dbm.chunks_exact(LANES);
+            let mut total = self.base;
+            for ((&f, &c), &r) in filled_chunks
+                .remainder()
+                .iter()
+                .zip(cost_chunks.remainder())
+                .zip(rssi_chunks.remainder())
+            {
+                total += (f - f64::from(r)).abs() - c;
+            }
+            let mut sum = [0.0f64; LANES];
+            for ((f, c), r) in filled_chunks.zip(cost_chunks).zip(rssi_chunks) {
+                for lane in 0..LANES {
+                    sum[lane] += (f[lane] - f64::from(r[lane])).abs() - c[lane];
+                }
+            }
+            return total + sum.iter().sum::<f64>();
+        }
+        let mut sum = self.base;
+        for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
+            let reader = reader as usize;
+            sum += (filled[reader] - f64::from(rssi)).abs() - heard_cost[reader];
+        }
+        sum
     }
 }
 
@@ -177,19 +195,22 @@ fn scan_points(
 /// (see the module comment) the lane split does not change the result.
 const LANES: usize = 8;
 
-/// Sum of |query - point| over readers heard on both sides, and their count; `query` is NaN where
-/// not heard. For a point that heard `readers`.
-fn shared_abs_diff_sparse(query: &[f64], readers: &[u32], rssi_dbm: &[f32]) -> (f64, usize) {
+/// Sum of |query - point| over readers heard on both sides, and their count, for a point that
+/// heard `readers`; branch-free, since whether the query heard a reader is unpredictable.
+fn masked_abs_diff_sparse(
+    query_or_zero: &[f64],
+    mask: &[f64],
+    readers: &[u32],
+    rssi_dbm: &[f32],
+) -> (f64, usize) {
     let mut sum = 0.0;
-    let mut shared = 0usize;
+    let mut shared = 0.0;
     for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
-        let diff = query[reader as usize] - f64::from(rssi);
-        if !diff.is_nan() {
-            sum += diff.abs();
-            shared += 1;
-        }
+        let m = mask[reader as usize];
+        sum += m * (query_or_zero[reader as usize] - f64::from(rssi)).abs();
+        shared += m;
     }
-    (sum, shared)
+    (sum, shared as usize)
 }
 
 /// Sum of |query - point| over the query's heard readers, for a point that heard every reader: a
@@ -214,44 +235,6 @@ fn masked_abs_diff_dense(query_or_zero: &[f64], mask: &[f64], rssi_dbm: &[f32]) 
         }
     }
     total + sum.iter().sum::<f64>()
-}
-
-/// Fill-mode L1: `base` plus, for each reader the point heard, the real cost in place of the
-/// "point not heard" cost.
-fn fill_distance(
-    filled: &[f64],
-    heard_cost: &[f64],
-    base: f64,
-    readers: &[u32],
-    rssi_dbm: &[f32],
-) -> f64 {
-    if readers.len() == filled.len() {
-        let filled_chunks = filled.chunks_exact(LANES);
-        let cost_chunks = heard_cost.chunks_exact(LANES);
-        let rssi_chunks = rssi_dbm.chunks_exact(LANES);
-        let mut total = base;
-        for ((&f, &c), &r) in filled_chunks
-            .remainder()
-            .iter()
-            .zip(cost_chunks.remainder())
-            .zip(rssi_chunks.remainder())
-        {
-            total += (f - f64::from(r)).abs() - c;
-        }
-        let mut sum = [0.0f64; LANES];
-        for ((f, c), r) in filled_chunks.zip(cost_chunks).zip(rssi_chunks) {
-            for lane in 0..LANES {
-                sum[lane] += (f[lane] - f64::from(r[lane])).abs() - c[lane];
-            }
-        }
-        return total + sum.iter().sum::<f64>();
-    }
-    let mut sum = base;
-    for (&reader, &rssi) in readers.iter().zip(rssi_dbm) {
-        let reader = reader as usize;
-        sum += (filled[reader] - f64::from(rssi)).abs() - heard_cost[reader];
-    }
-    sum
 }
 
 #[cfg(test)]
@@ -398,9 +381,19 @@ mod tests {
             .map(|v| if v.is_nan() { 0.0 } else { 1.0 })
             .collect();
         let readers: Vec<u32> = (0..13).collect();
+        let textbook_shared: f64 = query64
+            .iter()
+            .zip(&point)
+            .map(|(&q, &p)| (q - f64::from(p)).abs())
+            .filter(|d| !d.is_nan())
+            .sum();
         assert_eq!(
-            (masked_abs_diff_dense(&or_zero, &mask, &point), 11),
-            shared_abs_diff_sparse(&query64, &readers, &point)
+            masked_abs_diff_sparse(&or_zero, &mask, &readers, &point),
+            (textbook_shared, 11)
+        );
+        assert_eq!(
+            masked_abs_diff_dense(&or_zero, &mask, &point),
+            textbook_shared
         );
         let fill = -90.0f32;
         let textbook: f64 = query

@@ -10,7 +10,8 @@ use super::survey::check_rssi;
 use super::{LocateError, LocateParams, Survey, Weighting};
 
 /// Guards the inverse-distance division only: far below any RSSI resolution (readers report
-/// 0.5-1 dB steps), so weights differ from the textbook 1/d by under 1e-9 relative.
+/// 0.5-1 dB steps), so weights differ from the textbook 1/d by eps/d relative, under 1e-9 for
+/// distances of 1 dB or more.
 const IDW_EPS_DB: f64 = 1e-9;
 
 /// A survey with a single position has no spacing; the paper's 0.4 m reference grid stands in.

@@ -129,8 +129,8 @@ impl Survey {
         let mut distinct = Vec::new();
         for point in &self.points {
             let (cx, cy) = (cell(point.x), cell(point.y));
-            let seen = (cx - 1..=cx + 1).any(|gx| {
-                (cy - 1..=cy + 1).any(|gy| {
+            let seen = (cx.saturating_sub(1)..=cx.saturating_add(1)).any(|gx| {
+                (cy.saturating_sub(1)..=cy.saturating_add(1)).any(|gy| {
                     kept_by_cell
                         .get(&(gx, gy))
                         .is_some_and(|kept| kept.iter().any(|&(x, y)| point.same_position(x, y)))
