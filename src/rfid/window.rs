@@ -34,8 +34,9 @@ struct TagReadings {
     by_reader: BTreeMap<usize, VecDeque<(i64, f64)>>,
 }
 
-/// Recent readings per (tag EPC, reader index). Memory stays bounded: a tag keeps only readings
-/// within `retention_ms` of its newest one.
+/// Recent readings per (tag EPC, reader index). Memory stays bounded: a push drops that reader's
+/// readings older than `retention_ms` before the tag's newest one, so each (tag, reader) holds at
+/// most `retention_ms` of readings; `forget_before` removes tags that went silent.
 #[derive(Clone, Debug)]
 pub struct ReadingWindows {
     window_ms: i64,
