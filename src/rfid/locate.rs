@@ -10,7 +10,8 @@ use super::survey::check_rssi;
 use super::{LocateError, LocateParams, Survey, Weighting};
 
 /// Guards the inverse-distance division only: far below any RSSI resolution (readers report
-/// 0.5-1 dB steps), so weights differ from the textbook 1/d by under 1e-9 relative.
+/// 0.5-1 dB steps), so weights differ from the textbook 1/d by eps/d relative, under 1e-9 for
+/// distances of 1 dB or more.
 const IDW_EPS_DB: f64 = 1e-9;
 
 /// A survey with a single position has no spacing; the paper's 0.4 m reference grid stands in.
@@ -100,20 +101,16 @@ fn nearest(
     k: usize,
     excluded: impl Fn(usize) -> bool,
 ) -> Result<Vec<Candidate>, LocateError> {
-    let mut heap: BinaryHeap<Candidate> = BinaryHeap::with_capacity(k + 1);
+    let mut heap: BinaryHeap<Candidate> = BinaryHeap::with_capacity(k.min(survey.len()));
     let mut considered = 0usize;
     let mut best_shared = 0usize;
-    for index in 0..survey.len() {
-        if excluded(index) {
-            continue;
-        }
+    query.scan(survey, excluded, |index, distance| {
         considered += 1;
-        let (readers, rssi) = survey.heard(index);
-        let distance = match query.distance(readers, rssi) {
+        let distance = match distance {
             Distance::Candidate(distance) => distance,
             Distance::TooFewShared(shared) => {
                 best_shared = best_shared.max(shared);
-                continue;
+                return;
             }
         };
         let candidate = Candidate { distance, index };
@@ -125,7 +122,7 @@ fn nearest(
                 *worst = candidate;
             }
         }
-    }
+    });
     if considered == 0 {
         return Err(LocateError::EmptySurvey);
     }
