@@ -31,12 +31,17 @@ export async function request(path, { method = 'GET', json, body, contentType, s
   }
   const text = await response.text();
   let data = null;
+  let isJson = !text;
   if (text) {
     try {
       data = JSON.parse(text);
+      isJson = true;
     } catch {
       data = null;
     }
+  }
+  if (response.ok && !isJson) {
+    throw new ApiError(response.status, 'Unexpected answer', `${path} did not answer with JSON: is this server too old for this page?`);
   }
   if (!response.ok) {
     const detail = data && (data.detail || data.title);

@@ -335,28 +335,35 @@ async function selectSite(site) {
     return;
   }
   plan.setSite(site);
-  try {
-    const [readers, fingerprints, cameras] = await Promise.all([
-      api.readers(site.id),
-      api.fingerprints(site.id),
-      api.cameras(site.id),
-    ]);
-    if (generation !== state.generation) return;
-    state.readers = readers;
+  const [readers, fingerprints, cameras] = await Promise.allSettled([
+    api.readers(site.id),
+    api.fingerprints(site.id),
+    api.cameras(site.id),
+  ]);
+  if (generation !== state.generation) return;
+  const problems = [];
+  if (readers.status === 'fulfilled') state.readers = readers.value;
+  else problems.push(`Readers: ${readers.reason.message}`);
+  if (fingerprints.status === 'fulfilled') {
     const unique = new Map();
-    for (const fp of fingerprints) unique.set(`${fp.x},${fp.y}`, { x: fp.x, y: fp.y });
+    for (const fp of fingerprints.value) unique.set(`${fp.x},${fp.y}`, { x: fp.x, y: fp.y });
     state.points = [...unique.values()];
-    state.cameras = cameras;
-    $('site-message').textContent = '';
-  } catch (error) {
-    $('site-message').textContent = error.message;
+  } else {
+    problems.push(`Reference points: ${fingerprints.reason.message}`);
+  }
+  $('site-message').textContent = problems.join(' ');
+  if (cameras.status === 'fulfilled') {
+    state.cameras = cameras.value;
+    renderCameras();
+  } else {
+    $('camera-cards').replaceChildren(html('p', { class: 'message error' }, `Cameras: ${cameras.reason.message}`));
   }
   $('site-summary').textContent =
     `${site.width_m} m × ${site.length_m} m, ${state.readers.length} readers, ${state.points.length} reference points, ` +
     `${state.cameras.length} cameras, delta ${deltaOf(site).text}.`;
-  renderCameras();
   scheduleRedraw();
   startStream();
+  loadDevices(generation);
   state.devicesTimer = setInterval(() => {
     if (!document.hidden) loadDevices(generation);
   }, DEVICE_POLL_MS);

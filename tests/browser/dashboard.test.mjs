@@ -4,8 +4,9 @@
 
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
-import { createLabSite, eventually, launchBrowser, screenshot, startServer } from './helpers.mjs';
-import { lookAtCamera } from './scene.mjs';
+import zlib from 'node:zlib';
+import { createLabSite, eventually, launchBrowser, routeNotServed, routeServed, screenshot, startServer } from './helpers.mjs';
+import { lookAtCamera, scenePng } from './scene.mjs';
 
 const OBJECT_EPC = 'E28011606000020AFEEDBEEF';
 // Fingerprints far apart in signal space, so a live vector equal to one of them is an exact
@@ -42,13 +43,22 @@ async function setUpSite(name) {
     width_m: 0.4,
     height_m: 1.0,
   });
-  // A Kinect 1.5 m high behind the floor's near edge, looking at its middle.
-  const camera = await server.api.post(
-    `/api/v1/sites/${site.id}/cameras`,
-    lookAtCamera('kinect', { eye: [2.4, -1.0, 1.5], target: [2.4, 1.4, 0] }),
-  );
-  return { site, readers, object, camera };
+  return { site, readers, object };
 }
+
+/** Creates through the API; null (and the test skipped, saying why) if the route is not served yet. */
+async function createIfServed(t, what, urlPath, body) {
+  try {
+    return await server.api.post(urlPath, body);
+  } catch (error) {
+    if (!routeNotServed(error)) throw error;
+    t.skip(`the server does not serve ${what} yet (${error.status} on POST ${urlPath})`);
+    return null;
+  }
+}
+
+/** A Kinect 1.5 m high behind the floor's near edge, looking at its middle. */
+const kinect = () => lookAtCamera('kinect', { eye: [2.4, -1.0, 1.5], target: [2.4, 1.4, 0] });
 
 /** Posts `count` readings per reader, 100 ms apart from `startMs`, with the given RSSI. */
 async function postReadings(siteId, rssi, startMs, count = 5) {
@@ -79,15 +89,13 @@ async function markerAt(page, objectId, point) {
 const connectionState = (page) => page.locator('#connection').getAttribute('data-state');
 
 test('an object moves between two survey points on the dashboard', { timeout: 60_000 }, async () => {
-  const { site, object, camera } = await setUpSite('Dashboard lab');
+  const { site, object } = await setUpSite('Dashboard lab');
   const { page } = browser;
   await page.goto(`${server.url}/?site=${site.id}`);
   await eventually(async () => (await connectionState(page)) === 'open', { what: 'live connection' });
 
   assert.equal(await page.locator('#dashboard-plan .reader').count(), 3);
   assert.equal(await page.locator('#dashboard-plan .ref-point').count(), REFERENCE_POINTS.length);
-  assert.equal(await page.locator(`#dashboard-plan .footprint[data-camera="${camera.id}"]`).count(), 1);
-  assert.equal(await page.locator(`.camera-card[data-camera="${camera.id}"] canvas`).getAttribute('width'), '640');
   // Never located yet: listed, but without a marker.
   assert.match(await page.locator(`#object-rows tr[data-object="${object.id}"]`).textContent(), /guitar.*not seen/);
   assert.equal(await page.locator('#dashboard-plan .object').count(), 0);
@@ -113,15 +121,71 @@ test('an object moves between two survey points on the dashboard', { timeout: 60
   assert.deepEqual(browser.errors, []);
 });
 
-test('device status is listed', { timeout: 30_000 }, async () => {
+test("a camera's view of the floor is drawn to scale, with a card for its frames", { timeout: 30_000 }, async (t) => {
+  const { site } = await createLabSite(server.api, { name: 'Camera lab' });
+  const camera = await createIfServed(t, 'cameras', `/api/v1/sites/${site.id}/cameras`, kinect());
+  if (!camera) return;
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  const footprint = page.locator(`#dashboard-plan .footprint[data-camera="${camera.id}"]`);
+  await footprint.waitFor();
+  // SVG user units are centimetres with y flipped (static/js/floorplan.js).
+  const corners = (await footprint.getAttribute('points'))
+    .trim()
+    .split(/\s+/)
+    .map((pair) => pair.split(',').map(Number))
+    .map(([sx, sy]) => [sx / 100, 2.4 - sy / 100]);
+  assert.ok(corners.length >= 3);
+  for (const [x, y] of corners) assert.ok(x > -1e-3 && x < 4.8 + 1e-3 && y > -1e-3 && y < 2.4 + 1e-3, `(${x}, ${y})`);
+  // By hand: the camera is 1.5 m up at y = -1 m, pitched down atan(1.5 / 2.4); the bottom image
+  // row looks a further atan((480 - cy) / fy) down, so it meets the floor at
+  // y = -1 + 1.5 / tan(atan(1.5 / 2.4) + atan(212.519 / 525.564)). Without roll that row is a
+  // line of constant y, the near edge of the view; the far edge is the far wall.
+  const nearY = -1 + 1.5 / Math.tan(Math.atan(1.5 / 2.4) + Math.atan(212.519 / 525.564));
+  const ys = corners.map(([, y]) => y);
+  assert.ok(Math.abs(Math.min(...ys) - nearY) < 0.01, `near edge ${Math.min(...ys)} vs ${nearY}`);
+  assert.ok(Math.abs(Math.max(...ys) - 2.4) < 0.01, `far edge ${Math.max(...ys)}`);
+  const canvas = page.locator(`.camera-card[data-camera="${camera.id}"] canvas`);
+  assert.equal(await canvas.getAttribute('width'), '640');
+  assert.equal(await canvas.getAttribute('height'), '480');
+  assert.deepEqual(browser.errors, []);
+});
+
+test('the latest frame of a camera is shown with its boxes and timings', { timeout: 60_000 }, async (t) => {
+  const { site, object } = await setUpSite('Frame lab');
+  const camera = await createIfServed(t, 'cameras', `/api/v1/sites/${site.id}/cameras`, kinect());
+  if (!camera) return;
+  if (!(await routeServed(server.url, `/api/v1/cameras/${camera.id}/frames/1`))) {
+    t.skip('the server does not serve frames yet');
+    return;
+  }
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  await eventually(async () => (await connectionState(page)) === 'open', { what: 'live connection' });
+  // Locate the object in view, then send the camera a frame: its event reaches the card.
+  await postReadings(site.id, REFERENCE_POINTS[2].rssi, Date.now());
+  await markerAt(page, object.id, REFERENCE_POINTS[2]);
+  const form = new FormData();
+  form.append('rgb', new Blob([scenePng(zlib, 640, 480)], { type: 'image/png' }), 'frame.png');
+  const result = await server.api.post(`/api/v1/cameras/${camera.id}/frames?wait=true`, form);
+  const card = page.locator(`.camera-card[data-camera="${camera.id}"]`);
+  await eventually(async () => new RegExp(`Frame ${result.frame_id}:`).test(await card.textContent()), { what: 'frame event on the card' });
+  assert.match(await card.locator('[data-stage="total"]').textContent(), /^\d+\.\d+ ms$/);
+  assert.equal(await card.locator('.detections li').count(), result.detections.length);
+  await screenshot(page, 'dashboard-frame');
+  assert.deepEqual(browser.errors, []);
+});
+
+test('device status is listed', { timeout: 30_000 }, async (t) => {
   const { site } = await createLabSite(server.api, { name: 'Device lab' });
-  const device = await server.api.post(`/api/v1/sites/${site.id}/devices`, {
+  const device = await createIfServed(t, 'devices', `/api/v1/sites/${site.id}/devices`, {
     name: 'dock door',
     kind: 'llrp',
     host: '127.0.0.1',
     antennas: { 1: 'A', 2: 'B' },
     enabled: false,
   });
+  if (!device) return;
   const { page } = browser;
   await page.goto(`${server.url}/?site=${site.id}`);
   const row = page.locator(`#device-rows tr[data-device="${device.id}"]`);

@@ -79,18 +79,46 @@ export async function startServer({ port = 0, dataDir = null, ownsDataDir = data
   };
 }
 
+/**
+ * True when `error` says the server has no such route at all (405 or 404 without problem+json),
+ * as opposed to refusing a request on a route it serves.
+ */
+export const routeNotServed = (error) => (error.status === 404 || error.status === 405) && !error.problem;
+
+/**
+ * Whether the server routes GET `urlPath` to the API at all: an API route answers JSON (or
+ * problem+json, e.g. 404 for an unknown id); an unrouted path falls through to the pages.
+ */
+export async function routeServed(baseUrl, urlPath) {
+  const response = await fetch(baseUrl + urlPath);
+  await response.arrayBuffer();
+  return /json/.test(response.headers.get('content-type') || '');
+}
+
 /** A JSON client for the API; a non-2xx answer throws with the problem+json detail. */
 export function apiClient(baseUrl) {
   const call = async (method, urlPath, body, contentType = 'application/json') => {
+    const raw = body === undefined || body instanceof FormData || contentType !== 'application/json';
+    const encoded = raw ? body : JSON.stringify(body);
     const response = await fetch(baseUrl + urlPath, {
       method,
-      headers: body === undefined ? {} : { 'Content-Type': contentType },
-      body: body === undefined ? undefined : contentType === 'application/json' ? JSON.stringify(body) : body,
+      // FormData sets its own multipart type and boundary.
+      headers: body === undefined || body instanceof FormData ? {} : { 'Content-Type': contentType },
+      body: encoded,
     });
     const text = await response.text();
-    const data = text ? JSON.parse(text) : null;
+    const problem = (response.headers.get('content-type') || '').startsWith('application/problem+json');
+    let data = null;
+    try {
+      data = text ? JSON.parse(text) : null;
+    } catch {
+      data = null;
+    }
     if (!response.ok) {
-      throw new Error(`${method} ${urlPath} -> ${response.status}: ${data ? data.detail || data.title : ''}`);
+      const error = new Error(`${method} ${urlPath} -> ${response.status}: ${data ? data.detail || data.title : text.slice(0, 200)}`);
+      error.status = response.status;
+      error.problem = problem;
+      throw error;
     }
     return data;
   };
