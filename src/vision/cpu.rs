@@ -24,28 +24,43 @@ pub(crate) fn mul_add<const FMA: bool>(a: f32, b: f32, acc: f32) -> f32 {
     if FMA { a.mul_add(b, acc) } else { acc + a * b }
 }
 
-/// Dot product with 16 independent partial sums, so the compiler keeps it in vector registers.
+/// Adds `a . b` into 8 partial sums; the lengths must be multiples of 8.
 #[inline(always)]
-pub(crate) fn dot<const FMA: bool>(a: &[f32], b: &[f32]) -> f32 {
-    debug_assert_eq!(a.len(), b.len());
-    const LANES: usize = 16;
-    let mut acc = [0.0f32; LANES];
-    let mut a_chunks = a.chunks_exact(LANES);
-    let mut b_chunks = b.chunks_exact(LANES);
-    for (ca, cb) in (&mut a_chunks).zip(&mut b_chunks) {
-        for k in 0..LANES {
+pub(crate) fn dot_acc<const FMA: bool>(acc: &mut [f32; 8], a: &[f32], b: &[f32]) {
+    debug_assert!(a.len() == b.len() && a.len() % 8 == 0);
+    for (ca, cb) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+        for k in 0..8 {
             acc[k] = mul_add::<FMA>(ca[k], cb[k], acc[k]);
         }
     }
-    let mut tail = 0.0f32;
-    for (x, y) in a_chunks.remainder().iter().zip(b_chunks.remainder()) {
-        tail = mul_add::<FMA>(*x, *y, tail);
+}
+
+/// [`dot_acc`] for two weight vectors against one shared operand `a`, read once.
+#[inline(always)]
+pub(crate) fn dot2_acc<const FMA: bool>(
+    acc1: &mut [f32; 8],
+    acc2: &mut [f32; 8],
+    a: &[f32],
+    b1: &[f32],
+    b2: &[f32],
+) {
+    debug_assert!(a.len() == b1.len() && a.len() == b2.len() && a.len() % 8 == 0);
+    for ((ca, c1), c2) in a
+        .chunks_exact(8)
+        .zip(b1.chunks_exact(8))
+        .zip(b2.chunks_exact(8))
+    {
+        for k in 0..8 {
+            acc1[k] = mul_add::<FMA>(ca[k], c1[k], acc1[k]);
+            acc2[k] = mul_add::<FMA>(ca[k], c2[k], acc2[k]);
+        }
     }
-    let mut half = [0.0f32; LANES / 2];
-    for k in 0..LANES / 2 {
-        half[k] = acc[k] + acc[k + LANES / 2];
-    }
-    half.iter().sum::<f32>() + tail
+}
+
+/// Sum of 8 partial sums.
+#[inline(always)]
+pub(crate) fn reduce(acc: &[f32; 8]) -> f32 {
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
 /// `y += alpha * x`.
@@ -62,13 +77,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn dot_and_axpy_match_plain_loops() {
-        // 37 elements: two full 16-lane chunks and a 5-element tail.
+    fn dot_accumulators_and_axpy_match_plain_loops() {
+        // 37 elements; the dot products use the first 32 (whole 8-lane chunks).
         let a: Vec<f32> = (0..37).map(|i| i as f32 * 0.5 - 3.0).collect();
         let b: Vec<f32> = (0..37).map(|i| 1.0 - i as f32 * 0.25).collect();
-        let expected: f32 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
-        assert!((dot::<false>(&a, &b) - expected).abs() < 1e-3);
-        assert!((dot::<true>(&a, &b) - expected).abs() < 1e-3);
+        let (mut acc1, mut acc2) = ([0.0; 8], [0.0; 8]);
+        dot2_acc::<true>(&mut acc1, &mut acc2, &a[..32], &b[..32], &a[..32]);
+        let head: f32 = a[..32].iter().zip(&b[..32]).map(|(x, y)| x * y).sum();
+        assert!((reduce(&acc1) - head).abs() < 1e-3);
+        assert!((reduce(&acc2) - a[..32].iter().map(|x| x * x).sum::<f32>()).abs() < 1e-3);
+        let mut acc = [0.0; 8];
+        dot_acc::<false>(&mut acc, &a[..32], &b[..32]);
+        assert!((reduce(&acc) - head).abs() < 1e-3);
         let mut y = b.clone();
         axpy::<false>(&mut y, 2.0, &a);
         for i in 0..37 {

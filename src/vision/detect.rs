@@ -73,15 +73,18 @@ struct PackedDetector {
 }
 
 impl PackedDetector {
+    /// Each block's weights are zero-padded like the grid's blocks.
     fn pack(&mut self, svm: &LinearSvm, params: &HogParams) {
         let (nbx, nby) = params.blocks_per_window();
         let len = params.block_len();
+        let padded = hog::padded_block_len(len);
         self.rows.clear();
         for ky in 0..nby {
             for kx in 0..nbx {
                 let start = (kx * nby + ky) * len;
                 self.rows
                     .extend_from_slice(&svm.weights[start..start + len]);
+                self.rows.resize(self.rows.len() + padded - len, 0.0);
             }
         }
         self.bias = svm.bias;
@@ -156,39 +159,77 @@ fn score_windows_impl<const FMA: bool>(
     }
     let step = grid.step();
     let (nbx, nby) = params.blocks_per_window();
-    let len = params.block_len();
+    let len = grid.padded_len();
+    let row_len = nbx * len;
     let col_step = params.block_stride.0 / step.0;
     let row_step = params.block_stride.1 / step.1;
     let nx = (width - params.window.0) / win_stride.0 + 1;
     let ny = (height - params.window.1) / win_stride.1 + 1;
+    // The window's blocks of grid row `row`, as (features, offset into a packed weight row).
+    let window_row = |col0: usize, row: usize, kx: usize| {
+        if col_step == 1 {
+            (grid.blocks(col0, row, nbx), 0)
+        } else {
+            (grid.blocks(col0 + kx * col_step, row, 1), kx * len)
+        }
+    };
+    let pieces = if col_step == 1 { 1 } else { nbx };
     for iy in 0..ny {
         let y = iy * win_stride.1;
         let row0 = y / step.1;
         for ix in 0..nx {
             let x = ix * win_stride.0;
             let col0 = x / step.0;
-            for (d, det) in packed.iter().enumerate() {
-                let mut score = det.bias;
-                for ky in 0..nby {
-                    let weights = &det.rows[ky * nbx * len..(ky + 1) * nbx * len];
-                    let row = row0 + ky * row_step;
-                    if col_step == 1 {
-                        score += cpu::dot::<FMA>(grid.blocks(col0, row, nbx), weights);
-                    } else {
-                        for kx in 0..nbx {
-                            let block = grid.block(col0 + kx * col_step, row);
-                            score += cpu::dot::<FMA>(block, &weights[kx * len..(kx + 1) * len]);
+            let mut d = 0;
+            while d < packed.len() {
+                // Two detectors at a time read the window's features once.
+                let (scores, count) = if d + 1 < packed.len() {
+                    let (a, b) = (&packed[d], &packed[d + 1]);
+                    let (mut acc_a, mut acc_b) = ([0.0f32; 8], [0.0f32; 8]);
+                    for ky in 0..nby {
+                        let (wa, wb) = (
+                            &a.rows[ky * row_len..(ky + 1) * row_len],
+                            &b.rows[ky * row_len..(ky + 1) * row_len],
+                        );
+                        for kx in 0..pieces {
+                            let (f, o) = window_row(col0, row0 + ky * row_step, kx);
+                            let n = f.len();
+                            cpu::dot2_acc::<FMA>(
+                                &mut acc_a,
+                                &mut acc_b,
+                                f,
+                                &wa[o..o + n],
+                                &wb[o..o + n],
+                            );
                         }
                     }
+                    (
+                        [a.bias + cpu::reduce(&acc_a), b.bias + cpu::reduce(&acc_b)],
+                        2,
+                    )
+                } else {
+                    let det = &packed[d];
+                    let mut acc = [0.0f32; 8];
+                    for ky in 0..nby {
+                        let w = &det.rows[ky * row_len..(ky + 1) * row_len];
+                        for kx in 0..pieces {
+                            let (f, o) = window_row(col0, row0 + ky * row_step, kx);
+                            cpu::dot_acc::<FMA>(&mut acc, f, &w[o..o + f.len()]);
+                        }
+                    }
+                    ([det.bias + cpu::reduce(&acc), 0.0], 1)
+                };
+                for (k, &score) in scores[..count].iter().enumerate() {
+                    if score >= threshold {
+                        hits(LevelHit {
+                            detector: d + k,
+                            x,
+                            y,
+                            score,
+                        });
+                    }
                 }
-                if score >= threshold {
-                    hits(LevelHit {
-                        detector: d,
-                        x,
-                        y,
-                        score,
-                    });
-                }
+                d += count;
             }
         }
     }

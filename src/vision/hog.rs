@@ -169,6 +169,9 @@ pub struct BlockGrid {
     cols: usize,
     rows: usize,
     block_len: usize,
+    /// Floats per stored block: `block_len` rounded up to a multiple of 8, zero-padded, so that
+    /// runs of blocks are whole SIMD vectors.
+    padded_len: usize,
     image_size: (usize, usize),
     values: Vec<f32>,
 }
@@ -191,15 +194,21 @@ impl BlockGrid {
         self.block_len
     }
 
+    /// Floats between the starts of consecutive blocks (see [`BlockGrid::blocks`]).
+    pub fn padded_len(&self) -> usize {
+        self.padded_len
+    }
+
     pub fn block(&self, col: usize, row: usize) -> &[f32] {
-        let start = (row * self.cols + col) * self.block_len;
+        let start = (row * self.cols + col) * self.padded_len;
         &self.values[start..start + self.block_len]
     }
 
-    /// `count` consecutive blocks of one grid row, as one slice.
+    /// `count` consecutive blocks of one grid row as one slice, each padded with zeros to
+    /// `padded_len` floats.
     pub fn blocks(&self, col: usize, row: usize, count: usize) -> &[f32] {
-        let start = (row * self.cols + col) * self.block_len;
-        &self.values[start..start + count * self.block_len]
+        let start = (row * self.cols + col) * self.padded_len;
+        &self.values[start..start + count * self.padded_len]
     }
 
     /// Writes the descriptor of the window whose top-left corner is `(x, y)` (a multiple of the
@@ -215,6 +224,11 @@ impl BlockGrid {
             }
         }
     }
+}
+
+/// Stored length of a block of `block_len` features: whole 8-float vectors.
+pub(crate) fn padded_block_len(block_len: usize) -> usize {
+    block_len.next_multiple_of(8)
 }
 
 /// One horizontal weight of a block: pixel column `offset` votes into cell column `cell`.
@@ -292,10 +306,13 @@ pub struct HogScratch {
     kernel: Option<BlockKernel>,
     dx: Vec<f32>,
     dy: Vec<f32>,
-    bin0: Vec<u32>,
-    bin1: Vec<u32>,
-    vote0: Vec<f32>,
-    vote1: Vec<f32>,
+    /// Lower bin of each pixel's vote (the upper one is the next, see `HIST_STRIDE`).
+    bin: Vec<u32>,
+    /// Each pixel's (lower bin, upper bin) vote, interleaved.
+    votes: Vec<f32>,
+    /// Per pixel phase (x mod grid step): (offset into the row histogram, weight) taps.
+    phase_taps: Vec<(isize, f32)>,
+    phase_ranges: Vec<(usize, usize)>,
     row_hist: Vec<f32>,
     ring: Vec<f32>,
 }
@@ -378,13 +395,15 @@ fn block_grid_impl<const FMA: bool>(
     } else {
         (0, 0)
     };
+    let padded_len = padded_block_len(block_len);
     grid.step = step;
     grid.cols = cols;
     grid.rows = rows;
     grid.block_len = block_len;
+    grid.padded_len = padded_len;
     grid.image_size = (width, height);
     grid.values.clear();
-    grid.values.resize(cols * rows * block_len, 0.0);
+    grid.values.resize(cols * rows * padded_len, 0.0);
     if cols == 0 || rows == 0 {
         return;
     }
@@ -392,24 +411,45 @@ fn block_grid_impl<const FMA: bool>(
     // Only pixels that some block covers are needed.
     let used_w = (cols - 1) * step.0 + block_w;
     let used_h = (rows - 1) * step.1 + block_h;
-    // One plane per cell row: [block column][cell column][bin].
-    let plane_len = cols * cells_x * bins;
+    // Histogram of one (block column, cell column): `bins` + 1 floats, the last one collecting
+    // the upper vote of the last bin, which belongs to bin 0 and is folded in at the end. Each
+    // pixel then adds its two votes to two adjacent floats.
+    let cell_stride = bins + 1;
+    let column_len = cells_x * cell_stride;
+    // Pixels near the left and right ends vote into block columns that do not exist; guard
+    // columns on both sides take those votes so the inner loop needs no bounds tests.
+    let guard = (block_w - 1) / step.0;
+    let plane_len = cols * column_len;
     let slot_len = plane_len * cells_y;
     let ring_len = block_h.div_ceil(step.1);
 
     let s = scratch;
-    for buf in [&mut s.dx, &mut s.dy, &mut s.vote0, &mut s.vote1] {
-        buf.resize(used_w, 0.0);
-    }
-    s.bin0.resize(used_w, 0);
-    s.bin1.resize(used_w, 0);
-    s.row_hist.resize(plane_len, 0.0);
+    s.dx.resize(used_w, 0.0);
+    s.dy.resize(used_w, 0.0);
+    s.votes.resize(2 * used_w, 0.0);
+    s.bin.resize(used_w, 0);
+    s.row_hist.resize((cols + 2 * guard) * column_len, 0.0);
     s.ring.resize(slot_len * ring_len, 0.0);
+    // Pixel x = tile * step + phase votes, through tap (j, cell) with j = phase + k * step,
+    // into block column tile - k.
+    s.phase_taps.clear();
+    s.phase_ranges.clear();
+    for phase in 0..step.0 {
+        let begin = s.phase_taps.len();
+        for tap in kernel.x_taps.iter().filter(|t| t.offset % step.0 == phase) {
+            let k = (tap.offset / step.0) as isize;
+            let offset =
+                (guard as isize - k) * column_len as isize + (tap.cell * cell_stride) as isize;
+            s.phase_taps.push((offset, tap.weight));
+        }
+        s.phase_ranges.push((begin, s.phase_taps.len()));
+    }
 
     for y in 0..used_h {
         gradient_row(image, y, used_w, &mut s.dx, &mut s.dy);
-        orientation_votes(kernel, s);
-        horizontal_pass(kernel, step.0, cols, s);
+        orientation_votes(kernel, used_w, s);
+        horizontal_pass(step.0, column_len, used_w, s);
+        let row_hist = &s.row_hist[guard * column_len..(guard + cols) * column_len];
 
         // Block rows containing pixel row y: by <= y < by + block_h.
         let first = (y + 1).saturating_sub(block_h).div_ceil(step.1);
@@ -423,11 +463,11 @@ fn block_grid_impl<const FMA: bool>(
             }
             for &(cell_row, weight) in &kernel.y_taps[offset] {
                 let plane = &mut slot[cell_row * plane_len..(cell_row + 1) * plane_len];
-                cpu::axpy::<FMA>(plane, weight, &s.row_hist);
+                cpu::axpy::<FMA>(plane, weight, row_hist);
             }
             if offset == block_h - 1 {
-                let out = &mut grid.values[block_row * cols * block_len..][..cols * block_len];
-                finish_block_row(slot, plane_len, cells_x, cells_y, bins, out);
+                let out = &mut grid.values[block_row * cols * padded_len..][..cols * padded_len];
+                finish_block_row(slot, plane_len, kernel.cells, bins, padded_len, out);
             }
         }
     }
@@ -477,24 +517,38 @@ fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy
         }
         return;
     }
-    let lane_end = width / 4 * 4;
-    for x in 0..used_w {
-        let (l, r) = (left(x) * 3, right(x) * 3);
-        let c = x * 3;
+    let lane_end = (width / 4 * 4).min(used_w);
+    let pixel = |x: usize, l: usize, r: usize| {
+        let (l, r, c) = (l * 3, r * 3, x * 3);
         let grad = |k: usize| {
             let gx = f32::from(row[r + k]) - f32::from(row[l + k]);
             let gy = f32::from(next[c + k]) - f32::from(prev[c + k]);
             (gx, gy, gx * gx + gy * gy)
         };
-        let (red, green, blue) = (grad(0), grad(1), grad(2));
-        let best = if x < lane_end {
-            let red_or_green = if red.2 > green.2 { red } else { green };
-            if red_or_green.2 > blue.2 {
-                red_or_green
-            } else {
-                blue
-            }
+        (grad(0), grad(1), grad(2))
+    };
+    let lane_rule = |(red, green, blue): ((f32, f32, f32), (f32, f32, f32), (f32, f32, f32))| {
+        let red_or_green = if red.2 > green.2 { red } else { green };
+        if red_or_green.2 > blue.2 {
+            red_or_green
         } else {
+            blue
+        }
+    };
+    // Interior pixels of OpenCV's 4-lane loop need no border reflection.
+    let interior_end = lane_end.min(width.saturating_sub(1));
+    for x in 1..interior_end {
+        let best = lane_rule(pixel(x, x - 1, x + 1));
+        dx[x] = best.0;
+        dy[x] = best.1;
+    }
+    let border = (0..used_w.min(1)).chain(interior_end.max(1)..used_w);
+    for x in border {
+        let channels = pixel(x, left(x), right(x));
+        let best = if x < lane_end {
+            lane_rule(channels)
+        } else {
+            let (red, green, blue) = channels;
             let mut best = red;
             if best.2 < green.2 {
                 best = green;
@@ -545,67 +599,96 @@ fn angle_0_2pi(dx: f32, dy: f32) -> f32 {
 
 /// Magnitude split between the two nearest bins, as OpenCV's `computeGradient` does.
 #[inline(always)]
-fn orientation_votes(kernel: &BlockKernel, s: &mut HogScratch) {
+fn orientation_votes(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
     let bins = kernel.params.bins as i32;
     let scale = kernel.angle_scale;
-    let n = s.dx.len();
     let (dx, dy) = (&s.dx[..n], &s.dy[..n]);
-    let (vote0, vote1) = (&mut s.vote0[..n], &mut s.vote1[..n]);
-    let (bin0, bin1) = (&mut s.bin0[..n], &mut s.bin1[..n]);
+    let votes = &mut s.votes[..2 * n];
+    let bin = &mut s.bin[..n];
     for x in 0..n {
         let (gx, gy) = (dx[x], dy[x]);
         let magnitude = (gx * gx + gy * gy).sqrt();
         let a = angle_0_2pi(gx, gy) * scale - 0.5;
         let floor = a.floor();
         let frac = a - floor;
-        vote0[x] = magnitude * (1.0 - frac);
-        vote1[x] = magnitude * frac;
-        let mut b = floor as i32;
+        votes[2 * x] = magnitude * (1.0 - frac);
+        votes[2 * x + 1] = magnitude * frac;
+        // SAFETY: `a` is finite and in [-0.5, 2 * bins - 0.5], so its floor fits an i32.
+        let mut b: i32 = unsafe { floor.to_int_unchecked() };
         b += if b < 0 { bins } else { 0 };
         b -= if b >= bins { bins } else { 0 };
-        let b1 = if b + 1 == bins { 0 } else { b + 1 };
-        bin0[x] = b as u32;
-        bin1[x] = b1 as u32;
+        bin[x] = b as u32;
     }
 }
 
 /// Sums one row's votes per (block column, cell column, bin) with the horizontal weights.
 #[inline(always)]
-fn horizontal_pass(kernel: &BlockKernel, step_x: usize, cols: usize, s: &mut HogScratch) {
-    let bins = kernel.params.bins;
-    let cells_x = kernel.cells.0;
-    let hist = &mut s.row_hist[..cols * cells_x * bins];
+fn horizontal_pass(step_x: usize, column_len: usize, used_w: usize, s: &mut HogScratch) {
+    let hist = &mut s.row_hist[..];
     hist.fill(0.0);
-    let (bin0, bin1, vote0, vote1) = (&s.bin0, &s.bin1, &s.vote0, &s.vote1);
-    for col in 0..cols {
-        let x0 = col * step_x;
-        let base = col * cells_x * bins;
-        let block_hist = &mut hist[base..base + cells_x * bins];
-        for tap in &kernel.x_taps {
-            let x = x0 + tap.offset;
-            let cell = &mut block_hist[tap.cell * bins..(tap.cell + 1) * bins];
-            cell[bin0[x] as usize] += tap.weight * vote0[x];
-            cell[bin1[x] as usize] += tap.weight * vote1[x];
+    let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
+    let (taps, ranges) = (&s.phase_taps[..], &s.phase_ranges[..]);
+    let hist_len = hist.len() as isize;
+    let hist = hist.as_mut_ptr();
+    for x in 0..used_w {
+        let (tile, phase) = (x / step_x, x % step_x);
+        let base = (tile * column_len + bin[x] as usize) as isize;
+        let (v0, v1) = (votes[2 * x], votes[2 * x + 1]);
+        let (begin, end) = ranges[phase];
+        for &(offset, weight) in &taps[begin..end] {
+            let i = base + offset;
+            debug_assert!(i >= 0 && i + 1 < hist_len);
+            // SAFETY: the guard columns make tile * column_len + offset a valid column start
+            // for every pixel below used_w, and bin + 1 <= bins < column_len.
+            unsafe { add_pair(hist.offset(i), weight * v0, weight * v1) };
         }
     }
 }
 
-/// Reorders a finished block row into OpenCV's in-block order and L2-Hys normalises each block.
+/// `p[0] += a; p[1] += b` as one 64-bit load, add and store where SSE2 has them.
+///
+/// # Safety
+/// `p` and `p + 1` must be valid for reads and writes.
+#[inline(always)]
+unsafe fn add_pair(p: *mut f32, a: f32, b: f32) {
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        use std::arch::x86_64::{
+            __m128i, _mm_add_ps, _mm_castps_si128, _mm_castsi128_ps, _mm_loadl_epi64, _mm_setr_ps,
+            _mm_storel_epi64,
+        };
+        let h = _mm_castsi128_ps(_mm_loadl_epi64(p as *const __m128i));
+        let h = _mm_add_ps(h, _mm_setr_ps(a, b, 0.0, 0.0));
+        _mm_storel_epi64(p as *mut __m128i, _mm_castps_si128(h));
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    unsafe {
+        *p += a;
+        *p.add(1) += b;
+    }
+}
+
+/// Reorders a finished block row into OpenCV's in-block order (folding each cell's extra
+/// float into bin 0) and L2-Hys normalises each block.
 fn finish_block_row(
     slot: &[f32],
     plane_len: usize,
-    cells_x: usize,
-    cells_y: usize,
+    (cells_x, cells_y): (usize, usize),
     bins: usize,
+    padded_len: usize,
     out: &mut [f32],
 ) {
+    let cell_stride = bins + 1;
     let block_len = cells_x * cells_y * bins;
-    for (col, block) in out.chunks_exact_mut(block_len).enumerate() {
+    for (col, stored) in out.chunks_exact_mut(padded_len).enumerate() {
+        let block = &mut stored[..block_len];
         for cx in 0..cells_x {
             for cy in 0..cells_y {
-                let src = cy * plane_len + (col * cells_x + cx) * bins;
-                let dst = (cx * cells_y + cy) * bins;
-                block[dst..dst + bins].copy_from_slice(&slot[src..src + bins]);
+                let src =
+                    &slot[cy * plane_len + (col * cells_x + cx) * cell_stride..][..cell_stride];
+                let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
+                dst.copy_from_slice(&src[..bins]);
+                dst[0] += src[bins];
             }
         }
         l2_hys(block);
@@ -891,6 +974,23 @@ mod tests {
             assert!((cell[0] - cell[8]).abs() < 1e-6);
         }
         assert!(block[0] > 0.0);
+    }
+
+    #[test]
+    fn rgb_ties_follow_opencvs_lane_and_tail_rules() {
+        // 6x3 RGB: red has gradient (3, 4) and green (5, 0) at x = 2 and x = 4, both of
+        // magnitude^2 25; blue is flat. Columns 0..4 are OpenCV's 4-lane loop, where the tie
+        // goes to green; column 4 is its scalar tail, where red wins.
+        let red_x = [0u8, 0, 0, 3, 3, 6];
+        let green_x = [0u8, 0, 0, 5, 5, 10];
+        let data: Vec<u8> = (0..3u8)
+            .flat_map(|y| (0..6).flat_map(move |x| [red_x[x] + 2 * y, green_x[x], 0]))
+            .collect();
+        let image = ImageRef::new(6, 3, 3, &data).unwrap();
+        let (mut dx, mut dy) = (vec![0.0; 6], vec![0.0; 6]);
+        gradient_row(image, 1, 6, &mut dx, &mut dy);
+        assert_eq!((dx[2], dy[2]), (5.0, 0.0));
+        assert_eq!((dx[4], dy[4]), (3.0, 4.0));
     }
 
     #[test]
