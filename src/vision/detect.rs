@@ -131,6 +131,8 @@ fn score_windows(
     score_windows_impl::<false>(grid, params, win_stride, packed, threshold, hits);
 }
 
+/// [`score_windows_impl`] written with AVX2 intrinsics: the compiler does not vectorise the
+/// two-detector accumulation well on its own.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn score_windows_avx2(
@@ -141,7 +143,85 @@ fn score_windows_avx2(
     threshold: f32,
     hits: &mut impl FnMut(LevelHit),
 ) {
-    score_windows_impl::<true>(grid, params, win_stride, packed, threshold, hits);
+    use std::arch::x86_64::{__m256, _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps};
+
+    let (width, height) = grid.image_size();
+    if width < params.window.0 || height < params.window.1 {
+        return;
+    }
+    let step = grid.step();
+    let (nbx, nby) = params.blocks_per_window();
+    let len = grid.padded_len();
+    let row_len = nbx * len;
+    let col_step = params.block_stride.0 / step.0;
+    let row_step = params.block_stride.1 / step.1;
+    let nx = (width - params.window.0) / win_stride.0 + 1;
+    let ny = (height - params.window.1) / win_stride.1 + 1;
+    // Features of block kx of the window's grid row `row`; weights at kx * len.
+    let features = |col0: usize, row: usize, kx: usize| -> *const f32 {
+        grid.blocks(col0 + kx * col_step, row, 1).as_ptr()
+    };
+    for iy in 0..ny {
+        let y = iy * win_stride.1;
+        let row0 = y / step.1;
+        for ix in 0..nx {
+            let x = ix * win_stride.0;
+            let col0 = x / step.0;
+            let mut d = 0;
+            while d < packed.len() {
+                let pairs = (packed.len() - d).min(2);
+                let a = &packed[d];
+                let b = &packed[d + pairs - 1];
+                // Two accumulators per detector hide the FMA latency.
+                let mut acc: [__m256; 4] = [_mm256_setzero_ps(); 4];
+                for ky in 0..nby {
+                    let row = row0 + ky * row_step;
+                    for kx in 0..nbx {
+                        let f = features(col0, row, kx);
+                        let wa = a.rows[ky * row_len + kx * len..].as_ptr();
+                        let wb = b.rows[ky * row_len + kx * len..].as_ptr();
+                        for c in 0..len / 8 {
+                            // SAFETY: the grid block and both packed weight rows hold `len`
+                            // floats from these pointers (len is a multiple of 8).
+                            unsafe {
+                                let v = _mm256_loadu_ps(f.add(8 * c));
+                                let k = c & 1;
+                                acc[k] = _mm256_fmadd_ps(v, _mm256_loadu_ps(wa.add(8 * c)), acc[k]);
+                                acc[2 + k] =
+                                    _mm256_fmadd_ps(v, _mm256_loadu_ps(wb.add(8 * c)), acc[2 + k]);
+                            }
+                        }
+                    }
+                }
+                let scores = [a.bias + sum8(acc[0], acc[1]), b.bias + sum8(acc[2], acc[3])];
+                for (k, &score) in scores[..pairs].iter().enumerate() {
+                    if score >= threshold {
+                        hits(LevelHit {
+                            detector: d + k,
+                            x,
+                            y,
+                            score,
+                        });
+                    }
+                }
+                d += pairs;
+            }
+        }
+    }
+}
+
+/// Sum of the 16 lanes of two vectors.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn sum8(a: std::arch::x86_64::__m256, b: std::arch::x86_64::__m256) -> f32 {
+    use std::arch::x86_64::{
+        _mm_add_ps, _mm_add_ss, _mm_cvtss_f32, _mm_movehl_ps, _mm_shuffle_ps, _mm256_add_ps,
+        _mm256_castps256_ps128, _mm256_extractf128_ps,
+    };
+    let v = _mm256_add_ps(a, b);
+    let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    _mm_cvtss_f32(_mm_add_ss(s, _mm_shuffle_ps(s, s, 1)))
 }
 
 #[inline(always)]

@@ -428,7 +428,8 @@ fn block_grid_impl<const FMA: bool>(
     s.dy.resize(used_w, 0.0);
     s.votes.resize(2 * used_w, 0.0);
     s.bin.resize(used_w, 0);
-    s.row_hist.resize((cols + 2 * guard) * column_len, 0.0);
+    // Two copies (even and odd pixels, see horizontal_pass).
+    s.row_hist.resize(2 * (cols + 2 * guard) * column_len, 0.0);
     s.ring.resize(slot_len * ring_len, 0.0);
     // Pixel x = tile * step + phase votes, through tap (j, cell) with j = phase + k * step,
     // into block column tile - k.
@@ -535,12 +536,31 @@ fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy
             blue
         }
     };
-    // Interior pixels of OpenCV's 4-lane loop need no border reflection.
+    // Interior pixels of OpenCV's 4-lane loop need no border reflection; written branch-free
+    // over whole rows so that it vectorises.
     let interior_end = lane_end.min(width.saturating_sub(1));
-    for x in 1..interior_end {
-        let best = lane_rule(pixel(x, x - 1, x + 1));
-        dx[x] = best.0;
-        dy[x] = best.1;
+    if interior_end > 1 {
+        let n = interior_end - 1;
+        let (left_px, right_px) = (&row[..3 * n], &row[6..6 + 3 * n]);
+        let (up, down) = (&prev[3..3 + 3 * n], &next[3..3 + 3 * n]);
+        let (dx_out, dy_out) = (&mut dx[1..interior_end], &mut dy[1..interior_end]);
+        for i in 0..n {
+            let g = |k: usize| {
+                let gx = f32::from(right_px[3 * i + k]) - f32::from(left_px[3 * i + k]);
+                let gy = f32::from(down[3 * i + k]) - f32::from(up[3 * i + k]);
+                (gx, gy, gx * gx + gy * gy)
+            };
+            let (r, gr, b) = (g(0), g(1), g(2));
+            let pick_red = r.2 > gr.2;
+            let (cx, cy, cm) = (
+                if pick_red { r.0 } else { gr.0 },
+                if pick_red { r.1 } else { gr.1 },
+                if pick_red { r.2 } else { gr.2 },
+            );
+            let pick_blue = cm <= b.2;
+            dx_out[i] = if pick_blue { b.0 } else { cx };
+            dy_out[i] = if pick_blue { b.1 } else { cy };
+        }
     }
     let border = (0..used_w.min(1)).chain(interior_end.max(1)..used_w);
     for x in border {
@@ -622,49 +642,91 @@ fn orientation_votes(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
 }
 
 /// Sums one row's votes per (block column, cell column, bin) with the horizontal weights.
+///
+/// Even and odd pixels go to two copies of the histogram, summed at the end: neighbouring
+/// pixels often vote into the same bin, and alternating copies halves the chains of dependent
+/// read-modify-writes on one address.
 #[inline(always)]
 fn horizontal_pass(step_x: usize, column_len: usize, used_w: usize, s: &mut HogScratch) {
     let hist = &mut s.row_hist[..];
     hist.fill(0.0);
+    let half = hist.len() / 2;
     let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
     let (taps, ranges) = (&s.phase_taps[..], &s.phase_ranges[..]);
-    let hist_len = hist.len() as isize;
-    let hist = hist.as_mut_ptr();
-    for x in 0..used_w {
-        let (tile, phase) = (x / step_x, x % step_x);
-        let base = (tile * column_len + bin[x] as usize) as isize;
-        let (v0, v1) = (votes[2 * x], votes[2 * x + 1]);
-        let (begin, end) = ranges[phase];
-        for &(offset, weight) in &taps[begin..end] {
-            let i = base + offset;
-            debug_assert!(i >= 0 && i + 1 < hist_len);
-            // SAFETY: the guard columns make tile * column_len + offset a valid column start
-            // for every pixel below used_w, and bin + 1 <= bins < column_len.
-            unsafe { add_pair(hist.offset(i), weight * v0, weight * v1) };
+    let ptr = hist.as_mut_ptr();
+    for tile in 0..used_w.div_ceil(step_x) {
+        let tile_base = tile * column_len;
+        for phase in 0..step_x.min(used_w - tile * step_x) {
+            let x = tile * step_x + phase;
+            let base = ((x & 1) * half + tile_base + bin[x] as usize) as isize;
+            // SAFETY: votes has 2 * used_w floats.
+            let pair = unsafe { pair::load(votes.as_ptr().add(2 * x)) };
+            let (begin, end) = ranges[phase];
+            for &(offset, weight) in &taps[begin..end] {
+                let i = base + offset;
+                debug_assert!(i >= 0 && (i + 1) as usize <= hist.len());
+                // SAFETY: the guard columns make tile * column_len + offset a valid column
+                // start in either copy for every pixel below used_w, and
+                // bin + 1 <= bins < column_len.
+                unsafe { pair::add_scaled(ptr.offset(i), pair, weight) };
+            }
+        }
+    }
+    let (even, odd) = hist.split_at_mut(half);
+    for (e, o) in even.iter_mut().zip(odd.iter()) {
+        *e += *o;
+    }
+}
+
+/// Two adjacent floats handled as one 64-bit vector where SSE2 has one.
+#[cfg(target_arch = "x86_64")]
+mod pair {
+    use std::arch::x86_64::{
+        __m128, __m128i, _mm_add_ps, _mm_castps_si128, _mm_castsi128_ps, _mm_loadl_epi64,
+        _mm_mul_ps, _mm_set1_ps, _mm_storel_epi64,
+    };
+
+    pub(super) type Pair = __m128;
+
+    /// # Safety
+    /// `p` and `p + 1` must be readable.
+    #[inline(always)]
+    pub(super) unsafe fn load(p: *const f32) -> Pair {
+        unsafe { _mm_castsi128_ps(_mm_loadl_epi64(p as *const __m128i)) }
+    }
+
+    /// `p[0..2] += weight * pair`.
+    ///
+    /// # Safety
+    /// `p` and `p + 1` must be readable and writable.
+    #[inline(always)]
+    pub(super) unsafe fn add_scaled(p: *mut f32, pair: Pair, weight: f32) {
+        unsafe {
+            let sum = _mm_add_ps(load(p), _mm_mul_ps(_mm_set1_ps(weight), pair));
+            _mm_storel_epi64(p as *mut __m128i, _mm_castps_si128(sum));
         }
     }
 }
 
-/// `p[0] += a; p[1] += b` as one 64-bit load, add and store where SSE2 has them.
-///
-/// # Safety
-/// `p` and `p + 1` must be valid for reads and writes.
-#[inline(always)]
-unsafe fn add_pair(p: *mut f32, a: f32, b: f32) {
-    #[cfg(target_arch = "x86_64")]
-    unsafe {
-        use std::arch::x86_64::{
-            __m128i, _mm_add_ps, _mm_castps_si128, _mm_castsi128_ps, _mm_loadl_epi64, _mm_setr_ps,
-            _mm_storel_epi64,
-        };
-        let h = _mm_castsi128_ps(_mm_loadl_epi64(p as *const __m128i));
-        let h = _mm_add_ps(h, _mm_setr_ps(a, b, 0.0, 0.0));
-        _mm_storel_epi64(p as *mut __m128i, _mm_castps_si128(h));
+#[cfg(not(target_arch = "x86_64"))]
+mod pair {
+    pub(super) type Pair = (f32, f32);
+
+    /// # Safety
+    /// `p` and `p + 1` must be readable.
+    #[inline(always)]
+    pub(super) unsafe fn load(p: *const f32) -> Pair {
+        unsafe { (*p, *p.add(1)) }
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    unsafe {
-        *p += a;
-        *p.add(1) += b;
+
+    /// # Safety
+    /// `p` and `p + 1` must be readable and writable.
+    #[inline(always)]
+    pub(super) unsafe fn add_scaled(p: *mut f32, pair: Pair, weight: f32) {
+        unsafe {
+            *p += weight * pair.0;
+            *p.add(1) += weight * pair.1;
+        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! The image pyramid of `detectMultiScale`: level scales and OpenCV's bit-exact bilinear resize.
 
+use super::cpu;
 use super::image::{ImageBuf, ImageRef};
 
 /// OpenCV's `HOGDescriptor::nlevels` default (`DEFAULT_NLEVELS`).
@@ -93,6 +94,9 @@ impl AxisTable {
 pub struct ResizeScratch {
     x_table: AxisTable,
     y_table: AxisTable,
+    /// Per destination column: byte offsets of the left and right source pixels.
+    x_left: Vec<usize>,
+    x_right: Vec<usize>,
     /// Two horizontally resized rows in 8.8 fixed point.
     lines: [Vec<u32>; 2],
     line_rows: [usize; 2],
@@ -102,6 +106,35 @@ pub struct ResizeScratch {
 /// the horizontal pass gives 8.8 fixed point, the vertical pass 16.16, rounded to nearest.
 /// An exact halving is a 2x2 box average, as OpenCV substitutes INTER_AREA there.
 pub fn resize_linear_exact(
+    src: ImageRef<'_>,
+    width: usize,
+    height: usize,
+    dst: &mut ImageBuf,
+    scratch: &mut ResizeScratch,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if cpu::has_avx2_fma() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+        unsafe { resize_avx2(src, width, height, dst, scratch) };
+        return;
+    }
+    resize_impl(src, width, height, dst, scratch);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn resize_avx2(
+    src: ImageRef<'_>,
+    width: usize,
+    height: usize,
+    dst: &mut ImageBuf,
+    scratch: &mut ResizeScratch,
+) {
+    resize_impl(src, width, height, dst, scratch);
+}
+
+#[inline(always)]
+fn resize_impl(
     src: ImageRef<'_>,
     width: usize,
     height: usize,
@@ -120,6 +153,13 @@ pub fn resize_linear_exact(
     let s = scratch;
     s.x_table.build(src.width(), width);
     s.y_table.build(src.height(), height);
+    let last = src.width() - 1;
+    s.x_left.clear();
+    s.x_right.clear();
+    for &offset in &s.x_table.offsets {
+        s.x_left.push(offset * cn);
+        s.x_right.push((offset + 1).min(last) * cn);
+    }
     let line_len = width * cn;
     for line in &mut s.lines {
         line.resize(line_len, 0);
@@ -138,7 +178,13 @@ pub fn resize_linear_exact(
                 } else {
                     0
                 };
-                horizontal_line(src.row(row), cn, &s.x_table, &mut s.lines[slot]);
+                let (left, right, weights) = (&s.x_left, &s.x_right, &s.x_table.weights);
+                let line = &mut s.lines[slot];
+                if cn == 1 {
+                    horizontal_line::<1>(src.row(row), left, right, weights, line);
+                } else {
+                    horizontal_line::<3>(src.row(row), left, right, weights, line);
+                }
                 s.line_rows[slot] = row;
             }
         }
@@ -150,20 +196,24 @@ pub fn resize_linear_exact(
 }
 
 /// One source row resized horizontally into 8.8 fixed point.
-fn horizontal_line(src: &[u8], cn: usize, table: &AxisTable, line: &mut [u32]) {
-    let last = src.len() / cn - 1;
-    for (d, (&offset, &w1)) in table.offsets.iter().zip(&table.weights).enumerate() {
+#[inline(always)]
+fn horizontal_line<const CN: usize>(
+    src: &[u8],
+    left: &[usize],
+    right: &[usize],
+    weights: &[u32],
+    line: &mut [u32],
+) {
+    for (((out, &l), &r), &w1) in line.chunks_exact_mut(CN).zip(left).zip(right).zip(weights) {
         let w0 = COEFF_ONE - w1;
-        let right = (offset + 1).min(last);
-        for c in 0..cn {
-            let a = u32::from(src[offset * cn + c]);
-            let b = u32::from(src[right * cn + c]);
-            line[d * cn + c] = a * w0 + b * w1;
+        for c in 0..CN {
+            out[c] = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
         }
     }
 }
 
 /// Blends two 8.8 lines with an 8-bit weight and rounds the 16.16 result to 8 bits.
+#[inline(always)]
 fn vertical_line(top: &[u32], bottom: &[u32], w1: u32, out: &mut [u8]) {
     let w0 = COEFF_ONE - w1;
     const HALF: u32 = 1 << (2 * COEFF_BITS - 1);
