@@ -311,10 +311,55 @@ pub struct HogScratch {
     /// Each pixel's (lower bin, upper bin) vote, interleaved.
     votes: Vec<f32>,
     /// Per pixel phase (x mod grid step): (offset into the row histogram, weight) taps.
+    /// `taps_per_phase` entries per phase; phases with fewer real taps are padded with
+    /// zero-weight ones (which add 0.0 to a valid float).
     phase_taps: Vec<(isize, f32)>,
-    phase_ranges: Vec<(usize, usize)>,
+    taps_per_phase: usize,
     row_hist: Vec<f32>,
     ring: Vec<f32>,
+    planes: PlanarRows,
+}
+
+/// RGB rows split into three f32 planes, for the last three image rows used (slot = row % 3),
+/// so the colour gradient reads contiguous floats.
+#[derive(Debug, Clone, Default)]
+struct PlanarRows {
+    width: usize,
+    data: Vec<f32>,
+    rows: [usize; 3],
+}
+
+impl PlanarRows {
+    fn reset(&mut self, width: usize) {
+        self.width = width;
+        self.data.resize(9 * width, 0.0);
+        self.rows = [usize::MAX; 3];
+    }
+
+    fn load(&mut self, image: ImageRef<'_>, y: usize) {
+        let slot = y % 3;
+        if self.rows[slot] == y {
+            return;
+        }
+        let w = self.width;
+        let row = image.row(y);
+        let planes = &mut self.data[slot * 3 * w..(slot + 1) * 3 * w];
+        let (r, gb) = planes.split_at_mut(w);
+        let (g, b) = gb.split_at_mut(w);
+        for (x, px) in row.chunks_exact(3).enumerate() {
+            r[x] = f32::from(px[0]);
+            g[x] = f32::from(px[1]);
+            b[x] = f32::from(px[2]);
+        }
+        self.rows[slot] = y;
+    }
+
+    /// The (red, green, blue) planes of a loaded row.
+    fn get(&self, y: usize) -> [&[f32]; 3] {
+        let w = self.width;
+        let base = (y % 3) * 3 * w;
+        [0, 1, 2].map(|c| &self.data[base + c * w..base + (c + 1) * w])
+    }
 }
 
 impl HogScratch {
@@ -433,21 +478,35 @@ fn block_grid_impl<const FMA: bool>(
     s.ring.resize(slot_len * ring_len, 0.0);
     // Pixel x = tile * step + phase votes, through tap (j, cell) with j = phase + k * step,
     // into block column tile - k.
+    let phase_of = |t: &&Tap| t.offset % step.0;
+    let per_phase = (0..step.0)
+        .map(|phase| {
+            kernel
+                .x_taps
+                .iter()
+                .filter(|t| phase_of(t) == phase)
+                .count()
+        })
+        .max()
+        .unwrap_or(0);
     s.phase_taps.clear();
-    s.phase_ranges.clear();
+    s.taps_per_phase = per_phase;
     for phase in 0..step.0 {
         let begin = s.phase_taps.len();
-        for tap in kernel.x_taps.iter().filter(|t| t.offset % step.0 == phase) {
+        for tap in kernel.x_taps.iter().filter(|t| phase_of(t) == phase) {
             let k = (tap.offset / step.0) as isize;
             let offset =
                 (guard as isize - k) * column_len as isize + (tap.cell * cell_stride) as isize;
             s.phase_taps.push((offset, tap.weight));
         }
-        s.phase_ranges.push((begin, s.phase_taps.len()));
+        // Padding: weight 0 at offset 0, i.e. into the pixel's own tile column (valid).
+        let pad = (0, 0.0);
+        s.phase_taps.resize(begin + per_phase, pad);
     }
 
+    s.planes.reset(width);
     for y in 0..used_h {
-        gradient_row(image, y, used_w, &mut s.dx, &mut s.dy);
+        gradient_row(image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
         orientation_votes(kernel, used_w, s);
         horizontal_pass(step.0, column_len, used_w, s);
         let row_hist = &s.row_hist[guard * column_len..(guard + cols) * column_len];
@@ -487,16 +546,30 @@ fn reflect101(i: isize, len: usize) -> usize {
     i as usize
 }
 
+/// (dx, dy, dx^2 + dy^2) of one colour channel at one pixel.
+type ChannelGradient = (f32, f32, f32);
+
 /// Centred [-1, 0, 1] derivatives of row `y` for pixels `0..used_w`, borders reflected as in
 /// OpenCV (of the whole image). For RGB, each pixel keeps the channel with the largest
 /// dx^2 + dy^2, breaking ties as OpenCV 4.14 does: in its 4-lane loop (columns below
 /// 4 * floor(width / 4)) blue, then green win ties; in its scalar tail red, then green win.
 #[inline(always)]
-fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy: &mut [f32]) {
+fn gradient_row(
+    image: ImageRef<'_>,
+    y: usize,
+    used_w: usize,
+    planes: &mut PlanarRows,
+    dx: &mut [f32],
+    dy: &mut [f32],
+) {
     let (width, height) = (image.width(), image.height());
+    let (y_prev, y_next) = (
+        reflect101(y as isize - 1, height),
+        reflect101(y as isize + 1, height),
+    );
     let row = image.row(y);
-    let prev = image.row(reflect101(y as isize - 1, height));
-    let next = image.row(reflect101(y as isize + 1, height));
+    let prev = image.row(y_prev);
+    let next = image.row(y_next);
     let left = |x: usize| reflect101(x as isize - 1, width);
     let right = |x: usize| reflect101(x as isize + 1, width);
     if image.channels() == 1 {
@@ -528,7 +601,7 @@ fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy
         };
         (grad(0), grad(1), grad(2))
     };
-    let lane_rule = |(red, green, blue): ((f32, f32, f32), (f32, f32, f32), (f32, f32, f32))| {
+    let lane_rule = |(red, green, blue): (ChannelGradient, ChannelGradient, ChannelGradient)| {
         let red_or_green = if red.2 > green.2 { red } else { green };
         if red_or_green.2 > blue.2 {
             red_or_green
@@ -540,22 +613,29 @@ fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy
     // over whole rows so that it vectorises.
     let interior_end = lane_end.min(width.saturating_sub(1));
     if interior_end > 1 {
+        for r in [y_prev, y, y_next] {
+            planes.load(image, r);
+        }
+        let [cur_r, cur_g, cur_b] = planes.get(y);
+        let [up_r, up_g, up_b] = planes.get(y_prev);
+        let [down_r, down_g, down_b] = planes.get(y_next);
         let n = interior_end - 1;
-        let (left_px, right_px) = (&row[..3 * n], &row[6..6 + 3 * n]);
-        let (up, down) = (&prev[3..3 + 3 * n], &next[3..3 + 3 * n]);
         let (dx_out, dy_out) = (&mut dx[1..interior_end], &mut dy[1..interior_end]);
         for i in 0..n {
-            let g = |k: usize| {
-                let gx = f32::from(right_px[3 * i + k]) - f32::from(left_px[3 * i + k]);
-                let gy = f32::from(down[3 * i + k]) - f32::from(up[3 * i + k]);
+            // Pixel x = i + 1.
+            let grad = |cur: &[f32], up: &[f32], down: &[f32]| {
+                let gx = cur[i + 2] - cur[i];
+                let gy = down[i + 1] - up[i + 1];
                 (gx, gy, gx * gx + gy * gy)
             };
-            let (r, gr, b) = (g(0), g(1), g(2));
-            let pick_red = r.2 > gr.2;
+            let r = grad(cur_r, up_r, down_r);
+            let g = grad(cur_g, up_g, down_g);
+            let b = grad(cur_b, up_b, down_b);
+            let pick_red = r.2 > g.2;
             let (cx, cy, cm) = (
-                if pick_red { r.0 } else { gr.0 },
-                if pick_red { r.1 } else { gr.1 },
-                if pick_red { r.2 } else { gr.2 },
+                if pick_red { r.0 } else { g.0 },
+                if pick_red { r.1 } else { g.1 },
+                if pick_red { r.2 } else { g.2 },
             );
             let pick_blue = cm <= b.2;
             dx_out[i] = if pick_blue { b.0 } else { cx };
@@ -648,11 +728,29 @@ fn orientation_votes(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
 /// read-modify-writes on one address.
 #[inline(always)]
 fn horizontal_pass(step_x: usize, column_len: usize, used_w: usize, s: &mut HogScratch) {
+    // A known tap count lets the compiler unroll the innermost loop.
+    match s.taps_per_phase {
+        2 => horizontal_pass_taps::<2>(step_x, column_len, used_w, s),
+        3 => horizontal_pass_taps::<3>(step_x, column_len, used_w, s),
+        4 => horizontal_pass_taps::<4>(step_x, column_len, used_w, s),
+        _ => horizontal_pass_taps::<0>(step_x, column_len, used_w, s),
+    }
+}
+
+/// [`horizontal_pass`] with `TAPS` taps per phase (0: read the count at run time).
+#[inline(always)]
+fn horizontal_pass_taps<const TAPS: usize>(
+    step_x: usize,
+    column_len: usize,
+    used_w: usize,
+    s: &mut HogScratch,
+) {
+    let per_phase = if TAPS == 0 { s.taps_per_phase } else { TAPS };
     let hist = &mut s.row_hist[..];
     hist.fill(0.0);
     let half = hist.len() / 2;
     let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
-    let (taps, ranges) = (&s.phase_taps[..], &s.phase_ranges[..]);
+    let taps = &s.phase_taps[..step_x * per_phase];
     let ptr = hist.as_mut_ptr();
     for tile in 0..used_w.div_ceil(step_x) {
         let tile_base = tile * column_len;
@@ -661,13 +759,12 @@ fn horizontal_pass(step_x: usize, column_len: usize, used_w: usize, s: &mut HogS
             let base = ((x & 1) * half + tile_base + bin[x] as usize) as isize;
             // SAFETY: votes has 2 * used_w floats.
             let pair = unsafe { pair::load(votes.as_ptr().add(2 * x)) };
-            let (begin, end) = ranges[phase];
-            for &(offset, weight) in &taps[begin..end] {
+            for &(offset, weight) in &taps[phase * per_phase..(phase + 1) * per_phase] {
                 let i = base + offset;
                 debug_assert!(i >= 0 && (i + 1) as usize <= hist.len());
                 // SAFETY: the guard columns make tile * column_len + offset a valid column
-                // start in either copy for every pixel below used_w, and
-                // bin + 1 <= bins < column_len.
+                // start in either copy for every pixel below used_w (padding taps have offset
+                // 0, the pixel's own tile column), and bin + 1 <= bins < column_len.
                 unsafe { pair::add_scaled(ptr.offset(i), pair, weight) };
             }
         }
@@ -746,30 +843,42 @@ fn finish_block_row(
         let block = &mut stored[..block_len];
         for cx in 0..cells_x {
             for cy in 0..cells_y {
-                let src =
-                    &slot[cy * plane_len + (col * cells_x + cx) * cell_stride..][..cell_stride];
+                let start = cy * plane_len + (col * cells_x + cx) * cell_stride;
+                let src = &slot[start..start + cell_stride];
                 let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
                 dst.copy_from_slice(&src[..bins]);
                 dst[0] += src[bins];
             }
         }
-        l2_hys(block);
+        l2_hys(stored, block_len);
     }
 }
 
 /// OpenCV's L2-Hys: scale by 1 / (||v|| + 0.1 * len), clip at 0.2, scale by 1 / (||v|| + 1e-3).
-fn l2_hys(block: &mut [f32]) {
-    let sum: f32 = block.iter().map(|v| v * v).sum();
-    let scale = 1.0 / (sum.sqrt() + L2HYS_FIRST_EPS_PER_FEATURE * block.len() as f32);
-    let mut sum = 0.0f32;
+/// `block` may carry zero padding after its `len` features (zeros stay zeros).
+fn l2_hys(block: &mut [f32], len: usize) {
+    let sum = sum_of_squares(block);
+    let scale = 1.0 / (sum.sqrt() + L2HYS_FIRST_EPS_PER_FEATURE * len as f32);
     for v in block.iter_mut() {
         *v = (*v * scale).min(L2HYS_CLIP);
-        sum += *v * *v;
     }
-    let scale = 1.0 / (sum.sqrt() + L2HYS_SECOND_EPS);
+    let scale = 1.0 / (sum_of_squares(block).sqrt() + L2HYS_SECOND_EPS);
     for v in block.iter_mut() {
         *v *= scale;
     }
+}
+
+/// Sum of squares with 8 partial sums (vectorisable).
+fn sum_of_squares(values: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let mut chunks = values.chunks_exact(8);
+    for chunk in &mut chunks {
+        for k in 0..8 {
+            acc[k] += chunk[k] * chunk[k];
+        }
+    }
+    let tail: f32 = chunks.remainder().iter().map(|v| v * v).sum();
+    acc.iter().sum::<f32>() + tail
 }
 
 /// Descriptors of every window of an image, in OpenCV's `compute(img, winStride)` order.
@@ -1050,7 +1159,9 @@ mod tests {
             .collect();
         let image = ImageRef::new(6, 3, 3, &data).unwrap();
         let (mut dx, mut dy) = (vec![0.0; 6], vec![0.0; 6]);
-        gradient_row(image, 1, 6, &mut dx, &mut dy);
+        let mut planes = PlanarRows::default();
+        planes.reset(6);
+        gradient_row(image, 1, 6, &mut planes, &mut dx, &mut dy);
         assert_eq!((dx[2], dy[2]), (5.0, 0.0));
         assert_eq!((dx[4], dy[4]), (3.0, 4.0));
     }
