@@ -169,6 +169,9 @@ pub struct BlockGrid {
     cols: usize,
     rows: usize,
     block_len: usize,
+    /// Floats per stored block: `block_len` rounded up to a multiple of 8, zero-padded, so that
+    /// runs of blocks are whole SIMD vectors.
+    padded_len: usize,
     image_size: (usize, usize),
     values: Vec<f32>,
 }
@@ -191,15 +194,21 @@ impl BlockGrid {
         self.block_len
     }
 
+    /// Floats between the starts of consecutive blocks (see [`BlockGrid::blocks`]).
+    pub fn padded_len(&self) -> usize {
+        self.padded_len
+    }
+
     pub fn block(&self, col: usize, row: usize) -> &[f32] {
-        let start = (row * self.cols + col) * self.block_len;
+        let start = (row * self.cols + col) * self.padded_len;
         &self.values[start..start + self.block_len]
     }
 
-    /// `count` consecutive blocks of one grid row, as one slice.
+    /// `count` consecutive blocks of one grid row as one slice, each padded with zeros to
+    /// `padded_len` floats.
     pub fn blocks(&self, col: usize, row: usize, count: usize) -> &[f32] {
-        let start = (row * self.cols + col) * self.block_len;
-        &self.values[start..start + count * self.block_len]
+        let start = (row * self.cols + col) * self.padded_len;
+        &self.values[start..start + count * self.padded_len]
     }
 
     /// Writes the descriptor of the window whose top-left corner is `(x, y)` (a multiple of the
@@ -215,6 +224,11 @@ impl BlockGrid {
             }
         }
     }
+}
+
+/// Stored length of a block of `block_len` features: whole 8-float vectors.
+pub(crate) fn padded_block_len(block_len: usize) -> usize {
+    block_len.next_multiple_of(8)
 }
 
 /// One horizontal weight of a block: pixel column `offset` votes into cell column `cell`.
@@ -292,12 +306,60 @@ pub struct HogScratch {
     kernel: Option<BlockKernel>,
     dx: Vec<f32>,
     dy: Vec<f32>,
-    bin0: Vec<u32>,
-    bin1: Vec<u32>,
-    vote0: Vec<f32>,
-    vote1: Vec<f32>,
+    /// Lower bin of each pixel's vote (the upper one is the next, see `HIST_STRIDE`).
+    bin: Vec<u32>,
+    /// Each pixel's (lower bin, upper bin) vote, interleaved.
+    votes: Vec<f32>,
+    /// Per pixel phase (x mod grid step): (offset into the row histogram, weight) taps.
+    /// `taps_per_phase` entries per phase; phases with fewer real taps are padded with
+    /// zero-weight ones (which add 0.0 to a valid float).
+    phase_taps: Vec<(isize, f32)>,
+    taps_per_phase: usize,
     row_hist: Vec<f32>,
     ring: Vec<f32>,
+    planes: PlanarRows,
+}
+
+/// RGB rows split into three f32 planes, for the last three image rows used (slot = row % 3),
+/// so the colour gradient reads contiguous floats.
+#[derive(Debug, Clone, Default)]
+struct PlanarRows {
+    width: usize,
+    data: Vec<f32>,
+    rows: [usize; 3],
+}
+
+impl PlanarRows {
+    fn reset(&mut self, width: usize) {
+        self.width = width;
+        self.data.resize(9 * width, 0.0);
+        self.rows = [usize::MAX; 3];
+    }
+
+    fn load(&mut self, image: ImageRef<'_>, y: usize) {
+        let slot = y % 3;
+        if self.rows[slot] == y {
+            return;
+        }
+        let w = self.width;
+        let row = image.row(y);
+        let planes = &mut self.data[slot * 3 * w..(slot + 1) * 3 * w];
+        let (r, gb) = planes.split_at_mut(w);
+        let (g, b) = gb.split_at_mut(w);
+        for (x, px) in row.chunks_exact(3).enumerate() {
+            r[x] = f32::from(px[0]);
+            g[x] = f32::from(px[1]);
+            b[x] = f32::from(px[2]);
+        }
+        self.rows[slot] = y;
+    }
+
+    /// The (red, green, blue) planes of a loaded row.
+    fn get(&self, y: usize) -> [&[f32]; 3] {
+        let w = self.width;
+        let base = (y % 3) * 3 * w;
+        [0, 1, 2].map(|c| &self.data[base + c * w..base + (c + 1) * w])
+    }
 }
 
 impl HogScratch {
@@ -378,13 +440,15 @@ fn block_grid_impl<const FMA: bool>(
     } else {
         (0, 0)
     };
+    let padded_len = padded_block_len(block_len);
     grid.step = step;
     grid.cols = cols;
     grid.rows = rows;
     grid.block_len = block_len;
+    grid.padded_len = padded_len;
     grid.image_size = (width, height);
     grid.values.clear();
-    grid.values.resize(cols * rows * block_len, 0.0);
+    grid.values.resize(cols * rows * padded_len, 0.0);
     if cols == 0 || rows == 0 {
         return;
     }
@@ -392,24 +456,60 @@ fn block_grid_impl<const FMA: bool>(
     // Only pixels that some block covers are needed.
     let used_w = (cols - 1) * step.0 + block_w;
     let used_h = (rows - 1) * step.1 + block_h;
-    // One plane per cell row: [block column][cell column][bin].
-    let plane_len = cols * cells_x * bins;
+    // Histogram of one (block column, cell column): `bins` + 1 floats, the last one collecting
+    // the upper vote of the last bin, which belongs to bin 0 and is folded in at the end. Each
+    // pixel then adds its two votes to two adjacent floats.
+    let cell_stride = bins + 1;
+    let column_len = cells_x * cell_stride;
+    // Pixels near the left and right ends vote into block columns that do not exist; guard
+    // columns on both sides take those votes so the inner loop needs no bounds tests.
+    let guard = (block_w - 1) / step.0;
+    let plane_len = cols * column_len;
     let slot_len = plane_len * cells_y;
     let ring_len = block_h.div_ceil(step.1);
 
     let s = scratch;
-    for buf in [&mut s.dx, &mut s.dy, &mut s.vote0, &mut s.vote1] {
-        buf.resize(used_w, 0.0);
-    }
-    s.bin0.resize(used_w, 0);
-    s.bin1.resize(used_w, 0);
-    s.row_hist.resize(plane_len, 0.0);
+    s.dx.resize(used_w, 0.0);
+    s.dy.resize(used_w, 0.0);
+    s.votes.resize(2 * used_w, 0.0);
+    s.bin.resize(used_w, 0);
+    // Two copies (even and odd pixels, see horizontal_pass).
+    s.row_hist.resize(2 * (cols + 2 * guard) * column_len, 0.0);
     s.ring.resize(slot_len * ring_len, 0.0);
+    // Pixel x = tile * step + phase votes, through tap (j, cell) with j = phase + k * step,
+    // into block column tile - k.
+    let phase_of = |t: &&Tap| t.offset % step.0;
+    let per_phase = (0..step.0)
+        .map(|phase| {
+            kernel
+                .x_taps
+                .iter()
+                .filter(|t| phase_of(t) == phase)
+                .count()
+        })
+        .max()
+        .unwrap_or(0);
+    s.phase_taps.clear();
+    s.taps_per_phase = per_phase;
+    for phase in 0..step.0 {
+        let begin = s.phase_taps.len();
+        for tap in kernel.x_taps.iter().filter(|t| phase_of(t) == phase) {
+            let k = (tap.offset / step.0) as isize;
+            let offset =
+                (guard as isize - k) * column_len as isize + (tap.cell * cell_stride) as isize;
+            s.phase_taps.push((offset, tap.weight));
+        }
+        // Padding: weight 0 at offset 0, i.e. into the pixel's own tile column (valid).
+        let pad = (0, 0.0);
+        s.phase_taps.resize(begin + per_phase, pad);
+    }
 
+    s.planes.reset(width);
     for y in 0..used_h {
-        gradient_row(image, y, used_w, &mut s.dx, &mut s.dy);
-        orientation_votes(kernel, s);
-        horizontal_pass(kernel, step.0, cols, s);
+        gradient_row(image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
+        orientation_votes(kernel, used_w, s);
+        horizontal_pass(step.0, column_len, used_w, s);
+        let row_hist = &s.row_hist[guard * column_len..(guard + cols) * column_len];
 
         // Block rows containing pixel row y: by <= y < by + block_h.
         let first = (y + 1).saturating_sub(block_h).div_ceil(step.1);
@@ -423,11 +523,11 @@ fn block_grid_impl<const FMA: bool>(
             }
             for &(cell_row, weight) in &kernel.y_taps[offset] {
                 let plane = &mut slot[cell_row * plane_len..(cell_row + 1) * plane_len];
-                cpu::axpy::<FMA>(plane, weight, &s.row_hist);
+                cpu::axpy::<FMA>(plane, weight, row_hist);
             }
             if offset == block_h - 1 {
-                let out = &mut grid.values[block_row * cols * block_len..][..cols * block_len];
-                finish_block_row(slot, plane_len, cells_x, cells_y, bins, out);
+                let out = &mut grid.values[block_row * cols * padded_len..][..cols * padded_len];
+                finish_block_row(slot, plane_len, kernel.cells, bins, padded_len, out);
             }
         }
     }
@@ -446,16 +546,30 @@ fn reflect101(i: isize, len: usize) -> usize {
     i as usize
 }
 
+/// (dx, dy, dx^2 + dy^2) of one colour channel at one pixel.
+type ChannelGradient = (f32, f32, f32);
+
 /// Centred [-1, 0, 1] derivatives of row `y` for pixels `0..used_w`, borders reflected as in
 /// OpenCV (of the whole image). For RGB, each pixel keeps the channel with the largest
 /// dx^2 + dy^2, breaking ties as OpenCV 4.14 does: in its 4-lane loop (columns below
 /// 4 * floor(width / 4)) blue, then green win ties; in its scalar tail red, then green win.
 #[inline(always)]
-fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy: &mut [f32]) {
+fn gradient_row(
+    image: ImageRef<'_>,
+    y: usize,
+    used_w: usize,
+    planes: &mut PlanarRows,
+    dx: &mut [f32],
+    dy: &mut [f32],
+) {
     let (width, height) = (image.width(), image.height());
+    let (y_prev, y_next) = (
+        reflect101(y as isize - 1, height),
+        reflect101(y as isize + 1, height),
+    );
     let row = image.row(y);
-    let prev = image.row(reflect101(y as isize - 1, height));
-    let next = image.row(reflect101(y as isize + 1, height));
+    let prev = image.row(y_prev);
+    let next = image.row(y_next);
     let left = |x: usize| reflect101(x as isize - 1, width);
     let right = |x: usize| reflect101(x as isize + 1, width);
     if image.channels() == 1 {
@@ -477,24 +591,64 @@ fn gradient_row(image: ImageRef<'_>, y: usize, used_w: usize, dx: &mut [f32], dy
         }
         return;
     }
-    let lane_end = width / 4 * 4;
-    for x in 0..used_w {
-        let (l, r) = (left(x) * 3, right(x) * 3);
-        let c = x * 3;
+    let lane_end = (width / 4 * 4).min(used_w);
+    let pixel = |x: usize, l: usize, r: usize| {
+        let (l, r, c) = (l * 3, r * 3, x * 3);
         let grad = |k: usize| {
             let gx = f32::from(row[r + k]) - f32::from(row[l + k]);
             let gy = f32::from(next[c + k]) - f32::from(prev[c + k]);
             (gx, gy, gx * gx + gy * gy)
         };
-        let (red, green, blue) = (grad(0), grad(1), grad(2));
-        let best = if x < lane_end {
-            let red_or_green = if red.2 > green.2 { red } else { green };
-            if red_or_green.2 > blue.2 {
-                red_or_green
-            } else {
-                blue
-            }
+        (grad(0), grad(1), grad(2))
+    };
+    let lane_rule = |(red, green, blue): (ChannelGradient, ChannelGradient, ChannelGradient)| {
+        let red_or_green = if red.2 > green.2 { red } else { green };
+        if red_or_green.2 > blue.2 {
+            red_or_green
         } else {
+            blue
+        }
+    };
+    // Interior pixels of OpenCV's 4-lane loop need no border reflection; written branch-free
+    // over whole rows so that it vectorises.
+    let interior_end = lane_end.min(width.saturating_sub(1));
+    if interior_end > 1 {
+        for r in [y_prev, y, y_next] {
+            planes.load(image, r);
+        }
+        let [cur_r, cur_g, cur_b] = planes.get(y);
+        let [up_r, up_g, up_b] = planes.get(y_prev);
+        let [down_r, down_g, down_b] = planes.get(y_next);
+        let n = interior_end - 1;
+        let (dx_out, dy_out) = (&mut dx[1..interior_end], &mut dy[1..interior_end]);
+        for i in 0..n {
+            // Pixel x = i + 1.
+            let grad = |cur: &[f32], up: &[f32], down: &[f32]| {
+                let gx = cur[i + 2] - cur[i];
+                let gy = down[i + 1] - up[i + 1];
+                (gx, gy, gx * gx + gy * gy)
+            };
+            let r = grad(cur_r, up_r, down_r);
+            let g = grad(cur_g, up_g, down_g);
+            let b = grad(cur_b, up_b, down_b);
+            let pick_red = r.2 > g.2;
+            let (cx, cy, cm) = (
+                if pick_red { r.0 } else { g.0 },
+                if pick_red { r.1 } else { g.1 },
+                if pick_red { r.2 } else { g.2 },
+            );
+            let pick_blue = cm <= b.2;
+            dx_out[i] = if pick_blue { b.0 } else { cx };
+            dy_out[i] = if pick_blue { b.1 } else { cy };
+        }
+    }
+    let border = (0..used_w.min(1)).chain(interior_end.max(1)..used_w);
+    for x in border {
+        let channels = pixel(x, left(x), right(x));
+        let best = if x < lane_end {
+            lane_rule(channels)
+        } else {
+            let (red, green, blue) = channels;
             let mut best = red;
             if best.2 < green.2 {
                 best = green;
@@ -545,86 +699,186 @@ fn angle_0_2pi(dx: f32, dy: f32) -> f32 {
 
 /// Magnitude split between the two nearest bins, as OpenCV's `computeGradient` does.
 #[inline(always)]
-fn orientation_votes(kernel: &BlockKernel, s: &mut HogScratch) {
+fn orientation_votes(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
     let bins = kernel.params.bins as i32;
     let scale = kernel.angle_scale;
-    let n = s.dx.len();
     let (dx, dy) = (&s.dx[..n], &s.dy[..n]);
-    let (vote0, vote1) = (&mut s.vote0[..n], &mut s.vote1[..n]);
-    let (bin0, bin1) = (&mut s.bin0[..n], &mut s.bin1[..n]);
+    let votes = &mut s.votes[..2 * n];
+    let bin = &mut s.bin[..n];
     for x in 0..n {
         let (gx, gy) = (dx[x], dy[x]);
         let magnitude = (gx * gx + gy * gy).sqrt();
         let a = angle_0_2pi(gx, gy) * scale - 0.5;
         let floor = a.floor();
         let frac = a - floor;
-        vote0[x] = magnitude * (1.0 - frac);
-        vote1[x] = magnitude * frac;
-        let mut b = floor as i32;
+        votes[2 * x] = magnitude * (1.0 - frac);
+        votes[2 * x + 1] = magnitude * frac;
+        // SAFETY: `a` is finite and in [-0.5, 2 * bins - 0.5], so its floor fits an i32.
+        let mut b: i32 = unsafe { floor.to_int_unchecked() };
         b += if b < 0 { bins } else { 0 };
         b -= if b >= bins { bins } else { 0 };
-        let b1 = if b + 1 == bins { 0 } else { b + 1 };
-        bin0[x] = b as u32;
-        bin1[x] = b1 as u32;
+        bin[x] = b as u32;
     }
 }
 
 /// Sums one row's votes per (block column, cell column, bin) with the horizontal weights.
+///
+/// Even and odd pixels go to two copies of the histogram, summed at the end: neighbouring
+/// pixels often vote into the same bin, and alternating copies halves the chains of dependent
+/// read-modify-writes on one address.
 #[inline(always)]
-fn horizontal_pass(kernel: &BlockKernel, step_x: usize, cols: usize, s: &mut HogScratch) {
-    let bins = kernel.params.bins;
-    let cells_x = kernel.cells.0;
-    let hist = &mut s.row_hist[..cols * cells_x * bins];
+fn horizontal_pass(step_x: usize, column_len: usize, used_w: usize, s: &mut HogScratch) {
+    // A known tap count lets the compiler unroll the innermost loop.
+    match s.taps_per_phase {
+        2 => horizontal_pass_taps::<2>(step_x, column_len, used_w, s),
+        3 => horizontal_pass_taps::<3>(step_x, column_len, used_w, s),
+        4 => horizontal_pass_taps::<4>(step_x, column_len, used_w, s),
+        _ => horizontal_pass_taps::<0>(step_x, column_len, used_w, s),
+    }
+}
+
+/// [`horizontal_pass`] with `TAPS` taps per phase (0: read the count at run time).
+#[inline(always)]
+fn horizontal_pass_taps<const TAPS: usize>(
+    step_x: usize,
+    column_len: usize,
+    used_w: usize,
+    s: &mut HogScratch,
+) {
+    let per_phase = if TAPS == 0 { s.taps_per_phase } else { TAPS };
+    let hist = &mut s.row_hist[..];
     hist.fill(0.0);
-    let (bin0, bin1, vote0, vote1) = (&s.bin0, &s.bin1, &s.vote0, &s.vote1);
-    for col in 0..cols {
-        let x0 = col * step_x;
-        let base = col * cells_x * bins;
-        let block_hist = &mut hist[base..base + cells_x * bins];
-        for tap in &kernel.x_taps {
-            let x = x0 + tap.offset;
-            let cell = &mut block_hist[tap.cell * bins..(tap.cell + 1) * bins];
-            cell[bin0[x] as usize] += tap.weight * vote0[x];
-            cell[bin1[x] as usize] += tap.weight * vote1[x];
+    let half = hist.len() / 2;
+    let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
+    let taps = &s.phase_taps[..step_x * per_phase];
+    let ptr = hist.as_mut_ptr();
+    for tile in 0..used_w.div_ceil(step_x) {
+        let tile_base = tile * column_len;
+        for phase in 0..step_x.min(used_w - tile * step_x) {
+            let x = tile * step_x + phase;
+            let base = ((x & 1) * half + tile_base + bin[x] as usize) as isize;
+            // SAFETY: votes has 2 * used_w floats.
+            let pair = unsafe { pair::load(votes.as_ptr().add(2 * x)) };
+            for &(offset, weight) in &taps[phase * per_phase..(phase + 1) * per_phase] {
+                let i = base + offset;
+                debug_assert!(i >= 0 && (i + 1) as usize <= hist.len());
+                // SAFETY: the guard columns make tile * column_len + offset a valid column
+                // start in either copy for every pixel below used_w (padding taps have offset
+                // 0, the pixel's own tile column), and bin + 1 <= bins < column_len.
+                unsafe { pair::add_scaled(ptr.offset(i), pair, weight) };
+            }
+        }
+    }
+    let (even, odd) = hist.split_at_mut(half);
+    for (e, o) in even.iter_mut().zip(odd.iter()) {
+        *e += *o;
+    }
+}
+
+/// Two adjacent floats handled as one 64-bit vector where SSE2 has one.
+#[cfg(target_arch = "x86_64")]
+mod pair {
+    use std::arch::x86_64::{
+        __m128, __m128i, _mm_add_ps, _mm_castps_si128, _mm_castsi128_ps, _mm_loadl_epi64,
+        _mm_mul_ps, _mm_set1_ps, _mm_storel_epi64,
+    };
+
+    pub(super) type Pair = __m128;
+
+    /// # Safety
+    /// `p` and `p + 1` must be readable.
+    #[inline(always)]
+    pub(super) unsafe fn load(p: *const f32) -> Pair {
+        unsafe { _mm_castsi128_ps(_mm_loadl_epi64(p as *const __m128i)) }
+    }
+
+    /// `p[0..2] += weight * pair`.
+    ///
+    /// # Safety
+    /// `p` and `p + 1` must be readable and writable.
+    #[inline(always)]
+    pub(super) unsafe fn add_scaled(p: *mut f32, pair: Pair, weight: f32) {
+        unsafe {
+            let sum = _mm_add_ps(load(p), _mm_mul_ps(_mm_set1_ps(weight), pair));
+            _mm_storel_epi64(p as *mut __m128i, _mm_castps_si128(sum));
         }
     }
 }
 
-/// Reorders a finished block row into OpenCV's in-block order and L2-Hys normalises each block.
+#[cfg(not(target_arch = "x86_64"))]
+mod pair {
+    pub(super) type Pair = (f32, f32);
+
+    /// # Safety
+    /// `p` and `p + 1` must be readable.
+    #[inline(always)]
+    pub(super) unsafe fn load(p: *const f32) -> Pair {
+        unsafe { (*p, *p.add(1)) }
+    }
+
+    /// # Safety
+    /// `p` and `p + 1` must be readable and writable.
+    #[inline(always)]
+    pub(super) unsafe fn add_scaled(p: *mut f32, pair: Pair, weight: f32) {
+        unsafe {
+            *p += weight * pair.0;
+            *p.add(1) += weight * pair.1;
+        }
+    }
+}
+
+/// Reorders a finished block row into OpenCV's in-block order (folding each cell's extra
+/// float into bin 0) and L2-Hys normalises each block.
 fn finish_block_row(
     slot: &[f32],
     plane_len: usize,
-    cells_x: usize,
-    cells_y: usize,
+    (cells_x, cells_y): (usize, usize),
     bins: usize,
+    padded_len: usize,
     out: &mut [f32],
 ) {
+    let cell_stride = bins + 1;
     let block_len = cells_x * cells_y * bins;
-    for (col, block) in out.chunks_exact_mut(block_len).enumerate() {
+    for (col, stored) in out.chunks_exact_mut(padded_len).enumerate() {
+        let block = &mut stored[..block_len];
         for cx in 0..cells_x {
             for cy in 0..cells_y {
-                let src = cy * plane_len + (col * cells_x + cx) * bins;
-                let dst = (cx * cells_y + cy) * bins;
-                block[dst..dst + bins].copy_from_slice(&slot[src..src + bins]);
+                let start = cy * plane_len + (col * cells_x + cx) * cell_stride;
+                let src = &slot[start..start + cell_stride];
+                let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
+                dst.copy_from_slice(&src[..bins]);
+                dst[0] += src[bins];
             }
         }
-        l2_hys(block);
+        l2_hys(stored, block_len);
     }
 }
 
 /// OpenCV's L2-Hys: scale by 1 / (||v|| + 0.1 * len), clip at 0.2, scale by 1 / (||v|| + 1e-3).
-fn l2_hys(block: &mut [f32]) {
-    let sum: f32 = block.iter().map(|v| v * v).sum();
-    let scale = 1.0 / (sum.sqrt() + L2HYS_FIRST_EPS_PER_FEATURE * block.len() as f32);
-    let mut sum = 0.0f32;
+/// `block` may carry zero padding after its `len` features (zeros stay zeros).
+fn l2_hys(block: &mut [f32], len: usize) {
+    let sum = sum_of_squares(block);
+    let scale = 1.0 / (sum.sqrt() + L2HYS_FIRST_EPS_PER_FEATURE * len as f32);
     for v in block.iter_mut() {
         *v = (*v * scale).min(L2HYS_CLIP);
-        sum += *v * *v;
     }
-    let scale = 1.0 / (sum.sqrt() + L2HYS_SECOND_EPS);
+    let scale = 1.0 / (sum_of_squares(block).sqrt() + L2HYS_SECOND_EPS);
     for v in block.iter_mut() {
         *v *= scale;
     }
+}
+
+/// Sum of squares with 8 partial sums (vectorisable).
+fn sum_of_squares(values: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let mut chunks = values.chunks_exact(8);
+    for chunk in &mut chunks {
+        for k in 0..8 {
+            acc[k] += chunk[k] * chunk[k];
+        }
+    }
+    let tail: f32 = chunks.remainder().iter().map(|v| v * v).sum();
+    acc.iter().sum::<f32>() + tail
 }
 
 /// Descriptors of every window of an image, in OpenCV's `compute(img, winStride)` order.
@@ -891,6 +1145,25 @@ mod tests {
             assert!((cell[0] - cell[8]).abs() < 1e-6);
         }
         assert!(block[0] > 0.0);
+    }
+
+    #[test]
+    fn rgb_ties_follow_opencvs_lane_and_tail_rules() {
+        // 6x3 RGB: red has gradient (3, 4) and green (5, 0) at x = 2 and x = 4, both of
+        // magnitude^2 25; blue is flat. Columns 0..4 are OpenCV's 4-lane loop, where the tie
+        // goes to green; column 4 is its scalar tail, where red wins.
+        let red_x = [0u8, 0, 0, 3, 3, 6];
+        let green_x = [0u8, 0, 0, 5, 5, 10];
+        let data: Vec<u8> = (0..3u8)
+            .flat_map(|y| (0..6).flat_map(move |x| [red_x[x] + 2 * y, green_x[x], 0]))
+            .collect();
+        let image = ImageRef::new(6, 3, 3, &data).unwrap();
+        let (mut dx, mut dy) = (vec![0.0; 6], vec![0.0; 6]);
+        let mut planes = PlanarRows::default();
+        planes.reset(6);
+        gradient_row(image, 1, 6, &mut planes, &mut dx, &mut dy);
+        assert_eq!((dx[2], dy[2]), (5.0, 0.0));
+        assert_eq!((dx[4], dy[4]), (3.0, 4.0));
     }
 
     #[test]
