@@ -28,6 +28,37 @@ pub enum Command {
     },
     /// Print the OpenAPI document (what openapi.yaml holds).
     Openapi,
+    /// Run the server on a temporary database with a live simulated site.
+    Demo {
+        #[arg(long, env = "TAGSIGHT_BIND", default_value = "127.0.0.1:8080")]
+        bind: SocketAddr,
+        /// Seeds the simulated room, survey and walk.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// Tools for installers and developers.
+    #[command(subcommand)]
+    Inspect(Inspect),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Inspect {
+    /// Print an image's dense HOG descriptors as JSON, in OpenCV compute() order.
+    Hog {
+        image: PathBuf,
+        /// Detector window, WIDTHxHEIGHT pixels.
+        #[arg(long, default_value = "32x80", value_parser = parse_window)]
+        window: (usize, usize),
+        /// Window stride in pixels.
+        #[arg(long, default_value_t = 8)]
+        stride: usize,
+    },
+}
+
+fn parse_window(text: &str) -> Result<(usize, usize), String> {
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| format!("{text:?} is not WIDTHxHEIGHT"))?;
+    let parse = |v: &str| v.trim().parse::<usize>().map_err(|_| format!("{v:?} is not a whole number of pixels"));
+    Ok((parse(w)?, parse(h)?))
 }
 
 #[derive(Debug, clap::Args)]

@@ -10,6 +10,7 @@
 pub mod api;
 pub mod app;
 pub mod config;
+pub mod demo;
 pub mod eval;
 pub mod events;
 pub mod fusion;

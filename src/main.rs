@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use tagsight::config::{Cli, Command, ServeArgs};
+use tagsight::config::{Cli, Command, Inspect, ServeArgs};
 use tracing_subscriber::EnvFilter;
 
 fn main() -> ExitCode {
@@ -25,6 +25,12 @@ fn main() -> ExitCode {
             Command::Openapi => {
                 print!("{}", tagsight::api::openapi::yaml());
                 Ok(())
+            }
+            Command::Demo { bind, seed } => tagsight::demo::run(bind, seed).await.map_err(|e| e as Box<dyn std::error::Error>),
+            Command::Inspect(Inspect::Hog { image, window, stride }) => {
+                tagsight::vision::hog::inspect_json(&image, window, stride)
+                    .map(|json| println!("{json}"))
+                    .map_err(Into::into)
             }
         }
     });
