@@ -613,7 +613,7 @@ impl Scene {
             for c in 0..3 {
                 let noise = triangular(&mut rng) * config.rgb_noise_levels;
                 let encoded = encode_srgb(radiance[c]) + noise;
-                rgb_row[u * 3 + c] = encoded.round().clamp(0.0, 255.0) as u8;
+                rgb_row[u * 3 + c] = (encoded.clamp(0.0, 255.0) + 0.5) as u8;
             }
             let z = hit.t * dir_camera.z;
             let cos = normal.dot(&dir).abs();
@@ -626,7 +626,7 @@ impl Scene {
             {
                 let sigma = config.depth_noise_per_m * z * z;
                 let measured = z + sigma * gaussian(&mut rng);
-                depth_row[u] = (measured / SIM_DEPTH_SCALE_M).round().clamp(1.0, 65535.0) as u16;
+                depth_row[u] = ((measured / SIM_DEPTH_SCALE_M).clamp(1.0, 65535.0) + 0.5) as u16;
             }
         }
     }
@@ -636,15 +636,21 @@ impl Scene {
         let mut visible = BoxAccumulator::default();
         let mut full = BoxAccumulator::default();
         let mut depth_pixels = 0;
-        for i in 0..ids.len() {
-            let (u, v) = ((i % w) as i32, (i / w) as i32);
-            if silhouette[i] != 0 {
-                full.add(u, v);
-            }
-            if ids[i] == ID_GUITAR {
-                visible.add(u, v);
-                if depth[i] != 0 {
-                    depth_pixels += 1;
+        for (v, ((id_row, silhouette_row), depth_row)) in ids
+            .chunks_exact(w)
+            .zip(silhouette.chunks_exact(w))
+            .zip(depth.chunks_exact(w))
+            .enumerate()
+        {
+            for u in 0..w {
+                if silhouette_row[u] != 0 {
+                    full.add(u as i32, v as i32);
+                }
+                if id_row[u] == ID_GUITAR {
+                    visible.add(u as i32, v as i32);
+                    if depth_row[u] != 0 {
+                        depth_pixels += 1;
+                    }
                 }
             }
         }
@@ -711,7 +717,7 @@ fn encode_srgb(linear: f64) -> f64 {
             .map(|i| (255.0 * (i as f64 / GAMMA_LEVELS as f64).powf(1.0 / 2.2)) as f32)
             .collect()
     });
-    let index = (linear.clamp(0.0, 1.0) * GAMMA_LEVELS as f64).round() as usize;
+    let index = (linear.clamp(0.0, 1.0) * GAMMA_LEVELS as f64 + 0.5) as usize;
     f64::from(table[index])
 }
 
@@ -730,3 +736,69 @@ fn gaussian(rng: &mut Pcg64Mcg) -> f64 {
 
 /// The guitar's height, re-exported for callers sizing the object (metres).
 pub const GUITAR_SIZE_M: (f64, f64) = (GUITAR_WIDTH_M, GUITAR_HEIGHT_M);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn view_from_the_guitar_yaw() {
+        // The default camera is at (-0.6, 1.2): from a guitar at (2, 1.2) it lies along -x.
+        let config = SceneConfig {
+            distractors: (0, 0),
+            ..SceneConfig::default()
+        };
+        let cases = [
+            (std::f64::consts::PI, View::Front),
+            (std::f64::consts::PI - 0.6, View::Front),
+            (std::f64::consts::FRAC_PI_2, View::Side),
+            (-std::f64::consts::FRAC_PI_2, View::Side),
+            (0.0, View::Back),
+            (0.5, View::Back),
+        ];
+        for (yaw_rad, expected) in cases {
+            let scene = Scene::with_guitar(
+                &config,
+                GuitarPlacement {
+                    x: 2.0,
+                    y: 1.2,
+                    yaw_rad,
+                },
+                0,
+            );
+            assert_eq!(scene.view(), expected, "yaw {yaw_rad}");
+        }
+    }
+
+    #[test]
+    fn random_scenes_keep_distractors_clear_of_the_guitar() {
+        let config = SceneConfig::default();
+        for seed in 0..50 {
+            let scene = Scene::random(&config, seed);
+            let g = scene.guitar;
+            assert!((0.0..=config.site_width_m).contains(&g.x));
+            assert!((0.0..=config.site_length_m).contains(&g.y));
+            let n = scene.distractors.len();
+            assert!(n <= config.distractors.1, "seed {seed}: {n}");
+            for d in &scene.distractors {
+                let (x, y) = d.position();
+                assert!(
+                    (x - g.x).hypot(y - g.y) > d.radius() + GUITAR_WIDTH_M / 2.0,
+                    "seed {seed}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn gamma_table_and_noise() {
+        assert_eq!(encode_srgb(0.0), 0.0);
+        assert_eq!(encode_srgb(1.0), 255.0);
+        // Hand computation: 0.5^(1/2.2) = 0.7297 -> 186.
+        assert!((encode_srgb(0.5) - 186.08).abs() < 0.2);
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let samples: Vec<f64> = (0..20_000).map(|_| triangular(&mut rng)).collect();
+        let variance = samples.iter().map(|s| s * s).sum::<f64>() / samples.len() as f64;
+        assert!((variance - 1.0).abs() < 0.05, "{variance}");
+    }
+}

@@ -37,21 +37,21 @@ impl Material {
     pub fn albedo(&self, a: f64, b: f64, seed: u32) -> Albedo {
         match *self {
             Material::FloorTiles { base, tile_m } => {
-                let (ia, ib) = ((a / tile_m).floor(), (b / tile_m).floor());
+                let (ia, ib) = (floor_fast(a / tile_m), floor_fast(b / tile_m));
                 let (fa, fb) = (a / tile_m - ia, b / tile_m - ib);
                 let grout = 0.012 / tile_m;
                 if fa < grout || fb < grout {
                     return scale(base, 0.55);
                 }
                 let tile_shade = 0.9 + 0.2 * hash2(ia as i64, ib as i64, seed);
-                let speckle = 0.92 + 0.16 * fbm(a * 9.0, b * 9.0, seed ^ 0x51, 3);
+                let speckle = 0.92 + 0.16 * fbm(a * 9.0, b * 9.0, seed ^ 0x51, 2);
                 scale(base, tile_shade * speckle)
             }
             Material::Plaster { base, skirting_m } => {
                 if b < skirting_m {
                     return [0.18, 0.15, 0.13];
                 }
-                let mottle = 0.9 + 0.2 * fbm(a * 2.0, b * 2.0, seed ^ 0x77, 4);
+                let mottle = 0.9 + 0.2 * fbm(a * 2.0, b * 2.0, seed ^ 0x77, 3);
                 scale(base, mottle)
             }
             Material::Cardboard { base } => {
@@ -156,7 +156,7 @@ pub fn hash2(i: i64, j: i64, seed: u32) -> f64 {
 
 /// Smooth value noise in [0, 1).
 fn value_noise(x: f64, y: f64, seed: u32) -> f64 {
-    let (xi, yi) = (x.floor(), y.floor());
+    let (xi, yi) = (floor_fast(x), floor_fast(y));
     let (fx, fy) = (x - xi, y - yi);
     let (sx, sy) = (fx * fx * (3.0 - 2.0 * fx), fy * fy * (3.0 - 2.0 * fy));
     let (i, j) = (xi as i64, yi as i64);
@@ -177,6 +177,18 @@ fn fbm(x: f64, y: f64, seed: u32, octaves: u32) -> f64 {
     sum / total
 }
 
+/// `floor` without the libm call (x86-64 without SSE4.1 has no rounding instruction);
+/// valid for |x| < 2^63.
+#[inline]
+fn floor_fast(x: f64) -> f64 {
+    let truncated = x as i64 as f64;
+    if truncated > x {
+        truncated - 1.0
+    } else {
+        truncated
+    }
+}
+
 fn lerp(a: f64, b: f64, t: f64) -> f64 {
     a + (b - a) * t
 }
@@ -194,6 +206,9 @@ mod tests {
             assert_eq!(n, fbm(x, y, 3, 4));
         }
         assert_ne!(hash2(1, 2, 3), hash2(1, 2, 4));
+        for x in [-2.5, -2.0, -0.1, 0.0, 0.3, 7.0, 7.9] {
+            assert_eq!(floor_fast(x), f64::floor(x), "{x}");
+        }
     }
 
     #[test]

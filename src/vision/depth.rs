@@ -184,6 +184,8 @@ pub struct DepthSegmenter {
     z: Vec<f32>,
     /// Per region pixel: height above the floor.
     height: Vec<f32>,
+    /// Per region pixel: the largest depth step to a neighbour of the same component.
+    jump: Vec<f32>,
     mask: Vec<u8>,
     scratch: Vec<u8>,
     labels: Vec<u32>,
@@ -261,6 +263,8 @@ impl DepthSegmenter {
         self.z.resize(n, 0.0);
         self.height.clear();
         self.height.resize(n, 0.0);
+        self.jump.clear();
+        self.jump.resize(n, 0.0);
         self.mask.clear();
         self.mask.resize(n, 0);
         self.table(camera);
@@ -289,6 +293,9 @@ impl DepthSegmenter {
                     self.mask[i] = 1;
                     self.z[i] = z as f32;
                     self.height[i] = height as f32;
+                    self.jump[i] = (params.depth_jump_m
+                        + params.depth_jump_sigmas * kinect_v1_depth_sigma_m(z))
+                        as f32;
                 }
             }
         }
@@ -297,12 +304,6 @@ impl DepthSegmenter {
     /// Two-pass 8-connected labelling with union-find; neighbours join only across small depth
     /// steps. Returns the number of provisional labels; `labels` holds each pixel's root.
     fn label_components(&mut self, w: usize, h: usize) -> usize {
-        let params = self.params;
-        let joins = |za: f32, zb: f32| {
-            let z = f64::from(za.max(zb));
-            f64::from((za - zb).abs())
-                <= params.depth_jump_m + params.depth_jump_sigmas * kinect_v1_depth_sigma_m(z)
-        };
         self.labels.clear();
         self.labels.resize(w * h, NO_LABEL);
         self.parent.clear();
@@ -314,7 +315,7 @@ impl DepthSegmenter {
                 }
                 // The z buffer holds 0 for pixels that the floor test dropped; the opening only
                 // removes pixels, so every masked pixel has a depth.
-                let z = self.z[i];
+                let (z, jump) = (self.z[i], self.jump[i]);
                 let mut label = NO_LABEL;
                 // Left, up-left, up, up-right: the neighbours already labelled.
                 let neighbours = [
@@ -324,10 +325,14 @@ impl DepthSegmenter {
                     (row > 0 && col + 1 < w).then(|| i - w + 1),
                 ];
                 for j in neighbours.into_iter().flatten() {
-                    if self.mask[j] == 0 || !joins(z, self.z[j]) {
+                    if self.mask[j] == 0 || (z - self.z[j]).abs() > jump.max(self.jump[j]) {
                         continue;
                     }
-                    let other = find(&mut self.parent, self.labels[j]);
+                    let neighbour = self.labels[j];
+                    if neighbour == label {
+                        continue;
+                    }
+                    let other = find(&mut self.parent, neighbour);
                     label = if label == NO_LABEL {
                         other
                     } else {
@@ -356,29 +361,32 @@ impl DepthSegmenter {
         let rotation_t = camera.pose.rotation.transpose();
         let translation = camera.pose.translation;
         let w = region.w as usize;
-        for (i, &label) in self.labels.iter().enumerate() {
-            if label == NO_LABEL {
-                continue;
+        for (row, labels) in self.labels.chunks_exact(w).enumerate() {
+            let v = region.y + row as i32;
+            for (col, &label) in labels.iter().enumerate() {
+                if label == NO_LABEL {
+                    continue;
+                }
+                let i = row * w + col;
+                let u = region.x + col as i32;
+                let z = f64::from(self.z[i]);
+                let camera_point = table.camera_point(u as u32, v as u32, z);
+                let world = rotation_t * (camera_point.coords - translation);
+                let s = &mut self.stats[label as usize];
+                s.pixels += 1;
+                s.sum_world_x += world.x;
+                s.sum_world_y += world.y;
+                s.sum_z += z;
+                s.top_height_m = s.top_height_m.max(f64::from(self.height[i]));
+                s.min_world_x = s.min_world_x.min(world.x);
+                s.max_world_x = s.max_world_x.max(world.x);
+                s.min_world_y = s.min_world_y.min(world.y);
+                s.max_world_y = s.max_world_y.max(world.y);
+                s.min_u = s.min_u.min(u);
+                s.max_u = s.max_u.max(u);
+                s.min_v = s.min_v.min(v);
+                s.max_v = s.max_v.max(v);
             }
-            let (row, col) = (i / w, i % w);
-            let (u, v) = (region.x + col as i32, region.y + row as i32);
-            let z = f64::from(self.z[i]);
-            let camera_point = table.camera_point(u as u32, v as u32, z);
-            let world = rotation_t * (camera_point.coords - translation);
-            let s = &mut self.stats[label as usize];
-            s.pixels += 1;
-            s.sum_world_x += world.x;
-            s.sum_world_y += world.y;
-            s.sum_z += z;
-            s.top_height_m = s.top_height_m.max(f64::from(self.height[i]));
-            s.min_world_x = s.min_world_x.min(world.x);
-            s.max_world_x = s.max_world_x.max(world.x);
-            s.min_world_y = s.min_world_y.min(world.y);
-            s.max_world_y = s.max_world_y.max(world.y);
-            s.min_u = s.min_u.min(u);
-            s.max_u = s.max_u.max(u);
-            s.min_v = s.min_v.min(v);
-            s.max_v = s.max_v.max(v);
         }
     }
 
@@ -615,49 +623,76 @@ fn union(parent: &mut [u32], a: u32, b: u32) -> u32 {
 }
 
 /// Binary opening (erosion then dilation) with a `(2r+1)^2` square, in place; the image border
-/// does not erode (pixels outside are ignored). Separable: rows then columns.
+/// does not erode (pixels outside are ignored). Separable, with running counts: O(1) per pixel
+/// whatever the radius.
 fn open_binary(mask: &mut [u8], scratch: &mut Vec<u8>, w: usize, h: usize, radius: usize) {
     if radius == 0 {
         return;
     }
     scratch.clear();
     scratch.resize(w * h, 0);
-    // Erosion: min filter.
+    let mut counts = vec![0u16; w];
+    // Erosion: a pixel survives when its whole (clipped) window is set.
     filter_rows(mask, scratch, w, h, radius, true);
-    filter_cols(scratch, mask, w, h, radius, true);
-    // Dilation: max filter.
+    filter_cols(scratch, mask, &mut counts, w, h, radius, true);
+    // Dilation: a pixel is set when anything in its window is.
     filter_rows(mask, scratch, w, h, radius, false);
-    filter_cols(scratch, mask, w, h, radius, false);
+    filter_cols(scratch, mask, &mut counts, w, h, radius, false);
+}
+
+fn window_result(count: usize, len: usize, erode: bool) -> u8 {
+    u8::from(if erode { count == len } else { count > 0 })
 }
 
 fn filter_rows(src: &[u8], dst: &mut [u8], w: usize, h: usize, radius: usize, erode: bool) {
     for row in 0..h {
         let line = &src[row * w..(row + 1) * w];
         let out = &mut dst[row * w..(row + 1) * w];
-        for (col, o) in out.iter_mut().enumerate() {
-            let window = &line[col.saturating_sub(radius)..(col + radius + 1).min(w)];
-            *o = if erode {
-                u8::from(window.iter().all(|&m| m != 0))
-            } else {
-                u8::from(window.iter().any(|&m| m != 0))
-            };
+        let mut count: usize = line[..radius.min(w)].iter().map(|&m| usize::from(m)).sum();
+        for col in 0..w {
+            if col + radius < w {
+                count += usize::from(line[col + radius]);
+            }
+            if col > radius {
+                count -= usize::from(line[col - radius - 1]);
+            }
+            let len = (col + radius + 1).min(w) - col.saturating_sub(radius);
+            out[col] = window_result(count, len, erode);
         }
     }
 }
 
-fn filter_cols(src: &[u8], dst: &mut [u8], w: usize, h: usize, radius: usize, erode: bool) {
+fn filter_cols(
+    src: &[u8],
+    dst: &mut [u8],
+    counts: &mut [u16],
+    w: usize,
+    h: usize,
+    radius: usize,
+    erode: bool,
+) {
+    counts.fill(0);
+    for row in 0..radius.min(h) {
+        for (c, &m) in counts.iter_mut().zip(&src[row * w..(row + 1) * w]) {
+            *c += u16::from(m);
+        }
+    }
     for row in 0..h {
-        let top = row.saturating_sub(radius);
-        let bottom = (row + radius + 1).min(h);
-        for col in 0..w {
-            let mut all = true;
-            let mut any = false;
-            for r in top..bottom {
-                let m = src[r * w + col] != 0;
-                all &= m;
-                any |= m;
+        if row + radius < h {
+            let add = &src[(row + radius) * w..(row + radius + 1) * w];
+            for (c, &m) in counts.iter_mut().zip(add) {
+                *c += u16::from(m);
             }
-            dst[row * w + col] = u8::from(if erode { all } else { any });
+        }
+        if row > radius {
+            let remove = &src[(row - radius - 1) * w..(row - radius) * w];
+            for (c, &m) in counts.iter_mut().zip(remove) {
+                *c -= u16::from(m);
+            }
+        }
+        let len = (row + radius + 1).min(h) - row.saturating_sub(radius);
+        for (o, &c) in dst[row * w..(row + 1) * w].iter_mut().zip(counts.iter()) {
+            *o = window_result(usize::from(c), len, erode);
         }
     }
 }
@@ -909,6 +944,37 @@ mod tests {
     }
 
     #[test]
+    fn running_count_opening_equals_the_definition() {
+        // Oracle: erosion/dilation straight from the definition (min/max over the clipped
+        // window), on a pseudo-random mask, radii 1 and 2.
+        let (w, h) = (23, 17);
+        let source: Vec<u8> = (0..w * h)
+            .map(|i| u8::from((i * 7919 + i / 5) % 10 < 6))
+            .collect();
+        let window = |m: &[u8], r: usize, col: usize, row: usize, erode: bool| {
+            let rows = row.saturating_sub(r)..(row + r + 1).min(h);
+            let cols = col.saturating_sub(r)..(col + r + 1).min(w);
+            let mut values = rows.flat_map(|y| cols.clone().map(move |x| m[y * w + x]));
+            u8::from(if erode {
+                values.all(|v| v != 0)
+            } else {
+                values.any(|v| v != 0)
+            })
+        };
+        for radius in [1, 2] {
+            let eroded: Vec<u8> = (0..w * h)
+                .map(|i| window(&source, radius, i % w, i / w, true))
+                .collect();
+            let expected: Vec<u8> = (0..w * h)
+                .map(|i| window(&eroded, radius, i % w, i / w, false))
+                .collect();
+            let mut mask = source.clone();
+            open_binary(&mut mask, &mut Vec::new(), w, h, radius);
+            assert_eq!(mask, expected, "radius {radius}");
+        }
+    }
+
+    #[test]
     fn components_split_at_depth_steps() {
         // Two touching 4x4 patches, at 2.0 m and 3.0 m: one component each.
         let mut segmenter = DepthSegmenter::default();
@@ -917,6 +983,8 @@ mod tests {
         segmenter.z = (0..w * h)
             .map(|i| if i % w < 4 { 2.0 } else { 3.0 })
             .collect();
+        // Steps up to 0.1 m join: the 1 m step splits.
+        segmenter.jump = vec![0.1; w * h];
         segmenter.label_components(w, h);
         let left = segmenter.labels[0];
         let right = segmenter.labels[7];
