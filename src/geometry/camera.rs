@@ -57,6 +57,7 @@ impl Camera {
             return Err(GeometryError::BadImageSize { width, height });
         }
         intrinsics.validate()?;
+        super::pose::validate_rotation(&pose.rotation)?;
         Ok(Self {
             width,
             height,
