@@ -734,7 +734,7 @@ fn gaussian(rng: &mut Pcg64Mcg) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
-/// The guitar's height, re-exported for callers sizing the object (metres).
+/// The guitar's (width, height) in metres, for callers that size the object (`ObjectSize`).
 pub const GUITAR_SIZE_M: (f64, f64) = (GUITAR_WIDTH_M, GUITAR_HEIGHT_M);
 
 #[cfg(test)]
