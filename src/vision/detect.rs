@@ -143,7 +143,7 @@ fn score_windows_avx2(
     threshold: f32,
     hits: &mut impl FnMut(LevelHit),
 ) {
-    use std::arch::x86_64::{__m256, _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps};
+    use std::arch::x86_64::{_mm256_add_ps, _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps};
 
     let (width, height) = grid.image_size();
     if width < params.window.0 || height < params.window.1 {
@@ -172,28 +172,66 @@ fn score_windows_avx2(
                 let pairs = (packed.len() - d).min(2);
                 let a = &packed[d];
                 let b = &packed[d + pairs - 1];
-                // Two accumulators per detector hide the FMA latency.
-                let mut acc: [__m256; 4] = [_mm256_setzero_ps(); 4];
+                // Four accumulators per detector, in named variables (an indexed array of
+                // vectors would live on the stack), hide the FMA latency.
+                let z = _mm256_setzero_ps();
+                let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
+                let (mut b0, mut b1, mut b2, mut b3) = (z, z, z, z);
                 for ky in 0..nby {
                     let row = row0 + ky * row_step;
                     for kx in 0..nbx {
                         let f = features(col0, row, kx);
                         let wa = a.rows[ky * row_len + kx * len..].as_ptr();
                         let wb = b.rows[ky * row_len + kx * len..].as_ptr();
-                        for c in 0..len / 8 {
-                            // SAFETY: the grid block and both packed weight rows hold `len`
-                            // floats from these pointers (len is a multiple of 8).
+                        let chunks = len / 8;
+                        let mut c = 0;
+                        // SAFETY (both loops): the grid block and both packed weight rows hold
+                        // `len` floats from these pointers (len is a multiple of 8).
+                        while c + 4 <= chunks {
                             unsafe {
-                                let v = _mm256_loadu_ps(f.add(8 * c));
-                                let k = c & 1;
-                                acc[k] = _mm256_fmadd_ps(v, _mm256_loadu_ps(wa.add(8 * c)), acc[k]);
-                                acc[2 + k] =
-                                    _mm256_fmadd_ps(v, _mm256_loadu_ps(wb.add(8 * c)), acc[2 + k]);
+                                let o = 8 * c;
+                                let (v0, v1) =
+                                    (_mm256_loadu_ps(f.add(o)), _mm256_loadu_ps(f.add(o + 8)));
+                                let (v2, v3) = (
+                                    _mm256_loadu_ps(f.add(o + 16)),
+                                    _mm256_loadu_ps(f.add(o + 24)),
+                                );
+                                a0 = _mm256_fmadd_ps(v0, _mm256_loadu_ps(wa.add(o)), a0);
+                                a1 = _mm256_fmadd_ps(v1, _mm256_loadu_ps(wa.add(o + 8)), a1);
+                                a2 = _mm256_fmadd_ps(v2, _mm256_loadu_ps(wa.add(o + 16)), a2);
+                                a3 = _mm256_fmadd_ps(v3, _mm256_loadu_ps(wa.add(o + 24)), a3);
+                                b0 = _mm256_fmadd_ps(v0, _mm256_loadu_ps(wb.add(o)), b0);
+                                b1 = _mm256_fmadd_ps(v1, _mm256_loadu_ps(wb.add(o + 8)), b1);
+                                b2 = _mm256_fmadd_ps(v2, _mm256_loadu_ps(wb.add(o + 16)), b2);
+                                b3 = _mm256_fmadd_ps(v3, _mm256_loadu_ps(wb.add(o + 24)), b3);
                             }
+                            c += 4;
+                        }
+                        while c < chunks {
+                            unsafe {
+                                let o = 8 * c;
+                                let v = _mm256_loadu_ps(f.add(o));
+                                // Rotate so that the tail does not always hit one accumulator.
+                                (a0, a1, a2, a3) = (
+                                    a1,
+                                    a2,
+                                    a3,
+                                    _mm256_fmadd_ps(v, _mm256_loadu_ps(wa.add(o)), a0),
+                                );
+                                (b0, b1, b2, b3) = (
+                                    b1,
+                                    b2,
+                                    b3,
+                                    _mm256_fmadd_ps(v, _mm256_loadu_ps(wb.add(o)), b0),
+                                );
+                            }
+                            c += 1;
                         }
                     }
                 }
-                let scores = [a.bias + sum8(acc[0], acc[1]), b.bias + sum8(acc[2], acc[3])];
+                let sum_a = sum8(_mm256_add_ps(a0, a1), _mm256_add_ps(a2, a3));
+                let sum_b = sum8(_mm256_add_ps(b0, b1), _mm256_add_ps(b2, b3));
+                let scores = [a.bias + sum_a, b.bias + sum_b];
                 for (k, &score) in scores[..pairs].iter().enumerate() {
                     if score >= threshold {
                         hits(LevelHit {

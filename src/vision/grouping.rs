@@ -70,8 +70,17 @@ fn partition(rects: &[PixelRect], eps: f64) -> (Vec<usize>, usize) {
         }
         i
     }
-    for i in 0..n {
-        for j in i + 1..n {
+    // The partition does not depend on the order pairs are visited in. Visiting by left edge,
+    // a rectangle similar to `a` lies within eps * (a.w + a.h) / 2 of it in x (the similarity
+    // radius uses the smaller sides), so each scan can stop early.
+    let mut by_x: Vec<usize> = (0..n).collect();
+    by_x.sort_by_key(|&i| rects[i].x);
+    for (k, &i) in by_x.iter().enumerate() {
+        let reach = eps * f64::from(rects[i].w + rects[i].h) * 0.5;
+        for &j in &by_x[k + 1..] {
+            if f64::from(rects[j].x - rects[i].x) > reach {
+                break;
+            }
             if similar(&rects[i], &rects[j], eps) {
                 let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
                 if ri != rj {
@@ -236,6 +245,48 @@ mod tests {
         let grouped = group_rectangles(&hits, 2, 0.2);
         assert_eq!(grouped.len(), 1);
         assert_eq!(grouped[0].rect.w, 100);
+    }
+
+    #[test]
+    fn pruned_partition_equals_all_pairs() {
+        // Pseudo-random windows of a few sizes: the x-sorted, early-stopping scan must find the
+        // same classes as comparing every pair.
+        let mut state = 12345u64;
+        let mut next = |m: u64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 33) % m) as i32
+        };
+        let rects: Vec<PixelRect> = (0..300)
+            .map(|_| {
+                let s = 1 + next(4);
+                PixelRect::new(next(200), next(200), 32 * s, 80 * s)
+            })
+            .collect();
+        let (labels, classes) = partition(&rects, 0.2);
+        let mut reference: Vec<usize> = (0..rects.len()).collect();
+        fn find(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                i = p[i];
+            }
+            i
+        }
+        for i in 0..rects.len() {
+            for j in i + 1..rects.len() {
+                if similar(&rects[i], &rects[j], 0.2) {
+                    let (a, b) = (find(&mut reference, i), find(&mut reference, j));
+                    reference[a.max(b)] = a.min(b);
+                }
+            }
+        }
+        for i in 0..rects.len() {
+            for j in 0..rects.len() {
+                let same = find(&mut reference, i) == find(&mut reference, j);
+                assert_eq!(labels[i] == labels[j], same, "{i} {j}");
+            }
+        }
+        assert!(classes > 10 && classes < 290, "{classes}");
     }
 
     #[test]
