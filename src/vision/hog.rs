@@ -832,11 +832,30 @@ mod pair {
 fn finish_block_row(
     slot: &[f32],
     plane_len: usize,
+    cells: (usize, usize),
+    bins: usize,
+    padded_len: usize,
+    out: &mut [f32],
+) {
+    // The paper's 9 bins get fixed-size copies (no memcpy calls per cell).
+    if bins == 9 {
+        finish_block_row_bins::<9>(slot, plane_len, cells, bins, padded_len, out);
+    } else {
+        finish_block_row_bins::<0>(slot, plane_len, cells, bins, padded_len, out);
+    }
+}
+
+/// [`finish_block_row`] for `BINS` bins (0: read `bins` at run time).
+#[inline(always)]
+fn finish_block_row_bins<const BINS: usize>(
+    slot: &[f32],
+    plane_len: usize,
     (cells_x, cells_y): (usize, usize),
     bins: usize,
     padded_len: usize,
     out: &mut [f32],
 ) {
+    let bins = if BINS == 0 { bins } else { BINS };
     let cell_stride = bins + 1;
     let block_len = cells_x * cells_y * bins;
     for (col, stored) in out.chunks_exact_mut(padded_len).enumerate() {
