@@ -3,6 +3,7 @@
 
 pub mod raycast;
 pub mod rssi;
+pub mod samples;
 pub mod scene;
 pub mod site;
 pub mod texture;
