@@ -219,9 +219,6 @@ pub fn train_object_detector(
     params: &HogParams,
     options: &DetectorTrainOptions,
 ) -> Result<TrainedObjectDetector, VisionError> {
-    fn views(images: &[RgbImage]) -> Vec<ImageRef<'_>> {
-        images.iter().map(ImageRef::from).collect()
-    }
     let negatives = views(&samples.negatives);
     let (frontal, side) = rayon::join(
         || train_detector(&views(&samples.frontal), &negatives, params, options),
@@ -238,6 +235,10 @@ pub fn train_object_detector(
         frontal,
         side,
     })
+}
+
+fn views(images: &[RgbImage]) -> Vec<ImageRef<'_>> {
+    images.iter().map(ImageRef::from).collect()
 }
 
 /// One positive: a placement of the guitar seen as `kind`, unoccluded and whole in the frame,
