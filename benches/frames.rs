@@ -3,6 +3,7 @@
 //! < 100 ms), and WebSocket fan-out of one event to many clients (p99 < 50 ms).
 
 use std::io::Cursor;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -11,6 +12,7 @@ use image::{DynamicImage, ImageFormat};
 use reqwest::multipart::{Form, Part};
 use serde_json::{Value, json};
 use tagsight::sim::scene::{GuitarPlacement, Scene, SceneConfig};
+use tokio::sync::Mutex;
 
 /// Frames posted at once per iteration: enough to keep both workers busy.
 const IN_FLIGHT: usize = 4;
@@ -18,7 +20,9 @@ const FANOUT_CLIENTS: usize = 1000;
 
 fn png(image: DynamicImage) -> Vec<u8> {
     let mut bytes = Vec::new();
-    image.write_to(&mut Cursor::new(&mut bytes), ImageFormat::Png).unwrap();
+    image
+        .write_to(&mut Cursor::new(&mut bytes), ImageFormat::Png)
+        .unwrap();
     bytes
 }
 
@@ -29,14 +33,23 @@ async fn post(client: &reqwest::Client, url: String, body: Value) -> Value {
 }
 
 fn frames(c: &mut Criterion) {
-    let server_runtime = tokio::runtime::Builder::new_multi_thread().enable_all().build().unwrap();
+    let server_runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let server = server_runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        tagsight::app::spawn(listener, &dir.path().join("bench.db")).await.unwrap()
+        tagsight::app::spawn(listener, &dir.path().join("bench.db"))
+            .await
+            .unwrap()
     });
     let base = format!("http://{}", server.addr);
-    let client_runtime = tokio::runtime::Builder::new_multi_thread().worker_threads(1).enable_all().build().unwrap();
+    let client_runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()
+        .unwrap();
     let client = reqwest::Client::new();
     let config = SceneConfig::default();
     let (site, camera) = client_runtime.block_on(async {
@@ -54,11 +67,24 @@ fn frames(c: &mut Criterion) {
         let camera = post(&client, format!("{base}/api/v1/sites/{site}/cameras"), body).await["id"].as_i64().unwrap();
         (site, camera)
     });
-    let frame = Scene::with_guitar(&config, GuitarPlacement { x: 2.4, y: 1.2, yaw_rad: std::f64::consts::PI }, 5).render();
+    let frame = Scene::with_guitar(
+        &config,
+        GuitarPlacement {
+            x: 2.4,
+            y: 1.2,
+            yaw_rad: std::f64::consts::PI,
+        },
+        5,
+    )
+    .render();
     let rgb = png(DynamicImage::ImageRgb8(frame.rgb));
     let depth = png(DynamicImage::ImageLuma16(frame.depth));
     let frames_url = format!("{base}/api/v1/cameras/{camera}/frames?wait=true");
-    let form = || Form::new().part("rgb", Part::bytes(rgb.clone())).part("depth", Part::bytes(depth.clone()));
+    let form = || {
+        Form::new()
+            .part("rgb", Part::bytes(rgb.clone()))
+            .part("depth", Part::bytes(depth.clone()))
+    };
 
     let mut group = c.benchmark_group("frame_ingestion");
     group.throughput(Throughput::Elements(IN_FLIGHT as u64));
@@ -75,22 +101,35 @@ fn frames(c: &mut Criterion) {
 
     // Upload to the frame event on a WebSocket: the latency an operator's dashboard sees.
     let ws_url = format!("ws://{}/api/v1/sites/{site}/stream", server.addr);
-    let (mut socket, _) = client_runtime.block_on(tokio_tungstenite::connect_async(&ws_url)).unwrap();
+    let (socket, _) = client_runtime
+        .block_on(tokio_tungstenite::connect_async(&ws_url))
+        .unwrap();
+    let socket = Arc::new(Mutex::new(socket));
     let queued_url = format!("{base}/api/v1/cameras/{camera}/frames");
     let mut group = c.benchmark_group("frame_latency");
     group.measurement_time(Duration::from_secs(10));
     group.bench_function("upload_to_websocket_event", |b| {
         b.to_async(&client_runtime).iter_custom(|iterations| {
-            let (client, url, socket) = (&client, &queued_url, &mut socket);
+            let (client, url, socket) = (&client, &queued_url, socket.clone());
             let form = &form;
             async move {
+                let mut socket = socket.lock().await;
                 let mut total = Duration::ZERO;
                 for _ in 0..iterations {
                     let started = Instant::now();
-                    let accepted: Value = client.post(url).multipart(form()).send().await.unwrap().json().await.unwrap();
+                    let accepted: Value = client
+                        .post(url)
+                        .multipart(form())
+                        .send()
+                        .await
+                        .unwrap()
+                        .json()
+                        .await
+                        .unwrap();
                     loop {
                         let message = socket.next().await.unwrap().unwrap();
-                        let event: Value = serde_json::from_str(message.to_text().unwrap()).unwrap();
+                        let event: Value =
+                            serde_json::from_str(message.to_text().unwrap()).unwrap();
                         if event["type"] == "frame" && event["frame_id"] == accepted["frame_id"] {
                             break;
                         }
@@ -111,14 +150,18 @@ fn frames(c: &mut Criterion) {
         }
         clients
     });
-    let (mut readers, bus) = (clients, server.state.tracker.events().clone());
+    let (readers, bus) = (
+        Arc::new(Mutex::new(clients)),
+        server.state.tracker.events().clone(),
+    );
     let mut group = c.benchmark_group("websocket_fanout");
     group.sample_size(20);
     group.bench_function("one_event_to_1000_clients", |b| {
         b.to_async(&client_runtime).iter_custom(|iterations| {
-            let readers = &mut readers;
+            let readers = readers.clone();
             let bus = &bus;
             async move {
+                let mut readers = readers.lock().await;
                 let mut total = Duration::ZERO;
                 for i in 0..iterations {
                     let started = Instant::now();

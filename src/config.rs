@@ -56,8 +56,14 @@ pub enum Inspect {
 }
 
 fn parse_window(text: &str) -> Result<(usize, usize), String> {
-    let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| format!("{text:?} is not WIDTHxHEIGHT"))?;
-    let parse = |v: &str| v.trim().parse::<usize>().map_err(|_| format!("{v:?} is not a whole number of pixels"));
+    let (w, h) = text
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("{text:?} is not WIDTHxHEIGHT"))?;
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("{v:?} is not a whole number of pixels"))
+    };
     Ok((parse(w)?, parse(h)?))
 }
 

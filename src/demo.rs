@@ -38,12 +38,22 @@ struct Client {
 
 impl Client {
     async fn post(&self, path: &str, body: &Value) -> DemoResult<Value> {
-        let response = self.http.post(format!("{}{path}", self.base)).json(body).send().await?;
+        let response = self
+            .http
+            .post(format!("{}{path}", self.base))
+            .json(body)
+            .send()
+            .await?;
         Self::check(response).await
     }
 
     async fn post_form(&self, path: &str, form: Form) -> DemoResult<Value> {
-        let response = self.http.post(format!("{}{path}", self.base)).multipart(form).send().await?;
+        let response = self
+            .http
+            .post(format!("{}{path}", self.base))
+            .multipart(form)
+            .send()
+            .await?;
         Self::check(response).await
     }
 
@@ -59,7 +69,9 @@ impl Client {
 
 fn png(image: DynamicImage) -> Vec<u8> {
     let mut bytes = Vec::new();
-    image.write_to(&mut Cursor::new(&mut bytes), ImageFormat::Png).expect("PNG encoding into memory cannot fail");
+    image
+        .write_to(&mut Cursor::new(&mut bytes), ImageFormat::Png)
+        .expect("PNG encoding into memory cannot fail");
     bytes
 }
 
@@ -68,10 +80,19 @@ pub fn guitar_at(config: &SceneConfig, t_s: f64) -> GuitarPlacement {
     let phase = std::f64::consts::TAU * t_s / LAP_S;
     let (cx, cy) = (config.site_width_m / 2.0, config.site_length_m / 2.0);
     let (rx, ry) = (config.site_width_m * 0.3, config.site_length_m * 0.3);
-    GuitarPlacement { x: cx + rx * phase.cos(), y: cy + ry * phase.sin(), yaw_rad: phase + std::f64::consts::PI }
+    GuitarPlacement {
+        x: cx + rx * phase.cos(),
+        y: cy + ry * phase.sin(),
+        yaw_rad: phase + std::f64::consts::PI,
+    }
 }
 
-async fn seed_site(client: &Client, sim: &SimSite, config: &SceneConfig, seed: u64) -> DemoResult<(i64, i64, i64)> {
+async fn seed_site(
+    client: &Client,
+    sim: &SimSite,
+    config: &SceneConfig,
+    seed: u64,
+) -> DemoResult<(i64, i64, i64)> {
     let site = client
         .post("/api/v1/sites", &json!({"name": "demo", "width_m": config.site_width_m, "length_m": config.site_length_m}))
         .await?["id"]
@@ -79,7 +100,12 @@ async fn seed_site(client: &Client, sim: &SimSite, config: &SceneConfig, seed: u
         .ok_or("no site id")?;
     for reader in sim.readers() {
         let [x, y, z] = reader.antenna.position_m;
-        client.post(&format!("/api/v1/sites/{site}/readers"), &json!({"name": reader.name, "x": x, "y": y, "z": z})).await?;
+        client
+            .post(
+                &format!("/api/v1/sites/{site}/readers"),
+                &json!({"name": reader.name, "x": x, "y": y, "z": z}),
+            )
+            .await?;
     }
     let mut rng = Pcg64::seed_from_u64(seed);
     let rows: Vec<Value> = sim
@@ -91,7 +117,12 @@ async fn seed_site(client: &Client, sim: &SimSite, config: &SceneConfig, seed: u
             json!({"x": fp.x, "y": fp.y, "survey": fp.survey, "rssi": rssi, "samples": fp.samples.iter().sum::<u32>()})
         })
         .collect();
-    client.post(&format!("/api/v1/sites/{site}/fingerprints/import"), &Value::Array(rows)).await?;
+    client
+        .post(
+            &format!("/api/v1/sites/{site}/fingerprints/import"),
+            &Value::Array(rows),
+        )
+        .await?;
     let camera = config.camera();
     let r = camera.pose.rotation;
     let t = camera.pose.translation;
@@ -101,28 +132,59 @@ async fn seed_site(client: &Client, sim: &SimSite, config: &SceneConfig, seed: u
         "world_to_camera": {"rotation": [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
                             "translation": [t.x, t.y, t.z]},
     });
-    let camera = client.post(&format!("/api/v1/sites/{site}/cameras"), &body).await?["id"].as_i64().ok_or("no camera id")?;
+    let camera = client
+        .post(&format!("/api/v1/sites/{site}/cameras"), &body)
+        .await?["id"]
+        .as_i64()
+        .ok_or("no camera id")?;
     let body = json!({"name": "guitar", "tags": [DEMO_EPC], "width_m": 0.4, "height_m": 1.0});
-    let object = client.post(&format!("/api/v1/sites/{site}/objects"), &body).await?["id"].as_i64().ok_or("no object id")?;
+    let object = client
+        .post(&format!("/api/v1/sites/{site}/objects"), &body)
+        .await?["id"]
+        .as_i64()
+        .ok_or("no object id")?;
     Ok((site, camera, object))
 }
 
 async fn train(client: &Client, config: &SceneConfig, object: i64, seed: u64) -> DemoResult<()> {
     let config = config.clone();
-    let sets = tokio::task::spawn_blocking(move || samples::generate(&config, &SamplePlan::default(), seed)).await??;
-    for (label, images) in [("frontal", &sets.frontal), ("side", &sets.side), ("negative", &sets.negatives)] {
+    let sets = tokio::task::spawn_blocking(move || {
+        samples::generate(&config, &SamplePlan::default(), seed)
+    })
+    .await??;
+    for (label, images) in [
+        ("frontal", &sets.frontal),
+        ("side", &sets.side),
+        ("negative", &sets.negatives),
+    ] {
         let mut form = Form::new().text("label", label);
         for (i, image) in images.iter().enumerate() {
             let bytes = png(DynamicImage::ImageRgb8(image.clone()));
-            form = form.part("image", Part::bytes(bytes).file_name(format!("{label}-{i}.png")));
+            form = form.part(
+                "image",
+                Part::bytes(bytes).file_name(format!("{label}-{i}.png")),
+            );
         }
-        client.post_form(&format!("/api/v1/objects/{object}/samples"), form).await?;
+        client
+            .post_form(&format!("/api/v1/objects/{object}/samples"), form)
+            .await?;
     }
-    let summary = client.post(&format!("/api/v1/objects/{object}/detector/train"), &json!({})).await?;
+    let summary = client
+        .post(
+            &format!("/api/v1/objects/{object}/detector/train"),
+            &json!({}),
+        )
+        .await?;
     println!(
         "trained the guitar detector: frontal {:.1}%, side {:.1}% on its training set",
-        summary["views"]["frontal"]["train_accuracy"].as_f64().unwrap_or(0.0) * 100.0,
-        summary["views"]["side"]["train_accuracy"].as_f64().unwrap_or(0.0) * 100.0
+        summary["views"]["frontal"]["train_accuracy"]
+            .as_f64()
+            .unwrap_or(0.0)
+            * 100.0,
+        summary["views"]["side"]["train_accuracy"]
+            .as_f64()
+            .unwrap_or(0.0)
+            * 100.0
     );
     Ok(())
 }
@@ -130,13 +192,26 @@ async fn train(client: &Client, config: &SceneConfig, object: i64, seed: u64) ->
 fn frame_form(rgb: RgbImage, depth: crate::sim::scene::DepthImage, at_ms: i64) -> Form {
     let timestamp = crate::tracking::millis_to_datetime(at_ms).to_rfc3339();
     Form::new()
-        .part("rgb", Part::bytes(png(DynamicImage::ImageRgb8(rgb))).file_name("rgb.png"))
-        .part("depth", Part::bytes(png(DynamicImage::ImageLuma16(depth))).file_name("depth.png"))
+        .part(
+            "rgb",
+            Part::bytes(png(DynamicImage::ImageRgb8(rgb))).file_name("rgb.png"),
+        )
+        .part(
+            "depth",
+            Part::bytes(png(DynamicImage::ImageLuma16(depth))).file_name("depth.png"),
+        )
         .text("timestamp", timestamp)
 }
 
 /// Moves the guitar and streams its readings and frames until `stop` resolves.
-async fn drive(client: &Client, sim: &SimSite, config: &SceneConfig, site: i64, camera: i64, seed: u64) -> DemoResult<()> {
+async fn drive(
+    client: &Client,
+    sim: &SimSite,
+    config: &SceneConfig,
+    site: i64,
+    camera: i64,
+    seed: u64,
+) -> DemoResult<()> {
     let mut rng = Pcg64::seed_from_u64(seed ^ 0xd1e0);
     let started = tokio::time::Instant::now();
     let epoch_ms = chrono::Utc::now().timestamp_millis();
@@ -158,10 +233,19 @@ async fn drive(client: &Client, sim: &SimSite, config: &SceneConfig, site: i64, 
             })
             .collect();
         if !readings.is_empty() {
-            client.post(&format!("/api/v1/sites/{site}/readings"), &json!({"readings": readings})).await?;
+            client
+                .post(
+                    &format!("/api/v1/sites/{site}/readings"),
+                    &json!({"readings": readings}),
+                )
+                .await?;
         }
         let frame_due = tick % READINGS_PER_FRAME == 0;
-        if frame_due && frame_in_flight.as_ref().is_none_or(|task| task.is_finished()) {
+        if frame_due
+            && frame_in_flight
+                .as_ref()
+                .is_none_or(|task| task.is_finished())
+        {
             if let Some(task) = frame_in_flight.take() {
                 task.await??;
             }
@@ -174,7 +258,10 @@ async fn drive(client: &Client, sim: &SimSite, config: &SceneConfig, site: i64, 
                 })
                 .await?;
                 let client = Client { http, base };
-                match client.post_form(&format!("/api/v1/cameras/{camera}/frames"), form).await {
+                match client
+                    .post_form(&format!("/api/v1/cameras/{camera}/frames"), form)
+                    .await
+                {
                     // A busy server sheds frames with 503: skip this one, as a camera would.
                     Err(error) if error.to_string().contains("503") => Ok(()),
                     other => other.map(drop),
@@ -192,11 +279,17 @@ pub async fn run(bind: SocketAddr, seed: u64) -> DemoResult<()> {
     let server = crate::app::spawn(listener, &dir.path().join("demo.db")).await?;
     let base = format!("http://{}", server.addr);
     println!("tagsight listening on {base}");
-    let client = Client { http: reqwest::Client::new(), base: base.clone() };
+    let client = Client {
+        http: reqwest::Client::new(),
+        base: base.clone(),
+    };
     let config = SceneConfig::default();
     let sim = SimSite::paper(seed);
     let (site, camera, object) = seed_site(&client, &sim, &config, seed).await?;
-    println!("seeded site {site}: {} readers, camera {camera}, object {object} (guitar); training its detector…", sim.readers().len());
+    println!(
+        "seeded site {site}: {} readers, camera {camera}, object {object} (guitar); training its detector…",
+        sim.readers().len()
+    );
     train(&client, &config, object, seed).await?;
     println!("live: dashboard {base}/?site={site}, survey {base}/survey?site={site}; Ctrl-C stops");
     tokio::select! {
@@ -216,7 +309,11 @@ mod tests {
         let config = SceneConfig::default();
         for step in 0..400 {
             let g = guitar_at(&config, step as f64 * 0.1);
-            assert!((0.0..=config.site_width_m).contains(&g.x) && (0.0..=config.site_length_m).contains(&g.y), "{g:?}");
+            assert!(
+                (0.0..=config.site_width_m).contains(&g.x)
+                    && (0.0..=config.site_length_m).contains(&g.y),
+                "{g:?}"
+            );
         }
     }
 }

@@ -26,12 +26,16 @@ fn main() -> ExitCode {
                 print!("{}", tagsight::api::openapi::yaml());
                 Ok(())
             }
-            Command::Demo { bind, seed } => tagsight::demo::run(bind, seed).await.map_err(|e| e as Box<dyn std::error::Error>),
-            Command::Inspect(Inspect::Hog { image, window, stride }) => {
-                tagsight::vision::hog::inspect_json(&image, window, stride)
-                    .map(|json| println!("{json}"))
-                    .map_err(Into::into)
-            }
+            Command::Demo { bind, seed } => tagsight::demo::run(bind, seed)
+                .await
+                .map_err(|e| e as Box<dyn std::error::Error>),
+            Command::Inspect(Inspect::Hog {
+                image,
+                window,
+                stride,
+            }) => tagsight::vision::hog::inspect_json(&image, window, stride)
+                .map(|json| println!("{json}"))
+                .map_err(Into::into),
         }
     });
     match result {

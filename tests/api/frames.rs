@@ -18,6 +18,9 @@ use crate::helpers::{TestApp, assert_problem, spawn_app, spawn_app_with};
 
 const EPC: &str = "E2801190A5021F80055817CA";
 
+/// Encoded PNG images.
+type Encoded = Vec<Vec<u8>>;
+
 fn png(image: DynamicImage) -> Vec<u8> {
     let mut bytes = Vec::new();
     image
@@ -102,10 +105,7 @@ async fn paper_site(app: &TestApp, sim: &SimSite) -> i64 {
 }
 
 /// Positive crops per view and negative crops away from the guitar, from random scenes.
-fn training_samples(
-    config: &SceneConfig,
-    scenes: u64,
-) -> (Vec<Vec<u8>>, Vec<Vec<u8>>, Vec<Vec<u8>>) {
+fn training_samples(config: &SceneConfig, scenes: u64) -> (Encoded, Encoded, Encoded) {
     let (mut frontal, mut side, mut negative) = (Vec::new(), Vec::new(), Vec::new());
     for seed in 0..scenes {
         let frame = Scene::random(config, 1000 + seed).render();
