@@ -17,7 +17,8 @@ use crate::events::EventBus;
 use crate::metrics::Metrics;
 use crate::store::Device;
 use crate::store::{Store, StoreError};
-use crate::tracking::devices::{ConnectionState, DeviceRegistry};
+use crate::tracking::devices::DeviceRegistry;
+use crate::tracking::llrp::LlrpDevices;
 use crate::tracking::{SiteRuntime, Tracker};
 
 /// Shared by every handler; cheap to clone.
@@ -27,6 +28,8 @@ pub struct AppState {
     pub tracker: Arc<Tracker>,
     pub metrics: Arc<Metrics>,
     pub devices: Arc<DeviceRegistry>,
+    /// The sessions of the LLRP devices, feeding the tracker.
+    pub llrp: Arc<LlrpDevices>,
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
 }
@@ -40,15 +43,14 @@ impl AppState {
             .ok_or_else(|| ApiError::not_found("site", site_id))
     }
 
-    /// Starts tracking a new device's status.
+    /// Connects to a new enabled LLRP device; its status starts as connecting.
     pub fn device_added(&self, device: &Device) {
-        if device.enabled && device.kind == "llrp" {
-            self.devices
-                .set_state(device.id, ConnectionState::Connecting, None);
-        }
+        self.llrp.start(device);
     }
 
+    /// Closes the device's session before forgetting its status, so none comes back.
     pub fn device_removed(&self, device_id: i64) {
+        self.llrp.stop(device_id);
         self.devices.forget(device_id);
     }
 }
@@ -110,21 +112,30 @@ pub enum StartError {
 pub async fn state(database: &Path) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
     let tracker = Arc::new(Tracker::new(store.clone(), EventBus::default()).await?);
+    let metrics = Arc::<Metrics>::default();
+    let devices = Arc::<DeviceRegistry>::default();
+    let llrp = Arc::new(LlrpDevices::new(
+        tracker.clone(),
+        devices.clone(),
+        metrics.clone(),
+    ));
     let (stopping, shutdown) = watch::channel(false);
     Ok((
         AppState {
             store,
             tracker,
-            metrics: Arc::default(),
-            devices: Arc::default(),
+            metrics,
+            devices,
+            llrp,
             shutdown,
         },
         stopping,
     ))
 }
 
-/// Serves on an already-bound listener until `shutdown` resolves, then closes WebSockets and
-/// waits for in-flight requests.
+/// Connects to every enabled LLRP device, then serves on an already-bound listener until
+/// `shutdown` resolves; then closes WebSockets, waits for in-flight requests and closes the
+/// LLRP sessions (bounded, see `tracking::llrp::STOP_LIMIT`) before the database.
 pub async fn serve(
     listener: TcpListener,
     state: AppState,
@@ -132,6 +143,14 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let store = state.store.clone();
+    let llrp = state.llrp.clone();
+    match store.list_devices(None).await {
+        Ok(devices) => llrp.start_all(&devices),
+        Err(error) => {
+            store.close().await;
+            return Err(std::io::Error::other(error));
+        }
+    }
     let app = router(state);
     let result = axum::serve(listener, app)
         .with_graceful_shutdown(async move {
@@ -139,6 +158,7 @@ pub async fn serve(
             let _ = stopping.send(true);
         })
         .await;
+    llrp.shutdown().await;
     store.close().await;
     result
 }

@@ -6,6 +6,7 @@
 
 mod capture;
 pub mod devices;
+pub mod llrp;
 mod runtime;
 
 use std::collections::{BTreeSet, HashMap};

@@ -7,6 +7,7 @@ mod fingerprints;
 mod health;
 mod helpers;
 mod hotelpitt;
+mod llrp;
 mod objects;
 mod openapi;
 mod readers;

@@ -9,6 +9,7 @@ pub mod client_message;
 pub mod error;
 pub mod framing;
 pub mod header;
+pub mod inspect;
 mod param;
 pub mod reader_message;
 pub mod report_state;

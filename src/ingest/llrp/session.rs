@@ -7,7 +7,7 @@
 //! ignored (START_ROSPEC is always sent, and its refusal tolerated for Immediate).
 
 use std::future::Future;
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::Arc;
 use std::time::Duration;
 
 use chrono::{DateTime, Utc};
@@ -16,7 +16,7 @@ use serde::Serialize;
 use thiserror::Error;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
-use tokio::sync::{mpsc, oneshot};
+use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use tokio::time::{Instant, sleep, timeout, timeout_at};
 
@@ -93,24 +93,33 @@ pub struct SessionStatus {
     pub reader: Option<GeneralDeviceCapabilities>,
 }
 
-/// The status, shared between the session task and whoever reports on it.
-#[derive(Debug, Clone, Default)]
-pub struct SharedStatus(Arc<Mutex<SessionStatus>>);
+/// The status, shared between the session task and whoever reports on it. Watchers are woken
+/// when the connection state or the last error changes, not on every report.
+#[derive(Debug, Clone)]
+pub struct SharedStatus(Arc<watch::Sender<SessionStatus>>);
+
+impl Default for SharedStatus {
+    fn default() -> Self {
+        Self(Arc::new(watch::Sender::new(SessionStatus::default())))
+    }
+}
 
 impl SharedStatus {
     pub fn snapshot(&self) -> SessionStatus {
-        self.lock().clone()
+        self.0.borrow().clone()
     }
 
-    fn lock(&self) -> MutexGuard<'_, SessionStatus> {
-        // A panic while holding the lock cannot leave the plain-data status inconsistent.
-        self.0
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    /// A receiver that sees every change of `state` and `last_error`.
+    pub fn watch(&self) -> watch::Receiver<SessionStatus> {
+        self.0.subscribe()
     }
 
     fn update(&self, change: impl FnOnce(&mut SessionStatus)) {
-        change(&mut self.lock());
+        self.0.send_if_modified(|status| {
+            let before = (status.state, status.last_error.clone());
+            change(status);
+            (status.state, &status.last_error) != (before.0, &before.1)
+        });
     }
 }
 
@@ -173,6 +182,22 @@ impl SessionHandle {
             let _ = stop.send(());
         }
         let _ = (&mut self.task).await;
+    }
+
+    /// Like `stop`, but a teardown still running after `limit` (a reader that stopped
+    /// answering) is abandoned: the task is aborted, which closes the socket. Returns whether
+    /// the teardown finished in time.
+    pub async fn stop_within(mut self, limit: Duration) -> bool {
+        if let Some(stop) = self.stop.take() {
+            let _ = stop.send(());
+        }
+        if timeout(limit, &mut self.task).await.is_ok() {
+            return true;
+        }
+        self.task.abort();
+        let _ = (&mut self.task).await;
+        self.status.update(|s| s.state = SessionState::Stopped);
+        false
     }
 }
 
