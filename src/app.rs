@@ -17,7 +17,8 @@ use crate::events::EventBus;
 use crate::metrics::Metrics;
 use crate::store::Device;
 use crate::store::{Store, StoreError};
-use crate::tracking::devices::{ConnectionState, DeviceRegistry};
+use crate::tracking::devices::DeviceRegistry;
+use crate::tracking::llrp::LlrpDevices;
 use crate::tracking::vision::{QUEUE_PER_WORKER, VisionWorkers};
 use crate::tracking::{SiteRuntime, Tracker};
 
@@ -29,6 +30,8 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     pub devices: Arc<DeviceRegistry>,
     pub vision: Arc<VisionWorkers>,
+    /// The sessions of the LLRP devices, feeding the tracker.
+    pub llrp: Arc<LlrpDevices>,
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
 }
@@ -42,15 +45,14 @@ impl AppState {
             .ok_or_else(|| ApiError::not_found("site", site_id))
     }
 
-    /// Starts tracking a new device's status.
+    /// Connects to a new enabled LLRP device; its status starts as connecting.
     pub fn device_added(&self, device: &Device) {
-        if device.enabled && device.kind == "llrp" {
-            self.devices
-                .set_state(device.id, ConnectionState::Connecting, None);
-        }
+        self.llrp.start(device);
     }
 
+    /// Closes the device's session before forgetting its status, so none comes back.
     pub fn device_removed(&self, device_id: i64) {
+        self.llrp.stop(device_id);
         self.devices.forget(device_id);
     }
 }
@@ -142,13 +144,21 @@ pub async fn state_with(
 ) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
     let tracker = Arc::new(Tracker::new(store.clone(), EventBus::default()).await?);
+    let metrics = Arc::<Metrics>::default();
+    let devices = Arc::<DeviceRegistry>::default();
+    let llrp = Arc::new(LlrpDevices::new(
+        tracker.clone(),
+        devices.clone(),
+        metrics.clone(),
+    ));
     let (stopping, shutdown) = watch::channel(false);
     Ok((
         AppState {
             store,
             tracker,
-            metrics: Arc::default(),
-            devices: Arc::default(),
+            metrics,
+            devices,
+            llrp,
             vision: Arc::new(VisionWorkers::new(
                 settings.workers,
                 settings.queue_per_worker,
@@ -159,8 +169,9 @@ pub async fn state_with(
     ))
 }
 
-/// Serves on an already-bound listener until `shutdown` resolves, then closes WebSockets and
-/// waits for in-flight requests.
+/// Connects to every enabled LLRP device, then serves on an already-bound listener until
+/// `shutdown` resolves; then closes WebSockets, waits for in-flight requests and closes the
+/// LLRP sessions (bounded, see `tracking::llrp::STOP_LIMIT`) before the database.
 pub async fn serve(
     listener: TcpListener,
     state: AppState,
@@ -168,6 +179,14 @@ pub async fn serve(
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let store = state.store.clone();
+    let llrp = state.llrp.clone();
+    match store.list_devices(None).await {
+        Ok(devices) => llrp.start_all(&devices),
+        Err(error) => {
+            store.close().await;
+            return Err(std::io::Error::other(error));
+        }
+    }
     let app = router(state);
     let result = axum::serve(listener, app)
         .with_graceful_shutdown(async move {
@@ -175,6 +194,7 @@ pub async fn serve(
             let _ = stopping.send(true);
         })
         .await;
+    llrp.shutdown().await;
     store.close().await;
     result
 }

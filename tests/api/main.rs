@@ -8,6 +8,7 @@ mod frames;
 mod health;
 mod helpers;
 mod hotelpitt;
+mod llrp;
 mod objects;
 mod openapi;
 mod readers;
