@@ -53,6 +53,14 @@ pub enum Inspect {
         #[arg(long, default_value_t = 8)]
         stride: usize,
     },
+    /// Connect to an LLRP reader and print its tag reads, for checking antennas.
+    Llrp {
+        /// HOST or HOST:PORT (port 5084 by default).
+        target: String,
+        /// How long to listen.
+        #[arg(long, default_value_t = 10)]
+        seconds: u64,
+    },
 }
 
 fn parse_window(text: &str) -> Result<(usize, usize), String> {

@@ -36,6 +36,9 @@ fn main() -> ExitCode {
             }) => tagsight::vision::hog::inspect_json(&image, window, stride)
                 .map(|json| println!("{json}"))
                 .map_err(Into::into),
+            Command::Inspect(Inspect::Llrp { target, seconds }) => {
+                inspect_llrp(&target, seconds).await
+            }
         }
     });
     match result {
@@ -52,6 +55,15 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+async fn inspect_llrp(target: &str, seconds: u64) -> Result<(), Box<dyn std::error::Error>> {
+    use tagsight::ingest::llrp::inspect;
+    let config = inspect::target_config(target)?;
+    let listen_for = std::time::Duration::from_secs(seconds);
+    let summary = inspect::inspect(config, listen_for, &mut std::io::stdout()).await?;
+    print!("{summary}");
+    Ok(())
 }
 
 async fn serve(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
