@@ -46,7 +46,7 @@ fn frames(c: &mut Criterion) {
     });
     let base = format!("http://{}", server.addr);
     let client_runtime = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(1)
+        .worker_threads(2)
         .enable_all()
         .build()
         .unwrap();
@@ -142,31 +142,42 @@ fn frames(c: &mut Criterion) {
     });
     group.finish();
 
-    // One event fanned out to many connected clients: time until the last has it.
-    let clients: Vec<_> = client_runtime.block_on(async {
-        let mut clients = Vec::with_capacity(FANOUT_CLIENTS);
+    // One event fanned out to many connected clients: time until the last has it. Each client
+    // reads in its own task, as separate dashboards would.
+    let received = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+    let arrived = Arc::new(tokio::sync::Notify::new());
+    let readers: Vec<_> = client_runtime.block_on(async {
+        let mut readers = Vec::with_capacity(FANOUT_CLIENTS);
         for _ in 0..FANOUT_CLIENTS {
-            clients.push(tokio_tungstenite::connect_async(&ws_url).await.unwrap().0);
+            let (mut client, _) = tokio_tungstenite::connect_async(&ws_url).await.unwrap();
+            let (received, arrived) = (received.clone(), arrived.clone());
+            readers.push(tokio::spawn(async move {
+                while let Some(Ok(_)) = client.next().await {
+                    received.fetch_add(1, std::sync::atomic::Ordering::AcqRel);
+                    arrived.notify_one();
+                }
+            }));
         }
-        clients
+        // The server subscribes each client just after its handshake: let every one settle.
+        tokio::time::sleep(Duration::from_millis(500)).await;
+        readers
     });
-    let (readers, bus) = (
-        Arc::new(Mutex::new(clients)),
-        server.state.tracker.events().clone(),
-    );
+    let bus = server.state.tracker.events().clone();
     let mut group = c.benchmark_group("websocket_fanout");
     group.sample_size(20);
     group.bench_function("one_event_to_1000_clients", |b| {
         b.to_async(&client_runtime).iter_custom(|iterations| {
-            let readers = readers.clone();
-            let bus = &bus;
+            let (bus, received, arrived) = (&bus, received.clone(), arrived.clone());
             async move {
-                let mut readers = readers.lock().await;
                 let mut total = Duration::ZERO;
                 for i in 0..iterations {
+                    let target =
+                        received.load(std::sync::atomic::Ordering::Acquire) + FANOUT_CLIENTS;
                     let started = Instant::now();
                     bus.publish(site, vec![], &json!({"type": "location", "seq": i}));
-                    futures_util::future::join_all(readers.iter_mut().map(|r| r.next())).await;
+                    while received.load(std::sync::atomic::Ordering::Acquire) < target {
+                        arrived.notified().await;
+                    }
                     total += started.elapsed();
                 }
                 total
@@ -174,7 +185,9 @@ fn frames(c: &mut Criterion) {
         })
     });
     group.finish();
-    drop(readers);
+    for reader in &readers {
+        reader.abort();
+    }
     drop(socket);
     server_runtime.block_on(server.stop()).unwrap();
 }
