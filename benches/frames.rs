@@ -53,18 +53,17 @@ fn frames(c: &mut Criterion) {
     let client = reqwest::Client::new();
     let config = SceneConfig::default();
     let (site, camera) = client_runtime.block_on(async {
-        let site = post(&client, format!("{base}/api/v1/sites"), json!({"name": "bench", "width_m": 4.8, "length_m": 2.4})).await;
+        let site = post(
+            &client,
+            format!("{base}/api/v1/sites"),
+            json!({"name": "bench", "width_m": 4.8, "length_m": 2.4}),
+        )
+        .await;
         let site = site["id"].as_i64().unwrap();
-        let cam = config.camera();
-        let r = cam.pose.rotation;
-        let t = cam.pose.translation;
-        let body = json!({
-            "name": "kinect", "width": 640, "height": 480,
-            "intrinsics": {"fx": cam.intrinsics.fx, "fy": cam.intrinsics.fy, "cx": cam.intrinsics.cx, "cy": cam.intrinsics.cy},
-            "world_to_camera": {"rotation": [[r[(0,0)], r[(0,1)], r[(0,2)]], [r[(1,0)], r[(1,1)], r[(1,2)]], [r[(2,0)], r[(2,1)], r[(2,2)]]],
-                                "translation": [t.x, t.y, t.z]},
-        });
-        let camera = post(&client, format!("{base}/api/v1/sites/{site}/cameras"), body).await["id"].as_i64().unwrap();
+        let body = tagsight::demo::camera_resource(&config);
+        let camera = post(&client, format!("{base}/api/v1/sites/{site}/cameras"), body).await["id"]
+            .as_i64()
+            .unwrap();
         (site, camera)
     });
     let frame = Scene::with_guitar(

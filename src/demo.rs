@@ -87,6 +87,34 @@ pub fn guitar_at(config: &SceneConfig, t_s: f64) -> GuitarPlacement {
     }
 }
 
+/// The camera resource (POST …/cameras) of the simulator's Kinect.
+pub fn camera_resource(config: &SceneConfig) -> Value {
+    let camera = config.camera();
+    let r = camera.pose.rotation;
+    let t = camera.pose.translation;
+    let rows: Vec<[f64; 3]> = (0..3).map(|i| [r[(i, 0)], r[(i, 1)], r[(i, 2)]]).collect();
+    json!({
+        "name": "kinect", "width": camera.width, "height": camera.height,
+        "intrinsics": {"fx": camera.intrinsics.fx, "fy": camera.intrinsics.fy, "cx": camera.intrinsics.cx, "cy": camera.intrinsics.cy},
+        "world_to_camera": {"rotation": rows, "translation": [t.x, t.y, t.z]},
+    })
+}
+
+/// The simulated room's four surveys as a fingerprint import body (POST …/fingerprints/import).
+pub fn survey_resource(sim: &SimSite, seed: u64) -> Value {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let rows = sim
+        .surveys(&mut rng)
+        .iter()
+        .map(|fp| {
+            let rssi: serde_json::Map<String, Value> =
+                sim.readers().iter().zip(&fp.rssi_dbm).map(|(r, v)| (r.name.clone(), json!(v))).collect();
+            json!({"x": fp.x, "y": fp.y, "survey": fp.survey, "rssi": rssi, "samples": fp.samples.iter().sum::<u32>()})
+        })
+        .collect();
+    Value::Array(rows)
+}
+
 async fn seed_site(
     client: &Client,
     sim: &SimSite,
@@ -107,33 +135,17 @@ async fn seed_site(
             )
             .await?;
     }
-    let mut rng = Pcg64::seed_from_u64(seed);
-    let rows: Vec<Value> = sim
-        .surveys(&mut rng)
-        .iter()
-        .map(|fp| {
-            let rssi: serde_json::Map<String, Value> =
-                sim.readers().iter().zip(&fp.rssi_dbm).map(|(r, v)| (r.name.clone(), json!(v))).collect();
-            json!({"x": fp.x, "y": fp.y, "survey": fp.survey, "rssi": rssi, "samples": fp.samples.iter().sum::<u32>()})
-        })
-        .collect();
     client
         .post(
             &format!("/api/v1/sites/{site}/fingerprints/import"),
-            &Value::Array(rows),
+            &survey_resource(sim, seed),
         )
         .await?;
-    let camera = config.camera();
-    let r = camera.pose.rotation;
-    let t = camera.pose.translation;
-    let body = json!({
-        "name": "kinect", "width": camera.width, "height": camera.height,
-        "intrinsics": {"fx": camera.intrinsics.fx, "fy": camera.intrinsics.fy, "cx": camera.intrinsics.cx, "cy": camera.intrinsics.cy},
-        "world_to_camera": {"rotation": [[r[(0, 0)], r[(0, 1)], r[(0, 2)]], [r[(1, 0)], r[(1, 1)], r[(1, 2)]], [r[(2, 0)], r[(2, 1)], r[(2, 2)]]],
-                            "translation": [t.x, t.y, t.z]},
-    });
     let camera = client
-        .post(&format!("/api/v1/sites/{site}/cameras"), &body)
+        .post(
+            &format!("/api/v1/sites/{site}/cameras"),
+            &camera_resource(config),
+        )
         .await?["id"]
         .as_i64()
         .ok_or("no camera id")?;

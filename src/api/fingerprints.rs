@@ -119,7 +119,7 @@ fn check_fingerprint(
         check_map("rssi_std", std, false)?;
     }
     if let Some(samples) = input.samples {
-        validate::int_in_range(&format!("{at}samples"), samples, 1, i64::from(u32::MAX))?;
+        validate::int_in_range(&format!("{at}samples"), samples, 0, i64::from(u32::MAX))?;
     }
     Ok(NewFingerprint {
         x,

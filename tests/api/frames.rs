@@ -53,17 +53,8 @@ fn frame_form(frame: &Frame) -> Form {
         )
 }
 
-/// The camera resource for the simulator's Kinect.
 fn camera_json(config: &SceneConfig) -> Value {
-    let camera = config.camera();
-    let r = camera.pose.rotation;
-    let t = camera.pose.translation;
-    json!({
-        "name": "kinect", "width": camera.width, "height": camera.height,
-        "intrinsics": {"fx": camera.intrinsics.fx, "fy": camera.intrinsics.fy, "cx": camera.intrinsics.cx, "cy": camera.intrinsics.cy},
-        "world_to_camera": {"rotation": [[r[(0,0)], r[(0,1)], r[(0,2)]], [r[(1,0)], r[(1,1)], r[(1,2)]], [r[(2,0)], r[(2,1)], r[(2,2)]]],
-                            "translation": [t.x, t.y, t.z]},
-    })
+    tagsight::demo::camera_resource(config)
 }
 
 /// The paper's site through the API: readers and the four surveys of the simulated room.
@@ -81,23 +72,9 @@ async fn paper_site(app: &TestApp, sim: &SimSite) -> i64 {
         )
         .await;
     }
-    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-    let rows: Vec<Value> = sim
-        .surveys(&mut rng)
-        .iter()
-        .map(|fp| {
-            let rssi: serde_json::Map<String, Value> = sim
-                .readers()
-                .iter()
-                .zip(&fp.rssi_dbm)
-                .map(|(r, v)| (r.name.clone(), json!(v)))
-                .collect();
-            json!({"x": fp.x, "y": fp.y, "survey": fp.survey, "rssi": rssi})
-        })
-        .collect();
     app.post_ok(
         &format!("/api/v1/sites/{site}/fingerprints/import"),
-        &Value::Array(rows),
+        &tagsight::demo::survey_resource(sim, 7),
         StatusCode::CREATED,
     )
     .await;
