@@ -1,1 +1,456 @@
-//! eval
+//! `tagsight eval`: the paper's experiments (section IV) reproduced on the simulator.
+//!
+//! Table I (RFID only, four case studies, 18 positions), Table II (RFID only, RGB only over the
+//! whole image, and RFID+RGB-D, over 20 positions x 4 object directions), the WKNN matching
+//! variants and the two RoS1 rules side by side, with the paper's figures beside ours. [`run`]
+//! writes report.md, report.json and PNG figures to a directory.
+//!
+//! Deterministic for a seed except for the measured times: every random stream is derived from
+//! the seed and a purpose, and parallel work gives each item its own stream.
+
+pub mod calibration;
+pub mod canvas;
+pub mod glyphs;
+pub mod localization;
+pub mod metrics;
+pub mod paper;
+pub mod plots;
+pub mod report;
+pub mod rfid_cases;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::rfid::{self, LocateParams};
+use crate::sim::SimSite;
+use crate::sim::samples::{self, SampleError, SamplePlan};
+use crate::sim::scene::SceneConfig;
+use crate::vision::{DetectorTrainOptions, HogParams, TrainOptions, TrainedDetector, VisionError};
+
+pub use localization::FrameRecord;
+pub use rfid_cases::{CaseResult, VariantResult};
+pub use summary::{MethodResult, Ros1RuleResult, Table2};
+
+/// Random stream purposes (see [`stream_seed`]).
+pub const STREAM_SCENES: u64 = 1;
+pub const STREAM_TABLE2_READS: u64 = 2;
+pub const STREAM_SURVEY: u64 = 3;
+pub const STREAM_SAMPLES: u64 = 4;
+pub const STREAM_CALIBRATION: u64 = 5;
+
+/// Validation placements for the hit threshold: the part of the floor the camera sees whole,
+/// as Table II's positions, but drawn at random.
+const CALIBRATION_X_RANGE_M: (f64, f64) = (1.2, 4.6);
+const CALIBRATION_Y_RANGE_M: (f64, f64) = (0.3, 2.1);
+
+/// Frames rendered at once before the pipeline runs over them: a few per core, so rendering
+/// keeps both cores busy while memory stays at a few dozen frames.
+const RENDER_BATCH: usize = 8;
+
+#[derive(Debug, Error)]
+pub enum EvalError {
+    #[error("eval options: {0}")]
+    Options(String),
+    #[error("training samples: {0}")]
+    Samples(#[from] SampleError),
+    #[error("detector training: {0}")]
+    Training(#[from] VisionError),
+    #[error("Table II frames: {0}")]
+    Frames(#[from] localization::FrameError),
+    #[error("writing {path}: {source}")]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("writing {path}: {source}")]
+    Image {
+        path: PathBuf,
+        source: image::ImageError,
+    },
+    #[error("encoding the report: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// What to run. `Default` is the paper's protocol with seed 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalOptions {
+    pub seed: u64,
+    pub scene: SceneConfig,
+    pub samples: SamplePlan,
+    pub training: DetectorTrainOptions,
+    /// Matching used for every RFID fix (see [`rfid_cases::eval_locate_params`]).
+    pub locate: LocateParams,
+    pub table1_positions: Vec<(f64, f64)>,
+    /// One-second queries per Table I position; each position's RMSE is over these.
+    pub table1_windows: usize,
+    pub table2_positions: Vec<(f64, f64)>,
+    pub table2_orientations_deg: Vec<f64>,
+    /// Validation renders the detector's hit threshold is chosen on (see [`calibration`]).
+    pub calibration_frames: usize,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self::paper(1)
+    }
+}
+
+impl EvalOptions {
+    /// The paper's protocol: its sample counts, 18 Table I positions (5 queries each), 20
+    /// Table II positions in 4 directions.
+    pub fn paper(seed: u64) -> Self {
+        Self {
+            seed,
+            scene: SceneConfig::default(),
+            samples: SamplePlan::default(),
+            training: eval_training_options(),
+            locate: rfid_cases::eval_locate_params(),
+            table1_positions: rfid_cases::table1_positions(),
+            table1_windows: 5,
+            table2_positions: localization::table2_positions(),
+            table2_orientations_deg: localization::table2_orientations_deg(),
+            calibration_frames: 120,
+        }
+    }
+
+    fn validate(&self) -> Result<(), EvalError> {
+        let fail = |why: &str| Err(EvalError::Options(why.to_owned()));
+        if self.table1_positions.is_empty() || self.table1_windows == 0 {
+            return fail("Table I needs at least one position and one query per position");
+        }
+        if self.table2_positions.is_empty() || self.table2_orientations_deg.is_empty() {
+            return fail("Table II needs at least one position and one direction");
+        }
+        let finite = |(x, y): &(f64, f64)| x.is_finite() && y.is_finite();
+        if !self
+            .table1_positions
+            .iter()
+            .chain(&self.table2_positions)
+            .all(finite)
+            || !self.table2_orientations_deg.iter().all(|d| d.is_finite())
+        {
+            return fail("positions and directions must be finite");
+        }
+        if self.calibration_frames == 0 {
+            return fail("the hit threshold needs at least one validation frame");
+        }
+        if self.samples.frontal == 0 || self.samples.side == 0 || self.samples.negatives == 0 {
+            return fail("the detector needs frontal, side and negative samples");
+        }
+        self.locate
+            .validate()
+            .or_else(|e| fail(&format!("locate parameters: {e}")))
+    }
+}
+
+/// Hard-negative mining on (one round), and C chosen by 3-fold cross-validation over three
+/// decades: with hundreds of positives the choice is stable, and it costs a third of the
+/// library default's 5 x 5 grid.
+pub fn eval_training_options() -> DetectorTrainOptions {
+    DetectorTrainOptions {
+        svm: TrainOptions {
+            c_grid: vec![0.01, 0.1, 1.0],
+            folds: 3,
+            ..TrainOptions::default()
+        },
+        mining_rounds: 1,
+        ..DetectorTrainOptions::default()
+    }
+}
+
+/// The experiment's settings as the report records them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Protocol {
+    pub table1_positions: Vec<(f64, f64)>,
+    pub table1_windows: usize,
+    pub table2_positions: Vec<(f64, f64)>,
+    pub table2_orientations_deg: Vec<f64>,
+    pub locate: LocateParams,
+    pub query_window_ms: i64,
+    pub survey_day: u32,
+    pub query_day: u32,
+    pub window_aspect: f64,
+    pub iou_threshold: f64,
+}
+
+/// How the detector was trained.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrainingSummary {
+    pub frontal_samples: usize,
+    /// Of the frontal samples, seen from behind.
+    pub back_samples: usize,
+    pub side_samples: usize,
+    pub negative_samples: usize,
+    pub frontal: ViewTraining,
+    pub side: ViewTraining,
+    /// Mirror images added to the positives.
+    pub mirrored: bool,
+    pub calibration: calibration::Calibration,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ViewTraining {
+    pub positives: usize,
+    pub negatives: usize,
+    pub hard_negatives: usize,
+    pub c: f64,
+    pub train_accuracy: f64,
+    pub cv_accuracy: Option<f64>,
+}
+
+impl From<&TrainedDetector> for ViewTraining {
+    fn from(t: &TrainedDetector) -> Self {
+        Self {
+            positives: t.positives,
+            negatives: t.negatives,
+            hard_negatives: t.hard_negatives,
+            c: t.c,
+            train_accuracy: t.train_accuracy,
+            cv_accuracy: t.cv_accuracy,
+        }
+    }
+}
+
+/// A DESIGN section 7 target read from this run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TargetCheck {
+    pub what: String,
+    pub target: String,
+    pub value: Option<f64>,
+    pub met: bool,
+    /// Depends on measured time, so it varies between runs of one seed.
+    pub timing: bool,
+}
+
+/// Wall-clock seconds per stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageSeconds {
+    pub table1: f64,
+    pub samples: f64,
+    pub training: f64,
+    pub table2: f64,
+    pub total: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub seed: u64,
+    pub protocol: Protocol,
+    pub table1: Vec<CaseResult>,
+    pub table2: Table2,
+    pub ros1_rules: Vec<Ros1RuleResult>,
+    pub weighting: Vec<VariantResult>,
+    pub training: TrainingSummary,
+    pub targets: Vec<TargetCheck>,
+    /// The frame shown annotated in example_frame.png.
+    pub example_frame: Option<usize>,
+    pub frames: Vec<FrameRecord>,
+    pub stage_seconds: StageSeconds,
+    /// Files written, relative to the output directory.
+    pub files: Vec<String>,
+}
+
+impl Report {
+    /// The report with every measured time zeroed (and time targets unmet): what must be equal
+    /// between two runs of one seed.
+    pub fn without_timings(&self) -> Report {
+        let mut r = self.clone();
+        let zero = |m: &mut MethodResult| {
+            m.time_ms = 0.0;
+            m.time_median_ms = 0.0;
+        };
+        zero(&mut r.table2.rfid);
+        zero(&mut r.table2.rgb);
+        zero(&mut r.table2.fused);
+        for rule in &mut r.ros1_rules {
+            zero(&mut rule.result);
+        }
+        for frame in &mut r.frames {
+            frame.rfid_time_ms = 0.0;
+            frame.rgb.time_ms = 0.0;
+            frame.fused.time_ms = 0.0;
+            frame.fused_paper_square.time_ms = 0.0;
+        }
+        for target in r.targets.iter_mut().filter(|t| t.timing) {
+            target.value = None;
+            target.met = false;
+        }
+        r.stage_seconds = StageSeconds::default();
+        r
+    }
+}
+
+/// The seed of one random stream: splitmix64 of the run's seed, a purpose and an index.
+pub fn stream_seed(seed: u64, purpose: u64, index: u64) -> u64 {
+    let mix = |value: u64| {
+        let mut z = value.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    mix(mix(seed ^ mix(purpose)) ^ index)
+}
+
+/// Runs the evaluation and writes report.md, report.json and the figures into `out_dir`
+/// (created if missing).
+pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
+    options.validate()?;
+    let started = Instant::now();
+    let mut stages = StageSeconds::default();
+    let seed = options.seed;
+
+    // Table I.
+    let stage = Instant::now();
+    tracing::info!(seed, "eval: Table I case studies");
+    let studies = rfid_cases::paper_case_studies();
+    let case_data = rfid_cases::all_case_data(
+        &studies,
+        seed,
+        &options.table1_positions,
+        options.table1_windows,
+    );
+    let table1: Vec<CaseResult> = case_data
+        .iter()
+        .map(|data| rfid_cases::case_result(data, &options.locate))
+        .collect();
+    stages.table1 = stage.elapsed().as_secs_f64();
+
+    // Table II's RFID site: the paper's layout with its four orientation surveys.
+    let site = SimSite::paper(seed);
+    let mut survey_rng = Pcg64Mcg::seed_from_u64(stream_seed(seed, STREAM_SURVEY, 0));
+    let survey = rfid_cases::orientation_surveys(&site, &mut survey_rng);
+    let floor = *site.floor();
+    let leave_one_out = rfid::leave_one_out(&survey, &options.locate);
+    let delta_m = rfid::derive_delta_m(&leave_one_out, &survey, floor.width_m, floor.length_m);
+    let placements = localization::placements(
+        &options.table2_positions,
+        &options.table2_orientations_deg,
+        seed,
+    );
+    let today = site.on_day(rfid_cases::QUERY_DAY);
+    let queries = localization::rfid_queries(&today, &placements, seed);
+
+    // The detector.
+    let stage = Instant::now();
+    tracing::info!(
+        frontal = options.samples.frontal,
+        side = options.samples.side,
+        negatives = options.samples.negatives,
+        "eval: rendering training samples"
+    );
+    let sample_sets = samples::generate(
+        &options.scene,
+        &options.samples,
+        stream_seed(seed, STREAM_SAMPLES, 0),
+    )?;
+    stages.samples = stage.elapsed().as_secs_f64();
+    let stage = Instant::now();
+    tracing::info!("eval: training the frontal and side detectors");
+    let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
+    let mut trained = samples::train_object_detector(&sample_sets, &params, &options.training)?;
+    let calibration = calibration::calibrate_hit_threshold(
+        &localization::Table2Setup {
+            scene: &options.scene,
+            site: &today,
+            survey: &survey,
+            locate: &options.locate,
+            delta_m,
+            detector: &trained.detector,
+            window_aspect: options.samples.window_aspect(),
+        },
+        &calibration::CalibrationPlan {
+            frames: options.calibration_frames,
+            x_range_m: CALIBRATION_X_RANGE_M,
+            y_range_m: CALIBRATION_Y_RANGE_M,
+        },
+        seed,
+    )?;
+    trained.detector.options.hit_threshold = calibration.hit_threshold;
+    stages.training = stage.elapsed().as_secs_f64();
+    let training = TrainingSummary {
+        frontal_samples: sample_sets.frontal.len(),
+        back_samples: (options.samples.frontal as f64 * options.samples.back_share).round()
+            as usize,
+        side_samples: sample_sets.side.len(),
+        negative_samples: sample_sets.negatives.len(),
+        frontal: (&trained.frontal).into(),
+        side: (&trained.side).into(),
+        mirrored: true,
+        calibration,
+    };
+    drop(sample_sets);
+
+    // Table II.
+    let stage = Instant::now();
+    tracing::info!(frames = placements.len(), "eval: Table II frames");
+    let setup = localization::Table2Setup {
+        scene: &options.scene,
+        site: &today,
+        survey: &survey,
+        locate: &options.locate,
+        delta_m,
+        detector: &trained.detector,
+        window_aspect: options.samples.window_aspect(),
+    };
+    let (records, example) = localization::run_frames(&setup, &placements, &queries, RENDER_BATCH)?;
+    stages.table2 = stage.elapsed().as_secs_f64();
+
+    let table2 = summary::table2(&records, delta_m);
+    let ros1_rules = summary::ros1_rules(&records);
+    let weighting = rfid_cases::compare_variants(&options.locate, &case_data[0], &survey, &queries);
+    let targets = report::targets(&table2, &weighting);
+    let mut report = Report {
+        seed,
+        protocol: Protocol {
+            table1_positions: options.table1_positions.clone(),
+            table1_windows: options.table1_windows,
+            table2_positions: options.table2_positions.clone(),
+            table2_orientations_deg: options.table2_orientations_deg.clone(),
+            locate: options.locate,
+            query_window_ms: rfid_cases::QUERY_WINDOW_MS,
+            survey_day: 0,
+            query_day: rfid_cases::QUERY_DAY,
+            window_aspect: options.samples.window_aspect(),
+            iou_threshold: metrics::IOU_TRUE_POSITIVE,
+        },
+        table1,
+        table2,
+        ros1_rules,
+        weighting,
+        training,
+        targets,
+        example_frame: example.as_ref().map(|e| e.index),
+        frames: records,
+        stage_seconds: stages,
+        files: Vec::new(),
+    };
+    report.stage_seconds.total = started.elapsed().as_secs_f64();
+    let figures = report::Figures {
+        site: &site,
+        example: example.as_ref(),
+        case_errors: case_data
+            .iter()
+            .map(|data| {
+                data.errors(&options.locate)
+                    .into_iter()
+                    .flatten()
+                    .collect::<Vec<_>>()
+            })
+            .collect(),
+        camera_xy: (options.scene.camera_eye.x, options.scene.camera_eye.y),
+        detector: &trained.detector,
+    };
+    report::write(out_dir, &mut report, &figures)?;
+    tracing::info!(
+        seconds = report.stage_seconds.total,
+        dir = %out_dir.display(),
+        "eval: report written"
+    );
+    Ok(report)
+}

@@ -49,7 +49,9 @@ const HIDDEN_BEHIND_CAMERA_M: f64 = 0.5;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SampleError {
-    #[error("no usable {what} sample after {draws} draws (sample {index}): the site shows too little of the floor")]
+    #[error(
+        "no usable {what} sample after {draws} draws (sample {index}): the site shows too little of the floor"
+    )]
     NoPlacement {
         what: &'static str,
         index: usize,
@@ -178,7 +180,13 @@ pub fn generate(
             } else {
                 PositiveKind::Front
             };
-            positive(config, plan, kind, sample_seed(seed, 1, index as u64), index)
+            positive(
+                config,
+                plan,
+                kind,
+                sample_seed(seed, 1, index as u64),
+                index,
+            )
         })
         .collect::<Result<Vec<_>, _>>()?;
     let side = (0..plan.side)
@@ -214,15 +222,20 @@ pub fn generate(
 
 /// Trains the frontal and side detectors (each with the shared negatives and
 /// `options.mining_rounds` of hard-negative mining), with the pipeline's detection defaults.
+/// Every positive also trains mirrored left to right, as Dalal and Triggs trained on their
+/// people and their mirror images: a guitar's mirror image is a guitar, and a side view's is
+/// the other side's.
 pub fn train_object_detector(
     samples: &TrainingSamples,
     params: &HogParams,
     options: &DetectorTrainOptions,
 ) -> Result<TrainedObjectDetector, VisionError> {
     let negatives = views(&samples.negatives);
+    let frontal = with_mirrors(&samples.frontal);
+    let side = with_mirrors(&samples.side);
     let (frontal, side) = rayon::join(
-        || train_detector(&views(&samples.frontal), &negatives, params, options),
-        || train_detector(&views(&samples.side), &negatives, params, options),
+        || train_detector(&views(&frontal), &negatives, params, options),
+        || train_detector(&views(&side), &negatives, params, options),
     );
     let (frontal, side) = (frontal?, side?);
     Ok(TrainedObjectDetector {
@@ -235,6 +248,14 @@ pub fn train_object_detector(
         frontal,
         side,
     })
+}
+
+/// Each image followed by its left-right mirror image.
+fn with_mirrors(images: &[RgbImage]) -> Vec<RgbImage> {
+    images
+        .iter()
+        .flat_map(|image| [image.clone(), image::imageops::flip_horizontal(image)])
+        .collect()
 }
 
 fn views(images: &[RgbImage]) -> Vec<ImageRef<'_>> {
@@ -333,7 +354,8 @@ fn negative(config: &SceneConfig, plan: &SamplePlan, whole: bool, seed: u64) -> 
         let min_h = (plan.window.1 as f64 * MIN_NEGATIVE_WINDOWS) as i32;
         let min_w = (plan.window.0 as f64 * MIN_NEGATIVE_WINDOWS) as i32;
         let h = rng.gen_range(min_h.min(frame_h)..=frame_h);
-        let w = ((f64::from(h) * rng.gen_range(0.4..1.5)) as i32).clamp(min_w.min(frame_w), frame_w);
+        let w =
+            ((f64::from(h) * rng.gen_range(0.4..1.5)) as i32).clamp(min_w.min(frame_w), frame_w);
         // Half of the crops look at a distractor, the others anywhere.
         let centre = if rng.gen_bool(0.5) && !full.distractors.is_empty() {
             let pick = &full.distractors[rng.gen_range(0..full.distractors.len())];
@@ -353,7 +375,10 @@ fn negative(config: &SceneConfig, plan: &SamplePlan, whole: bool, seed: u64) -> 
     };
     let scene = Scene::with_guitar(&crop_config(config, &region), hidden, scene_seed);
     let frame = scene.render();
-    debug_assert_eq!(frame.truth.visible_pixels, 0, "the guitar is behind the camera");
+    debug_assert_eq!(
+        frame.truth.visible_pixels, 0,
+        "the guitar is behind the camera"
+    );
     frame.rgb
 }
 
@@ -514,14 +539,21 @@ mod tests {
             ..SamplePlan::default()
         };
         let a = generate(&config, &plan, 9).unwrap();
-        assert_eq!((a.frontal.len(), a.side.len(), a.negatives.len()), (3, 2, 3));
+        assert_eq!(
+            (a.frontal.len(), a.side.len(), a.negatives.len()),
+            (3, 2, 3)
+        );
         for image in a.frontal.iter().chain(&a.side) {
             assert_eq!(image.dimensions(), (32, 80));
         }
         // One whole frame (round(3 * 0.34) = 1), then crops at least 1.5 windows.
         assert_eq!(a.negatives[0].dimensions(), (640, 480));
         for image in &a.negatives[1..] {
-            assert!(image.width() >= 48 && image.height() >= 120, "{:?}", image.dimensions());
+            assert!(
+                image.width() >= 48 && image.height() >= 120,
+                "{:?}",
+                image.dimensions()
+            );
         }
         assert_eq!(a, generate(&config, &plan, 9).unwrap());
         assert_ne!(a.frontal, generate(&config, &plan, 10).unwrap().frontal);
