@@ -203,7 +203,7 @@ pub fn run_frames(
     let mut scratch = Scratch::default();
     let mut segmenter = DepthSegmenter::default();
     let mut records = Vec::with_capacity(placements.len());
-    let mut example: Option<(bool, ExampleFrame)> = None;
+    let mut example: Option<(u8, ExampleFrame)> = None;
     for (chunk, chunk_queries) in placements
         .chunks(batch.max(1))
         .zip(queries.chunks(batch.max(1)))
@@ -225,12 +225,21 @@ pub fn run_frames(
                 run_frame(setup, placement, query, frame, &mut scratch, &mut segmenter)?;
             }
             let record = run_frame(setup, placement, query, frame, &mut scratch, &mut segmenter)?;
-            let telling = record.fused.verdict == FrameVerdict::TruePositive
-                && record.rgb.verdict != FrameVerdict::TruePositive;
-            if example.as_ref().is_none_or(|(good, _)| !good && telling) {
+            // Best shown: a frame the fused pipeline got and the whole-image search did not,
+            // else one it got, else the first.
+            let fused_right = record.fused.verdict == FrameVerdict::TruePositive;
+            let rank = match (
+                fused_right,
+                record.rgb.verdict == FrameVerdict::TruePositive,
+            ) {
+                (true, false) => 2,
+                (true, true) => 1,
+                _ => 0,
+            };
+            if example.as_ref().is_none_or(|(best, _)| rank > *best) {
                 let image = super::plots::annotate_frame(frame, &record);
                 example = Some((
-                    telling,
+                    rank,
                     ExampleFrame {
                         index: record.index,
                         image,

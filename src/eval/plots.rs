@@ -30,11 +30,11 @@ pub fn floor_map(scene: &FloorMapScene, records: &[FrameRecord]) -> RgbImage {
     let (floor_w, floor_l) = scene.floor_m;
     let x_min = scene.camera_xy.0.min(0.0) - 0.4;
     let x_max = floor_w + 0.4;
-    let y_min = -0.6;
-    let y_max = floor_l + 0.5;
+    let y_min = -0.5;
+    let y_max = floor_l + 0.3;
     let width = ((x_max - x_min) * MAP_PX_PER_M + 2.0 * MAP_MARGIN_PX) as u32;
-    let height = ((y_max - y_min) * MAP_PX_PER_M + 2.0 * MAP_MARGIN_PX + 40.0) as u32;
-    let top = MAP_MARGIN_PX + 40.0;
+    let height = ((y_max - y_min) * MAP_PX_PER_M + 2.0 * MAP_MARGIN_PX + 20.0) as u32;
+    let top = MAP_MARGIN_PX;
     let to_px = |x: f64, y: f64| {
         (
             MAP_MARGIN_PX + (x - x_min) * MAP_PX_PER_M,
@@ -164,7 +164,7 @@ pub struct Series<'a> {
 /// Empirical CDFs of errors (metres) on shared axes.
 pub fn cdf_plot(title: &str, series: &[Series<'_>]) -> RgbImage {
     let (width, height) = (720u32, 460u32);
-    let (left, right, top, bottom) = (70.0, 20.0, 40.0, 80.0);
+    let (left, right, top, bottom) = (70.0, 20.0, 56.0, 80.0);
     let plot_w = f64::from(width) - left - right;
     let plot_h = f64::from(height) - top - bottom;
     let largest = series
@@ -174,7 +174,7 @@ pub fn cdf_plot(title: &str, series: &[Series<'_>]) -> RgbImage {
     let x_max = nice_ceiling(largest.max(0.1));
     let to_px = |e: f64, share: f64| (left + e / x_max * plot_w, top + (1.0 - share) * plot_h);
     let mut canvas = Canvas::new(width, height, WHITE);
-    canvas.text(left as i64, 12, title, 2, BLACK);
+    canvas.text(left as i64, 8, title, 2, BLACK);
     // Grid and ticks.
     let ticks = 5;
     for i in 0..=ticks {
@@ -204,7 +204,7 @@ pub fn cdf_plot(title: &str, series: &[Series<'_>]) -> RgbImage {
         1,
         BLACK,
     );
-    canvas.text(8, (top - 16.0) as i64, "SHARE <= ERROR", 1, BLACK);
+    canvas.text(8, (top - 18.0) as i64, "SHARE OF ERRORS UP TO X", 1, BLACK);
     // Curves: steps of the empirical CDF.
     for s in series {
         let mut previous = to_px(0.0, 0.0);

@@ -91,7 +91,9 @@ pub fn targets(table2: &Table2, variants: &[VariantResult]) -> Vec<TargetCheck> 
                 printed_rmse.map_or("-".into(), |v| format!("{v:.3}"))
             ),
             value: default_rmse,
-            met: matches!((default_rmse, printed_rmse), (Some(d), Some(p)) if d < p),
+            // Compared at the report's millimetre precision: a smaller difference is a tie.
+            met: matches!((default_rmse, printed_rmse),
+                (Some(d), Some(p)) if (d * 1e3).round() < (p * 1e3).round()),
             timing: false,
         },
         TargetCheck {
