@@ -73,9 +73,12 @@ pub struct SamplePlan {
     /// Share of the negatives that are whole frames; the rest are crops of various sizes, half
     /// of them centred on a distractor (the windows a detector is most likely to fire on).
     pub whole_frame_share: f64,
-    /// Context above and below the object, as a fraction of its box height at each end
-    /// (Dalal and Triggs keep a margin around the person in the window).
-    pub margin: f64,
+    /// Context kept above and below the object, as fractions of its box height (Dalal and
+    /// Triggs keep a margin around the person in the window). None below by default: the
+    /// pipeline takes a detection's bottom edge as the object's foot on the floor when it has
+    /// no depth, so the window's bottom must be the foot.
+    pub margin_above: f64,
+    pub margin_below: f64,
     /// Detector window (width, height) the positives are resized to.
     pub window: (usize, usize),
 }
@@ -89,7 +92,8 @@ impl Default for SamplePlan {
             negatives: PAPER_NEGATIVES,
             back_share: 0.35,
             whole_frame_share: 0.1,
-            margin: 0.06,
+            margin_above: 0.12,
+            margin_below: 0.0,
             window: HogParams::PAPER.window,
         }
     }
@@ -104,10 +108,11 @@ impl SamplePlan {
                 self.back_share, self.whole_frame_share
             )));
         }
-        if !(self.margin.is_finite() && (0.0..0.5).contains(&self.margin)) {
+        let margin_ok = |m: f64| m.is_finite() && (0.0..0.5).contains(&m);
+        if !margin_ok(self.margin_above) || !margin_ok(self.margin_below) {
             return Err(SampleError::BadPlan(format!(
-                "margin {} must lie in [0, 0.5)",
-                self.margin
+                "margins {} above and {} below must lie in [0, 0.5)",
+                self.margin_above, self.margin_below
             )));
         }
         if self.window.0 == 0 || self.window.1 == 0 {
@@ -148,17 +153,18 @@ enum PositiveKind {
     Side,
 }
 
-/// The box of `rect` with the window's aspect and `margin` of its height added at each end,
-/// about the same centre: what a window-shaped detector fires on. Rounded to whole pixels.
-pub fn window_shaped(rect: &PixelRect, aspect: f64, margin: f64) -> PixelRect {
-    let height = f64::from(rect.h) * (1.0 + 2.0 * margin);
-    let width = height * aspect;
+/// The box of `rect` grown by `above` and `below` times its height at its top and bottom, and
+/// widened or narrowed about its centre to `aspect` (width over height): what a window-shaped
+/// detector fires on. Rounded to whole pixels.
+pub fn window_shaped(rect: &PixelRect, aspect: f64, above: f64, below: f64) -> PixelRect {
+    let object_h = f64::from(rect.h);
+    let top = f64::from(rect.y) - above * object_h;
+    let height = object_h * (1.0 + above + below);
     let cx = f64::from(rect.x) + f64::from(rect.w) / 2.0;
-    let cy = f64::from(rect.y) + f64::from(rect.h) / 2.0;
-    let (w, h) = (width.round() as i32, height.round() as i32);
+    let (w, h) = ((height * aspect).round() as i32, height.round() as i32);
     PixelRect::new(
         (cx - f64::from(w) / 2.0).round() as i32,
-        (cy - f64::from(h) / 2.0).round() as i32,
+        top.round() as i32,
         w,
         h,
     )
@@ -298,7 +304,12 @@ fn positive(
             continue;
         };
         // Room for the window-shaped box of any silhouette inside the bounds, plus a pixel.
-        let shaped = window_shaped(&bounds, plan.window_aspect(), plan.margin);
+        let shaped = window_shaped(
+            &bounds,
+            plan.window_aspect(),
+            plan.margin_above,
+            plan.margin_below,
+        );
         let region = union(&bounds, &shaped);
         let region = PixelRect::new(region.x - 2, region.y - 2, region.w + 4, region.h + 4);
         if region.intersect(&frame_rect) != region {
@@ -309,7 +320,12 @@ fn positive(
         let Some(bbox) = usable_positive(&crop.truth) else {
             continue;
         };
-        let cut = window_shaped(&bbox, plan.window_aspect(), plan.margin);
+        let cut = window_shaped(
+            &bbox,
+            plan.window_aspect(),
+            plan.margin_above,
+            plan.margin_below,
+        );
         let crop_rect = PixelRect::new(0, 0, region.w, region.h);
         if cut.intersect(&crop_rect) != cut || cut.is_empty() {
             continue;
@@ -479,17 +495,21 @@ mod tests {
 
     #[test]
     fn window_shaped_keeps_the_centre_and_height() {
-        // Side view 25 x 185 at (355, 119): height 185 * 1.12 = 207.2 -> 207, width
-        // 207.2 * 0.4 = 82.9 -> 83; centre (367.5, 211.5) -> x = 367.5 - 41.5 = 326,
-        // y = 211.5 - 103.5 = 108 (hand computation).
+        // Side view 25 x 185 at (355, 119), 6% above and below: height 185 * 1.12 = 207.2 ->
+        // 207, width 207.2 * 0.4 = 82.9 -> 83; centre x 367.5 -> x = 367.5 - 41.5 = 326; top
+        // 119 - 11.1 = 107.9 -> 108 (hand computation).
         let side = PixelRect::new(355, 119, 25, 185);
         assert_eq!(
-            window_shaped(&side, 0.4, 0.06),
+            window_shaped(&side, 0.4, 0.06, 0.06),
             PixelRect::new(326, 108, 83, 207)
         );
+        // 12% above only: top 119 - 22.2 = 96.8 -> 97, bottom 97 + 207 = 304 = the object's.
+        let above = window_shaped(&side, 0.4, 0.12, 0.0);
+        assert_eq!(above, PixelRect::new(326, 97, 83, 207));
+        assert_eq!(above.bottom(), side.bottom());
         // A box already of the window's shape, no margin: unchanged.
         let front = PixelRect::new(10, 20, 40, 100);
-        assert_eq!(window_shaped(&front, 0.4, 0.0), front);
+        assert_eq!(window_shaped(&front, 0.4, 0.0, 0.0), front);
     }
 
     #[test]
@@ -568,7 +588,7 @@ mod tests {
                 ..SamplePlan::default()
             },
             SamplePlan {
-                margin: 0.7,
+                margin_above: 0.7,
                 ..SamplePlan::default()
             },
             SamplePlan {
