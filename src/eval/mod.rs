@@ -187,6 +187,8 @@ pub struct TrainingSummary {
     pub back_samples: usize,
     pub side_samples: usize,
     pub negative_samples: usize,
+    /// Window-shaped crops of the object's halves, trained as negatives.
+    pub part_negative_samples: usize,
     pub frontal: ViewTraining,
     pub side: ViewTraining,
     /// Mirror images added to the positives.
@@ -379,6 +381,7 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
             as usize,
         side_samples: sample_sets.side.len(),
         negative_samples: sample_sets.negatives.len(),
+        part_negative_samples: sample_sets.part_negatives.len(),
         frontal: (&trained.frontal).into(),
         side: (&trained.side).into(),
         mirrored: true,

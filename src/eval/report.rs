@@ -515,7 +515,7 @@ pub fn markdown(report: &Report) -> String {
         out,
         "\n## Detector\n\nHOG 32x80 (972 features), linear SVM, one round of hard-negative \
          mining. Samples (paper: {} frontal, {} side, {} negatives): {} frontal ({} of them from \
-         behind), {} side, {} negatives from renders without the object.\n\n| view | positives | \
+         behind), {} side, {} negatives from renders without the object, and {} crops of the object's upper or lower half as negatives.\n\n| view | positives | \
          negatives (hard) | C | train accuracy | CV accuracy |\n|---|---|---|---|---|---|",
         paper::FRONTAL_POSITIVES,
         paper::SIDE_POSITIVES,
@@ -523,7 +523,8 @@ pub fn markdown(report: &Report) -> String {
         tr.frontal_samples,
         tr.back_samples,
         tr.side_samples,
-        tr.negative_samples
+        tr.negative_samples,
+        tr.part_negative_samples
     );
     for (name, v) in [("frontal", &tr.frontal), ("side", &tr.side)] {
         let _ = writeln!(

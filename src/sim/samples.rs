@@ -81,6 +81,10 @@ pub struct SamplePlan {
     pub margin_below: f64,
     /// Detector window (width, height) the positives are resized to.
     pub window: (usize, usize),
+    /// Also cut, from every positive's render, window-shaped boxes around the object's upper and
+    /// lower halves as negatives: a window on part of the object is a wrong answer (it fails
+    /// IoU 0.5), and without such examples the detector fires on the body alone.
+    pub part_negatives: bool,
 }
 
 impl Default for SamplePlan {
@@ -95,6 +99,7 @@ impl Default for SamplePlan {
             margin_above: 0.12,
             margin_below: 0.0,
             window: HogParams::PAPER.window,
+            part_negatives: true,
         }
     }
 }
@@ -130,12 +135,14 @@ impl SamplePlan {
     }
 }
 
-/// Positives at the window's size; negatives larger than it (scenes for hard-negative mining).
+/// Positives at the window's size; negatives from object-free renders larger than it (scenes
+/// for hard-negative mining); part negatives at the window's size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainingSamples {
     pub frontal: Vec<RgbImage>,
     pub side: Vec<RgbImage>,
     pub negatives: Vec<RgbImage>,
+    pub part_negatives: Vec<RgbImage>,
 }
 
 /// The frontal and side detectors trained on one sample set.
@@ -194,7 +201,7 @@ pub fn generate(
                 index,
             )
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<Cut>, _>>()?;
     let side = (0..plan.side)
         .into_par_iter()
         .map(|index| {
@@ -206,7 +213,7 @@ pub fn generate(
                 index,
             )
         })
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect::<Result<Vec<Cut>, _>>()?;
     let whole_count = (plan.negatives as f64 * plan.whole_frame_share).round() as usize;
     let negatives = (0..plan.negatives)
         .into_par_iter()
@@ -219,11 +226,23 @@ pub fn generate(
             )
         })
         .collect();
+    let part_negatives = frontal
+        .iter()
+        .chain(&side)
+        .flat_map(|cut| cut.parts.iter().cloned())
+        .collect();
     Ok(TrainingSamples {
-        frontal,
-        side,
+        frontal: frontal.into_iter().map(|cut| cut.positive).collect(),
+        side: side.into_iter().map(|cut| cut.positive).collect(),
         negatives,
+        part_negatives,
     })
+}
+
+/// What one positive render gives: the positive and its part negatives.
+struct Cut {
+    positive: RgbImage,
+    parts: Vec<RgbImage>,
 }
 
 /// Trains the frontal and side detectors (each with the shared negatives and
@@ -236,7 +255,8 @@ pub fn train_object_detector(
     params: &HogParams,
     options: &DetectorTrainOptions,
 ) -> Result<TrainedObjectDetector, VisionError> {
-    let negatives = views(&samples.negatives);
+    let mut negatives = views(&samples.negatives);
+    negatives.extend(views(&samples.part_negatives));
     let frontal = with_mirrors(&samples.frontal);
     let side = with_mirrors(&samples.side);
     let (frontal, side) = rayon::join(
@@ -276,7 +296,7 @@ fn positive(
     kind: PositiveKind,
     seed: u64,
     index: usize,
-) -> Result<RgbImage, SampleError> {
+) -> Result<Cut, SampleError> {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let camera = config.camera();
     let eye = camera.pose.camera_centre_world();
@@ -330,7 +350,27 @@ fn positive(
         if cut.intersect(&crop_rect) != cut || cut.is_empty() {
             continue;
         }
-        return Ok(resized(&crop.rgb, cut, plan.window));
+        let parts = if plan.part_negatives {
+            halves(&bbox)
+                .iter()
+                .map(|half| {
+                    window_shaped(
+                        half,
+                        plan.window_aspect(),
+                        plan.margin_above,
+                        plan.margin_below,
+                    )
+                })
+                .filter(|part| part.intersect(&crop_rect) == *part && !part.is_empty())
+                .map(|part| resized(&crop.rgb, part, plan.window))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        return Ok(Cut {
+            positive: resized(&crop.rgb, cut, plan.window),
+            parts,
+        });
     }
     Err(SampleError::NoPlacement {
         what: match kind {
@@ -341,6 +381,15 @@ fn positive(
         index,
         draws: MAX_DRAWS_PER_SAMPLE,
     })
+}
+
+/// The upper and lower halves of a box.
+fn halves(rect: &PixelRect) -> [PixelRect; 2] {
+    let upper = rect.h / 2;
+    [
+        PixelRect::new(rect.x, rect.y, rect.w, upper),
+        PixelRect::new(rect.x, rect.y + upper, rect.w, rect.h - upper),
+    ]
 }
 
 /// The guitar's visible box when it is unoccluded and whole in the crop.
