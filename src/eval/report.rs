@@ -240,6 +240,17 @@ fn miss_text(cause: MissCause) -> &'static str {
     }
 }
 
+fn miss_label(cause: MissCause) -> &'static str {
+    match cause {
+        MissCause::NoRfidFix => "no RFID fix",
+        MissCause::SquareOutOfView => "square out of view",
+        MissCause::Ros1MissesObject => "RoS1",
+        MissCause::Ros2MissesObject => "RoS2 elsewhere",
+        MissCause::Ros2NarrowerThanWindow => "RoS2 too narrow",
+        MissCause::Detector => "detector",
+    }
+}
+
 fn m(value: Option<f64>) -> String {
     value.map_or("-".into(), |v| format!("{v:.3}"))
 }
@@ -559,12 +570,12 @@ pub fn markdown(report: &Report) -> String {
     if !failures.is_empty() {
         let _ = writeln!(
             out,
-            "| frame | position (m) | yaw | view | visible | depth share | RFID error (m) | verdict | found box | truth box |\n|---|---|---|---|---|---|---|---|---|---|"
+            "| frame | position (m) | yaw | view | visible | depth share | RFID error (m) | verdict | lost at | found box | truth box |\n|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for f in failures {
             let _ = writeln!(
                 out,
-                "| {} | ({:.1}, {:.1}) | {:.0} | {} | {:.2} | {:.2} | {} | {:?} | {} | {} |",
+                "| {} | ({:.1}, {:.1}) | {:.0} | {} | {:.2} | {:.2} | {} | {:?} | {} | {} | {} |",
                 f.index,
                 f.x,
                 f.y,
@@ -574,6 +585,7 @@ pub fn markdown(report: &Report) -> String {
                 f.depth_fraction,
                 m(f.rfid.map(|e| e.error_m)),
                 f.fused.verdict,
+                f.fused_miss.map_or("-", miss_label),
                 f.fused
                     .found
                     .map_or("-".into(), |x| format!("{:?}", x.bbox)),
