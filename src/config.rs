@@ -36,6 +36,15 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
     },
+    /// Reproduce the paper's experiments on the simulator: report.md, report.json and plots.
+    Eval {
+        /// Seeds the room, the samples and every query.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where the report is written (created if missing).
+        #[arg(long, default_value = "eval-out")]
+        out: PathBuf,
+    },
     /// Tools for installers and developers.
     #[command(subcommand)]
     Inspect(Inspect),

@@ -39,6 +39,7 @@ fn main() -> ExitCode {
             Command::Inspect(Inspect::Llrp { target, seconds }) => {
                 inspect_llrp(&target, seconds).await
             }
+            Command::Eval { seed, out } => evaluate(seed, &out),
         }
     });
     match result {
@@ -55,6 +56,20 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn evaluate(seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
+    let report = tagsight::eval::run(&tagsight::eval::EvalOptions::paper(seed), out)?;
+    for target in &report.targets {
+        let value = target.value.map_or("-".into(), |v| format!("{v:.3}"));
+        let verdict = if target.met { "met" } else { "NOT MET" };
+        println!(
+            "{:<75} {value:>10}  target {:<40} {verdict}",
+            target.what, target.target
+        );
+    }
+    println!("report in {}", out.display());
+    Ok(())
 }
 
 async fn inspect_llrp(target: &str, seconds: u64) -> Result<(), Box<dyn std::error::Error>> {

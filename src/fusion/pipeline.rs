@@ -177,21 +177,28 @@ pub fn process_frame(
         outcome.timings.depth += elapsed_ms(started);
 
         let started = Instant::now();
-        let region = ros2.unwrap_or(ros1);
-        let views = detect_multiscale(
-            frame.rgb,
-            region,
-            &[&detector.frontal, &detector.side],
-            &detector.params,
-            &detector.options,
-            &mut scratch.detect,
-        )?;
+        // RoS2 first; when it holds nothing the detector accepts (the object's own surface had
+        // no depth, so RoS2 framed only other objects), the whole RoS1.
+        let mut best = None;
+        for region in ros2.into_iter().chain([ros1]) {
+            let views = detect_multiscale(
+                frame.rgb,
+                region,
+                &[&detector.frontal, &detector.side],
+                &detector.params,
+                &detector.options,
+                &mut scratch.detect,
+            )?;
+            best = views
+                .iter()
+                .enumerate()
+                .flat_map(|(view, hits)| hits.iter().map(move |hit| (view, *hit)))
+                .max_by(|a, b| a.1.score.total_cmp(&b.1.score));
+            if best.is_some() {
+                break;
+            }
+        }
         outcome.timings.hog += elapsed_ms(started);
-        let best = views
-            .iter()
-            .enumerate()
-            .flat_map(|(view, hits)| hits.iter().map(move |hit| (view, *hit)))
-            .max_by(|a, b| a.1.score.total_cmp(&b.1.score));
         let Some((view, hit)) = best else { continue };
 
         let started = Instant::now();
@@ -228,6 +235,7 @@ fn back_project(
         scratch
             .depth
             .object_position(depth, camera, Some(floor), bbox, surface_to_axis)
+            .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
     });
     let (x, y, z, error_m, source) = match from_depth {
         Some(fix) => (
@@ -259,11 +267,80 @@ fn back_project(
     })
 }
 
+/// Whether a depth `z_cam_m` is plausible for a window of `bbox`'s height around an object of
+/// the target's height: a window on a guitar whose own surface returned no depth otherwise
+/// picks up a nearer or farther surface, metres off.
+fn agrees_with_window_scale(
+    camera: &Camera,
+    target: &Target<'_>,
+    bbox: PixelRect,
+    z_cam_m: f64,
+) -> bool {
+    if bbox.h <= 0 || z_cam_m <= 0.0 {
+        return false;
+    }
+    let window_height_m = target.size.height_m * WINDOW_HEIGHT_PER_OBJECT_HEIGHT;
+    let expected_m = camera.intrinsics.fy * window_height_m / f64::from(bbox.h);
+    (z_cam_m / expected_m - 1.0).abs() <= WINDOW_SCALE_TOLERANCE
+}
+
+/// How far the measured range may stray from the range the window's size implies: the pyramid's
+/// 1.05 steps, the 8 px stride and the camera's downward look make it rough.
+pub const WINDOW_SCALE_TOLERANCE: f64 = 0.25;
+/// A detector window spans the object plus the context it was trained with: 12% of the object's
+/// height above it (`sim::samples::SamplePlan::margin_above`, after Dalal and Triggs).
+pub const WINDOW_HEIGHT_PER_OBJECT_HEIGHT: f64 = 1.12;
+
 /// Default detection options for trained object detectors: OpenCV's multi-scale defaults with
 /// non-maximum suppression, since one object is expected per region.
 pub fn default_detect_options() -> DetectOptions {
     DetectOptions {
         grouping: crate::vision::Grouping::Nms { iou: 0.3 },
         ..DetectOptions::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{KINECT_V1_RGB, Pose};
+    use nalgebra::{Matrix3, Vector3};
+
+    #[test]
+    fn depth_must_agree_with_the_window_scale() {
+        let camera = Camera::new(
+            640,
+            480,
+            KINECT_V1_RGB,
+            Pose::new(Matrix3::identity(), Vector3::zeros()).unwrap(),
+        )
+        .unwrap();
+        let target = Target {
+            object_id: 1,
+            size: ObjectSize {
+                width_m: 0.4,
+                height_m: 1.0,
+            },
+            rfid: None,
+            delta_m: 1.0,
+            detector: None,
+        };
+        // A 1 m object with its 12% context at 3 m spans 525.564 * 1.12 / 3 = 196 px (hand computed).
+        let window = PixelRect::new(0, 0, 80, 196);
+        #[rustfmt::skip]
+        let cases = [
+            (3.0, true, "the range the window implies"),
+            (3.6, true, "within 25%"),
+            (4.2, false, "a wall 1.2 m behind the object"),
+            (1.8, false, "a nearer object in the window"),
+            (0.0, false, "no depth"),
+        ];
+        for (z_cam_m, expected, why) in cases {
+            assert_eq!(
+                agrees_with_window_scale(&camera, &target, window, z_cam_m),
+                expected,
+                "{why}"
+            );
+        }
     }
 }
