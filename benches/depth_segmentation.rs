@@ -7,7 +7,7 @@ use tagsight::geometry::{
     Camera, DepthView, FloorFitParams, FloorSquare, Intrinsics, PixelRect, Pose, UnprojectionTable,
     fit_floor_plane,
 };
-use tagsight::vision::depth::{DepthParams, DepthSegmenter, ObjectSize};
+use tagsight::vision::depth::{AxisDepth, DepthParams, DepthSegmenter, ObjectSize};
 
 #[derive(Deserialize)]
 struct CameraFixture {

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::location_state::FixSource;
 use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
-use crate::vision::depth::{DepthSegmenter, ObjectSize};
+use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize};
 use crate::vision::{
     DetectOptions, DetectScratch, Detection, HogParams, ImageRef, LinearSvm, VisionError,
     detect_multiscale,
@@ -191,20 +191,17 @@ pub fn process_frame(
             )?;
             best = views
                 .iter()
-                .enumerate()
-                .flat_map(|(view, hits)| hits.iter().map(move |hit| (view, *hit)))
-                .max_by(|a, b| a.1.score.total_cmp(&b.1.score));
+                .flat_map(|hits| hits.iter().copied())
+                .max_by(|a, b| a.score.total_cmp(&b.score));
             if best.is_some() {
                 break;
             }
         }
         outcome.timings.hog += elapsed_ms(started);
-        let Some((view, hit)) = best else { continue };
+        let Some(hit) = best else { continue };
 
         let started = Instant::now();
-        let found = back_project(
-            camera, frame, &floor, target, view, hit, ros1, ros2, scratch,
-        );
+        let found = back_project(camera, frame, &floor, target, hit, ros1, ros2, scratch);
         outcome.timings.depth += elapsed_ms(started);
         outcome.found.extend(found);
     }
@@ -219,22 +216,20 @@ fn back_project(
     frame: &FrameData<'_>,
     floor: &crate::geometry::Plane,
     target: &Target<'_>,
-    view: usize,
     hit: Detection,
     ros1: PixelRect,
     ros2: Option<PixelRect>,
     scratch: &mut Scratch,
 ) -> Option<Found> {
-    let surface_to_axis = if view == 0 {
-        FRONT_SURFACE_TO_AXIS_M
-    } else {
-        target.size.width_m / 2.0
+    let axis = AxisDepth {
+        face_on_m: FRONT_SURFACE_TO_AXIS_M,
+        edge_on_m: target.size.width_m / 2.0,
     };
     let bbox = hit.rect;
     let from_depth = frame.depth.as_ref().and_then(|depth| {
         scratch
             .depth
-            .object_position(depth, camera, Some(floor), bbox, surface_to_axis)
+            .object_position(depth, camera, Some(floor), bbox, axis)
             .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
     });
     let (x, y, z, error_m, source) = match from_depth {

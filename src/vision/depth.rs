@@ -56,6 +56,14 @@ pub struct DepthParams {
     pub surface_band_m: f64,
     /// That cluster must hold at least this share of the window's valid pixels.
     pub min_surface_share: f64,
+    /// The visible surface's width across the line of sight runs between these quantiles of
+    /// its pixels' lateral offsets (speckle and edge pixels stay out).
+    pub lateral_extent_quantile: f64,
+    /// The object's nearest point is this quantile of the cluster's distances: a curved side
+    /// (a guitar's rim) bends away from the camera, so its median lies behind its front-most
+    /// point, which is what half the object's depth is measured from; a low quantile rather
+    /// than the minimum keeps the depth noise out.
+    pub nearest_surface_quantile: f64,
 }
 
 impl Default for DepthParams {
@@ -77,6 +85,8 @@ impl Default for DepthParams {
             min_padding_px: 8,
             surface_band_m: 0.25,
             min_surface_share: 0.2,
+            nearest_surface_quantile: 0.1,
+            lateral_extent_quantile: 0.02,
         }
     }
 }
@@ -91,13 +101,45 @@ pub struct Ros2 {
     pub pixels: usize,
 }
 
+/// How far an upright object's axis lies behind its nearest point: `face_on_m` when its broad
+/// face is towards the camera (half its thickness), `edge_on_m` when its edge is (half its
+/// width). A round object has both equal to its radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisDepth {
+    pub face_on_m: f64,
+    pub edge_on_m: f64,
+}
+
+impl AxisDepth {
+    /// The same offset whichever way the object turns.
+    pub fn round(radius_m: f64) -> Self {
+        Self {
+            face_on_m: radius_m,
+            edge_on_m: radius_m,
+        }
+    }
+
+    /// Face on, the visible surface is about as wide as the object (`2 edge_on_m`); edge on,
+    /// as its thickness (`2 face_on_m`): whichever a measured half-width is nearer to, by
+    /// ratio, tells which (a black back shows only its rim, a side a glimpse of its face).
+    fn for_visible_half_width(&self, half_width_m: f64) -> f64 {
+        if half_width_m >= (self.face_on_m * self.edge_on_m).sqrt() {
+            self.face_on_m
+        } else {
+            self.edge_on_m
+        }
+    }
+}
+
 /// The object's position from depth: `world` is the estimated centre (floor x, y of its axis;
 /// z the median height of the visible surface), `surface_camera` the robust visible-surface
-/// point in camera coordinates.
+/// point in camera coordinates, `visible_half_width_m` half the visible surface's extent across
+/// the line of sight.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DepthFix {
     pub world: Point3<f64>,
     pub surface_camera: Point3<f64>,
+    pub visible_half_width_m: f64,
     pub error_m: f64,
     pub pixels: usize,
 }
@@ -487,18 +529,20 @@ impl DepthSegmenter {
     /// Floor pixels (when `floor` is given) are dropped; of the rest, the nearest cluster in
     /// horizontal distance from the camera holding at least `min_surface_share` of them is the
     /// object's visible surface (background lies behind it; horizontal distance, unlike Z_cam,
-    /// is constant down an upright face seen by a tilted camera). Its median world point is moved `surface_to_centre_m` further along
-    /// the horizontal viewing direction: the distance from the visible surface to the object's
-    /// axis, which the caller knows from the view (about half the thickness from the front,
-    /// half the width from the side). `error_m` combines the depth noise at that distance with
-    /// the spread of a position uniform across the window's metric width (width / sqrt 12).
+    /// is constant down an upright face seen by a tilted camera). The object's axis lies along
+    /// the horizontal bearing of the cluster's median point, `surface_to_centre_m` beyond the
+    /// cluster's nearest part ([`DepthParams::nearest_surface_quantile`]): half the object's
+    /// depth along the view, `axis` face on or edge on as the surface's width shows (a
+    /// detector's view label cannot tell a black back from a side). `error_m` combines the
+    /// depth noise at that distance with the spread of a position uniform across the window's
+    /// metric width (width / sqrt 12).
     pub fn object_position(
         &mut self,
         depth: &DepthView,
         camera: &Camera,
         floor: Option<&Plane>,
         window: PixelRect,
-        surface_to_centre_m: f64,
+        axis: AxisDepth,
     ) -> Option<DepthFix> {
         let window = window.clip(
             depth.width().min(camera.width),
@@ -564,23 +608,39 @@ impl DepthSegmenter {
         if pixels < params.min_component_pixels {
             return None;
         }
+        // `retain` kept the range order: the nearest part of the surface is a low quantile.
+        let nearest_range =
+            f64::from(self.samples[(pixels as f64 * params.nearest_surface_quantile) as usize][0]);
         let surface_world = Point3::new(
             median_of(&mut self.samples, 1),
             median_of(&mut self.samples, 2),
             median_of(&mut self.samples, 3),
         );
         let surface_camera = camera.pose.world_to_camera(&surface_world);
-        let mut horizontal = surface_world - eye;
-        horizontal.z = 0.0;
-        let world = match horizontal.try_normalize(1e-9) {
-            Some(dir) => surface_world + dir * surface_to_centre_m,
-            None => surface_world,
-        };
+        let bearing = (surface_world.xy() - eye.xy()).try_normalize(1e-9)?;
+        let across = nalgebra::Vector2::new(-bearing.y, bearing.x);
+        for s in self.samples.iter_mut() {
+            s[0] = ((f64::from(s[1]) - eye.x) * across.x + (f64::from(s[2]) - eye.y) * across.y)
+                as f32;
+        }
+        let edge = ((pixels as f64 * params.lateral_extent_quantile) as usize).min(pixels - 1);
+        let (_, left, _) = self
+            .samples
+            .select_nth_unstable_by(edge, |a, b| a[0].total_cmp(&b[0]));
+        let left = f64::from(left[0]);
+        let (_, right, _) = self
+            .samples
+            .select_nth_unstable_by(pixels - 1 - edge, |a, b| a[0].total_cmp(&b[0]));
+        let visible_half_width_m = (f64::from(right[0]) - left) / 2.0;
+        let centre_xy = eye.xy()
+            + bearing * (nearest_range + axis.for_visible_half_width(visible_half_width_m));
+        let world = Point3::new(centre_xy.x, centre_xy.y, surface_world.z);
         let width_m = f64::from(window.w) * surface_camera.z / camera.intrinsics.fx;
         let error_m = kinect_v1_depth_sigma_m(surface_camera.z).hypot(width_m / 12f64.sqrt());
         Some(DepthFix {
             world,
             surface_camera,
+            visible_half_width_m,
             error_m,
             pixels,
         })
@@ -802,6 +862,41 @@ mod tests {
         height_m: 1.0,
     };
 
+    /// [`guitar_box`]'s axis: 0.05 m behind its 0.1 m thick front, 0.2 m behind its side.
+    const GUITAR_AXIS: AxisDepth = AxisDepth {
+        face_on_m: 0.05,
+        edge_on_m: 0.2,
+    };
+
+    #[test]
+    fn axis_offset_follows_the_visible_width() {
+        let camera = kinect_camera();
+        let floor = camera.floor_in_camera();
+        // The guitar box face on (0.4 m across the view) and edge on (0.1 m across), its axis
+        // at (2.0, 1.2) both times.
+        let face_on = guitar_box();
+        let edge_on = WorldBox {
+            min: Point3::new(1.8, 1.15, 0.0),
+            max: Point3::new(2.2, 1.25, 1.0),
+            dark_band: None,
+        };
+        for (object, half_width_m) in [(face_on, 0.2), (edge_on, 0.05)] {
+            let data = render(&camera, std::slice::from_ref(&object));
+            let depth = DepthView::new(camera.width, camera.height, &data, 0.001).unwrap();
+            let window = projected_box(&camera, &object);
+            let fix = DepthSegmenter::new(DepthParams::default())
+                .object_position(&depth, &camera, Some(&floor), window, GUITAR_AXIS)
+                .unwrap();
+            let error = (fix.world.x - 2.0).hypot(fix.world.y - 1.2);
+            assert!(error < 0.02, "{half_width_m}: {:?}", fix.world);
+            assert!(
+                (fix.visible_half_width_m - half_width_m).abs() < 0.02,
+                "{}",
+                fix.visible_half_width_m
+            );
+        }
+    }
+
     #[test]
     fn isolates_a_split_object_and_ignores_clutter_outside_the_square() {
         let camera = kinect_camera();
@@ -906,7 +1001,7 @@ mod tests {
         let floor = camera.floor_in_camera();
         // The front face is 0.05 m in front of the axis (half the thickness).
         let fix = segmenter
-            .object_position(&depth, &camera, Some(&floor), window, 0.05)
+            .object_position(&depth, &camera, Some(&floor), window, GUITAR_AXIS)
             .unwrap();
         let error = (fix.world.x - 2.0).hypot(fix.world.y - 1.2);
         assert!(error < 0.02, "{:?}", fix.world);
@@ -920,9 +1015,76 @@ mod tests {
         let depth = DepthView::new(camera.width, camera.height, &empty, 0.001).unwrap();
         assert!(
             segmenter
-                .object_position(&depth, &camera, Some(&floor), window, 0.05)
+                .object_position(&depth, &camera, Some(&floor), window, GUITAR_AXIS)
                 .is_none()
         );
+    }
+
+    /// [`render`]'s floor and wall with an upright cylinder of `radius` standing at (x, y).
+    fn render_cylinder(camera: &Camera, x: f64, y: f64, radius: f64, height: f64) -> Vec<u16> {
+        let mut depth = render(camera, &[]);
+        let eye = camera.pose.camera_centre_world();
+        for v in 0..camera.height {
+            for u in 0..camera.width {
+                let ray = camera.pixel_ray_world(f64::from(u), f64::from(v));
+                let d = ray.direction.into_inner();
+                // |eye.xy + t d.xy - (x, y)| = radius, nearer root.
+                let (ox, oy) = (eye.x - x, eye.y - y);
+                let a = d.x * d.x + d.y * d.y;
+                let b = 2.0 * (ox * d.x + oy * d.y);
+                let c = ox * ox + oy * oy - radius * radius;
+                let disc = b * b - 4.0 * a * c;
+                if disc < 0.0 {
+                    continue;
+                }
+                let t = (-b - disc.sqrt()) / (2.0 * a);
+                let hit = ray.at(t);
+                if t > 0.0 && (0.0..height).contains(&hit.z) {
+                    let z_cam = camera.pose.world_to_camera(&hit).z;
+                    depth[(v * camera.width + u) as usize] = (z_cam * 1000.0).round() as u16;
+                }
+            }
+        }
+        depth
+    }
+
+    #[test]
+    fn position_of_a_curved_object_is_measured_from_its_nearest_point() {
+        let camera = kinect_camera();
+        let (x, y, radius) = (2.0, 1.3, 0.2);
+        let data = render_cylinder(&camera, x, y, radius, 1.0);
+        let depth = DepthView::new(camera.width, camera.height, &data, 0.001).unwrap();
+        let foot = camera.project_world(&Point3::new(x, y, 0.0)).unwrap();
+        let top = camera.project_world(&Point3::new(x, y, 1.1)).unwrap();
+        let half_width_px = (radius * camera.intrinsics.fx / 2.5).round() as i32;
+        let window = PixelRect::new(
+            foot.x.round() as i32 - half_width_px,
+            top.y.round() as i32,
+            2 * half_width_px,
+            (foot.y - top.y).round() as i32,
+        );
+        let floor = camera.floor_in_camera();
+        let error_with = |quantile: f64| {
+            let mut segmenter = DepthSegmenter::new(DepthParams {
+                nearest_surface_quantile: quantile,
+                ..DepthParams::default()
+            });
+            let fix = segmenter
+                .object_position(
+                    &depth,
+                    &camera,
+                    Some(&floor),
+                    window,
+                    AxisDepth::round(radius),
+                )
+                .unwrap();
+            (fix.world.x - x).hypot(fix.world.y - y)
+        };
+        // The round face bends away from the camera: its median pixel lies centimetres behind
+        // its front-most line (r (1 - pi/4) ~ 4 cm over the whole visible arc, about 2.4 cm
+        // over this window's central part), while a low quantile is within millimetres of it.
+        assert!(error_with(0.5) > 0.015, "{}", error_with(0.5));
+        assert!(error_with(0.1) < 0.005, "{}", error_with(0.1));
     }
 
     #[test]
