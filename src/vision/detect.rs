@@ -98,6 +98,8 @@ pub struct DetectScratch {
     hog: HogScratch,
     grid: BlockGrid,
     region: ImageBuf,
+    /// A level's own part of the region, when the caller narrows levels.
+    band: ImageBuf,
     level: ImageBuf,
     resize: ResizeScratch,
     packed: Vec<PackedDetector>,
@@ -440,10 +442,32 @@ pub fn detect_multiscale(
     options: &DetectOptions,
     scratch: &mut DetectScratch,
 ) -> Result<Vec<Vec<Detection>>, VisionError> {
+    detect_multiscale_where(image, region, None, detectors, params, options, scratch)
+}
+
+/// Where the windows of one pyramid level may lie, given the level's scale (its windows are
+/// `params.window` times the scale in image pixels): a part of the region, or `None` to skip
+/// the level. A caller that knows the scene (an upright object of known height on a known
+/// floor) searches each scale only where an object of that size can stand.
+pub type LevelRegion<'a> = &'a dyn Fn(f64) -> Option<PixelRect>;
+
+/// [`detect_multiscale`] with each level narrowed by `level_region` (`None`: the whole region
+/// at every level, exactly `detect_multiscale`). A narrowed level is resized from its own part
+/// of the image, as if that part were the region.
+pub fn detect_multiscale_where(
+    image: ImageRef<'_>,
+    region: PixelRect,
+    level_region: Option<LevelRegion<'_>>,
+    detectors: &[&LinearSvm],
+    params: &HogParams,
+    options: &DetectOptions,
+    scratch: &mut DetectScratch,
+) -> Result<Vec<Vec<Detection>>, VisionError> {
     let mut raw = vec![Vec::new(); detectors.len()];
     let Some(region) = scan_pyramid(
         image,
         region,
+        level_region,
         detectors,
         params,
         options,
@@ -480,9 +504,11 @@ struct LevelContext<'a> {
 
 /// Runs the pyramid and reports every raw hit as (detector index, detection in full-image
 /// coordinates) along with its level. Returns the clipped region (None: nothing fits).
+#[allow(clippy::too_many_arguments)]
 fn scan_pyramid(
     image: ImageRef<'_>,
     region: PixelRect,
+    level_region: Option<LevelRegion<'_>>,
     detectors: &[&LinearSvm],
     params: &HogParams,
     options: &DetectOptions,
@@ -496,6 +522,7 @@ fn scan_pyramid(
         hog: hog_scratch,
         grid,
         region: region_buf,
+        band,
         level,
         resize,
         packed,
@@ -512,11 +539,32 @@ fn scan_pyramid(
     let (ww, wh) = (params.window.0 as f64, params.window.1 as f64);
     let mut hits = Vec::new();
     for &scale in &scales {
-        let (w, h) = pyramid::level_size(size, scale);
-        let level_image = if (w, h) == size {
+        let (sw, sh) = (cv_round(ww * scale) as i32, cv_round(wh * scale) as i32);
+        let part = match level_region {
+            None => region,
+            Some(narrow) => match narrow(scale) {
+                Some(part) => part.intersect(&region),
+                None => continue,
+            },
+        };
+        if part.w < sw || part.h < sh {
+            continue;
+        }
+        let part_source = if part == region {
             source
         } else {
-            pyramid::resize_linear_exact(source, w, h, level, resize);
+            band.copy_from(image, part);
+            band.view()
+        };
+        let part_size = (part.w as usize, part.h as usize);
+        let (w, h) = pyramid::level_size(part_size, scale);
+        if w < params.window.0 || h < params.window.1 {
+            continue;
+        }
+        let level_image = if (w, h) == part_size {
+            part_source
+        } else {
+            pyramid::resize_linear_exact(part_source, w, h, level, resize);
             level.view()
         };
         hog::block_grid(level_image, params, step, hog_scratch, grid)?;
@@ -529,11 +577,10 @@ fn scan_pyramid(
             options.hit_threshold,
             &mut |hit| hits.push(hit),
         );
-        let (sw, sh) = (cv_round(ww * scale) as i32, cv_round(wh * scale) as i32);
         for hit in &hits {
             let rect = PixelRect::new(
-                region.x + cv_round(hit.x as f64 * scale) as i32,
-                region.y + cv_round(hit.y as f64 * scale) as i32,
+                part.x + cv_round(hit.x as f64 * scale) as i32,
+                part.y + cv_round(hit.y as f64 * scale) as i32,
                 sw,
                 sh,
             );
@@ -574,6 +621,7 @@ pub fn hard_negatives(
     scan_pyramid(
         image,
         region,
+        None,
         &[detector],
         params,
         options,

@@ -11,7 +11,10 @@ pub mod pyramid;
 pub mod svm;
 pub mod training;
 
-pub use detect::{DetectOptions, DetectScratch, detect_multiscale, detect_single_scale};
+pub use detect::{
+    DetectOptions, DetectScratch, LevelRegion, detect_multiscale, detect_multiscale_where,
+    detect_single_scale,
+};
 pub use error::VisionError;
 pub use grouping::{Detection, Grouping};
 pub use hog::{BlockGrid, HogDescriptors, HogParams, HogScratch};
