@@ -249,6 +249,7 @@ fn back_project(
             .depth
             .object_position(depth, camera, Some(floor), bbox, axis)
             .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
+            .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
     });
     let (x, y, z, error_m, source) = match from_depth {
         Some(fix) => (
@@ -297,6 +298,35 @@ fn agrees_with_window_scale(
     (z_cam_m / expected_m - 1.0).abs() <= WINDOW_SCALE_TOLERANCE
 }
 
+/// Whether a depth fix's axis at `world` stands where the window's bottom edge meets the floor,
+/// give or take [`FOOT_ROW_TOLERANCE`] of the window's height: depth inside a window on a
+/// far object that returned none (beyond the sensor's range, or black) can come from a nearer
+/// thing that the window's scale alone does not rule out.
+fn stands_on_the_window_foot(
+    camera: &Camera,
+    target: &Target<'_>,
+    bbox: PixelRect,
+    world: &nalgebra::Point3<f64>,
+) -> bool {
+    let eye = camera.pose.camera_centre_world();
+    let range = |p: nalgebra::Point3<f64>| (p.x - eye.x).hypot(p.y - eye.y);
+    let u = f64::from(bbox.x) + f64::from(bbox.w) / 2.0;
+    let v = f64::from(bbox.bottom());
+    let slack = FOOT_ROW_TOLERANCE * f64::from(bbox.h);
+    let Some(nearest) = camera.floor_point(u, v + slack) else {
+        return false;
+    };
+    let farthest = camera
+        .floor_point(u, v - slack)
+        .map_or(f64::INFINITY, range);
+    // The window's foot is the object's nearest edge; its axis lies up to half its width behind.
+    (range(nearest)..=farthest + target.size.width_m / 2.0).contains(&range(*world))
+}
+
+/// How far, as a share of the window's height, its bottom edge may lie from the object's foot:
+/// the eval's true detections stay within 6% (frame 42: 20 px of 299).
+pub const FOOT_ROW_TOLERANCE: f64 = 0.15;
+
 /// How far the measured range may stray from the range the window's size implies: the pyramid's
 /// 1.05 steps, the 8 px stride and the camera's downward look make it rough.
 pub const WINDOW_SCALE_TOLERANCE: f64 = 0.25;
@@ -322,6 +352,51 @@ mod tests {
     use super::*;
     use crate::geometry::{KINECT_V1_RGB, Pose};
     use nalgebra::{Matrix3, Vector3};
+
+    #[test]
+    fn depth_must_stand_on_the_window_foot() {
+        let pose = Pose::looking_at(
+            nalgebra::Point3::new(-0.6, 1.2, 1.5),
+            nalgebra::Point3::new(2.4, 1.2, 0.0),
+            Vector3::z(),
+        )
+        .unwrap();
+        let camera = Camera::kinect_v1(pose);
+        let target = Target {
+            object_id: 1,
+            size: ObjectSize {
+                width_m: 0.4,
+                height_m: 1.0,
+            },
+            rfid: None,
+            delta_m: 1.0,
+            detector: None,
+        };
+        // A window whose bottom edge is the foot of an object at (3.0, 1.2), 4 m from the camera.
+        let foot = camera
+            .project_world(&nalgebra::Point3::new(3.0, 1.2, 0.0))
+            .unwrap();
+        let top = camera
+            .project_world(&nalgebra::Point3::new(3.0, 1.2, 1.12))
+            .unwrap();
+        let h = (foot.y - top.y).round() as i32;
+        let window = PixelRect::new(foot.x.round() as i32 - 20, top.y.round() as i32, 40, h);
+        #[rustfmt::skip]
+        let cases = [
+            (3.0, true, "the object's foot"),
+            (3.15, true, "its axis behind a foot seen at its front edge"),
+            (1.8, false, "a chair 1.2 m nearer, inside the window"),
+            (4.4, false, "the wall behind"),
+        ];
+        for (x, expected, why) in cases {
+            let world = nalgebra::Point3::new(x, 1.2, 0.5);
+            assert_eq!(
+                stands_on_the_window_foot(&camera, &target, window, &world),
+                expected,
+                "{why}"
+            );
+        }
+    }
 
     #[test]
     fn depth_must_agree_with_the_window_scale() {
