@@ -35,6 +35,9 @@ pub struct DepthParams {
     pub depth_jump_sigmas: f64,
     /// Components smaller than this (after opening) are noise.
     pub min_component_pixels: usize,
+    /// RoS2 segments every n-th pixel of every n-th row: it is a padded box around whole
+    /// objects, so a coarser grid finds the same box at 1/n^2 of the cost.
+    pub sample_step: usize,
     /// Fragments (split by unmeasured black parts) merge when their mean floor positions are
     /// closer than this many object widths.
     pub fragment_merge_widths: f64,
@@ -75,6 +78,7 @@ impl Default for DepthParams {
             depth_jump_m: 0.05,
             depth_jump_sigmas: 3.0,
             min_component_pixels: 25,
+            sample_step: 2,
             fragment_merge_widths: 1.0,
             max_footprint_ratio: 1.3,
             min_height_ratio: 0.75,
@@ -141,6 +145,7 @@ pub struct DepthFix {
     pub surface_camera: Point3<f64>,
     pub visible_half_width_m: f64,
     pub error_m: f64,
+    /// Image pixels of the visible surface (sampled every `sample_step`).
     pub pixels: usize,
 }
 
@@ -280,24 +285,34 @@ impl DepthSegmenter {
         if region.is_empty() {
             return None;
         }
-        self.mark_foreground(depth, camera, floor, region);
-        let (w, h) = (region.w as usize, region.h as usize);
+        let step = self.params.sample_step.max(1);
+        let (w, h) = (
+            (region.w as usize).div_ceil(step),
+            (region.h as usize).div_ceil(step),
+        );
+        self.mark_foreground(depth, camera, floor, region, step);
         let radius = self.params.opening_radius;
         open_binary(&mut self.mask, &mut self.scratch, w, h, radius);
         let components = self.label_components(w, h);
-        self.gather_stats(camera, region, components);
-        self.accept_groups(camera, square, object)
+        self.gather_stats(camera, region, step, components);
+        self.accept_groups(camera, square, object, step)
     }
 
-    /// Fills `mask`, `z` and `height` for the region: foreground = measured and above the floor.
+    /// Fills `mask`, `z` and `height` for the region's grid of every `step`-th pixel:
+    /// foreground = measured and above the floor.
     fn mark_foreground(
         &mut self,
         depth: &DepthView,
         camera: &Camera,
         floor: &Plane,
         region: PixelRect,
+        step: usize,
     ) {
-        let n = region.area() as usize;
+        let (w, h) = (
+            (region.w as usize).div_ceil(step),
+            (region.h as usize).div_ceil(step),
+        );
+        let n = w * h;
         let params = self.params;
         let normal = floor.normal.into_inner();
         let offset = floor.offset;
@@ -314,10 +329,10 @@ impl DepthSegmenter {
         let raw = depth.raw();
         let depth_width = depth.width() as usize;
         let scale = depth.scale_m();
-        for row in 0..region.h as usize {
-            let v = region.y as usize + row;
-            for col in 0..region.w as usize {
-                let u = region.x as usize + col;
+        for row in 0..h {
+            let v = region.y as usize + row * step;
+            for col in 0..w {
+                let u = region.x as usize + col * step;
                 let value = raw[v * depth_width + u];
                 if value == 0 {
                     continue;
@@ -330,7 +345,7 @@ impl DepthSegmenter {
                 // A depth error dz moves the point by dz * (x, y, 1): its height by dz * n.(x, y, 1).
                 let threshold = params.floor_margin_m
                     + params.floor_sigmas * kinect_v1_depth_sigma_m(z) * along_normal.abs();
-                let i = row * region.w as usize + col;
+                let i = row * w + col;
                 if height > threshold {
                     self.mask[i] = 1;
                     self.z[i] = z as f32;
@@ -396,21 +411,21 @@ impl DepthSegmenter {
         self.parent.len()
     }
 
-    fn gather_stats(&mut self, camera: &Camera, region: PixelRect, components: usize) {
+    fn gather_stats(&mut self, camera: &Camera, region: PixelRect, step: usize, components: usize) {
         self.stats.clear();
         self.stats.resize(components, ComponentStats::empty());
         let table = self.table.as_ref().expect("table built in mark_foreground");
         let rotation_t = camera.pose.rotation.transpose();
         let translation = camera.pose.translation;
-        let w = region.w as usize;
+        let w = (region.w as usize).div_ceil(step);
         for (row, labels) in self.labels.chunks_exact(w).enumerate() {
-            let v = region.y + row as i32;
+            let v = region.y + (row * step) as i32;
             for (col, &label) in labels.iter().enumerate() {
                 if label == NO_LABEL {
                     continue;
                 }
                 let i = row * w + col;
-                let u = region.x + col as i32;
+                let u = region.x + (col * step) as i32;
                 let z = f64::from(self.z[i]);
                 let camera_point = table.camera_point(u as u32, v as u32, z);
                 let world = rotation_t * (camera_point.coords - translation);
@@ -437,13 +452,17 @@ impl DepthSegmenter {
         camera: &Camera,
         square: &FloorSquare,
         object: &ObjectSize,
+        step: usize,
     ) -> Option<Ros2> {
         let params = self.params;
+        // Each grid pixel stands for step x step image pixels.
+        let area = |samples: usize| samples * step * step;
+        let reach = step as i32 - 1;
         // The paper keeps the regions whose world X, Y fall in the delta-square.
         let mut candidates: Vec<ComponentStats> = self
             .stats
             .iter()
-            .filter(|s| s.pixels >= params.min_component_pixels)
+            .filter(|s| area(s.pixels) >= params.min_component_pixels)
             .filter(|s| {
                 let (x, y) = s.mean_world_xy();
                 square.contains(x, y)
@@ -473,7 +492,7 @@ impl DepthSegmenter {
         let mut accepted = 0;
         let mut pixels = 0;
         for g in &groups {
-            let width_m = f64::from(g.max_u - g.min_u + 1) * g.mean_z() / fx;
+            let width_m = f64::from(g.max_u - g.min_u + 1 + reach) * g.mean_z() / fx;
             let height_ok = (params.min_height_ratio * object.height_m
                 ..=params.max_height_ratio * object.height_m)
                 .contains(&g.top_height_m);
@@ -486,8 +505,8 @@ impl DepthSegmenter {
             let mut rect = PixelRect::new(
                 g.min_u,
                 g.min_v,
-                g.max_u - g.min_u + 1,
-                g.max_v - g.min_v + 1,
+                g.max_u - g.min_u + 1 + reach,
+                g.max_v - g.min_v + 1 + reach,
             );
             // The floor test cut the object's foot: reach down to where it meets the floor.
             let (gx, gy) = g.mean_world_xy();
@@ -502,7 +521,7 @@ impl DepthSegmenter {
                 Some(t) => bounding_union(&t, &rect),
             });
             accepted += 1;
-            pixels += g.pixels;
+            pixels += area(g.pixels);
         }
         let tight = tight?.clip(camera.width, camera.height);
         let pad = |size: i32| {
@@ -556,8 +575,10 @@ impl DepthSegmenter {
         let table = self.table.as_ref().expect("table built above");
         let eye = camera.pose.camera_centre_world();
         self.samples.clear();
-        for v in window.y..window.bottom() {
-            for u in window.x..window.right() {
+        let step = params.sample_step.max(1);
+        let area = |samples: usize| samples * step * step;
+        for v in (window.y..window.bottom()).step_by(step) {
+            for u in (window.x..window.right()).step_by(step) {
                 let Some(z) = depth.depth_m(u as u32, v as u32) else {
                     continue;
                 };
@@ -580,12 +601,12 @@ impl DepthSegmenter {
             }
         }
         let n = self.samples.len();
-        if n < params.min_component_pixels {
+        if area(n) < params.min_component_pixels {
             return None;
         }
         self.samples.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
         let needed = ((params.min_surface_share * n as f64).ceil() as usize)
-            .max(params.min_component_pixels);
+            .max(params.min_component_pixels.div_ceil(step * step));
         let band = params.surface_band_m as f32;
         // The nearest start whose band [z, z + band] holds enough pixels.
         let mut end = 0;
@@ -605,7 +626,7 @@ impl DepthSegmenter {
         let centre = self.samples[(first + last) / 2][0];
         self.samples.retain(|s| (s[0] - centre).abs() <= band / 2.0);
         let pixels = self.samples.len();
-        if pixels < params.min_component_pixels {
+        if area(pixels) < params.min_component_pixels {
             return None;
         }
         // `retain` kept the range order: the nearest part of the surface is a low quantile.
@@ -642,7 +663,7 @@ impl DepthSegmenter {
             surface_camera,
             visible_half_width_m,
             error_m,
-            pixels,
+            pixels: area(pixels),
         })
     }
 }
