@@ -97,6 +97,13 @@ pub struct ResizeScratch {
     /// Per destination column: byte offsets of the left and right source pixels.
     x_left: Vec<usize>,
     x_right: Vec<usize>,
+    /// Per output value (pixel x channel): byte offset of its left source sample, and the
+    /// weights `w0 | w1 << 16` of that sample and the one `channels` bytes after it.
+    value_offsets: Vec<i32>,
+    value_weights: Vec<i32>,
+    /// Leading output values (a multiple of 8) whose four source bytes from the left sample
+    /// lie inside the row, so that one 32-bit gather fetches both samples.
+    gather_values: usize,
     /// Two horizontally resized rows in 8.8 fixed point.
     lines: [Vec<u32>; 2],
     line_rows: [usize; 2],
@@ -118,7 +125,7 @@ pub fn resize_linear_exact(
         unsafe { resize_avx2(src, width, height, dst, scratch) };
         return;
     }
-    resize_impl(src, width, height, dst, scratch);
+    resize_impl::<false>(src, width, height, dst, scratch);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -130,11 +137,12 @@ fn resize_avx2(
     dst: &mut ImageBuf,
     scratch: &mut ResizeScratch,
 ) {
-    resize_impl(src, width, height, dst, scratch);
+    resize_impl::<true>(src, width, height, dst, scratch);
 }
 
+/// `GATHER`: the CPU has AVX2 and the horizontal pass may use [`gather_line`].
 #[inline(always)]
-fn resize_impl(
+fn resize_impl<const GATHER: bool>(
     src: ImageRef<'_>,
     width: usize,
     height: usize,
@@ -161,6 +169,23 @@ fn resize_impl(
         s.x_right.push((offset + 1).min(last) * cn);
     }
     let line_len = width * cn;
+    let row_len = src.width() * cn;
+    s.value_offsets.clear();
+    s.value_weights.clear();
+    s.gather_values = line_len;
+    for (k, (&left, &w1)) in s.x_left.iter().zip(&s.x_table.weights).enumerate() {
+        for c in 0..cn {
+            let offset = left + c;
+            if offset + 4 > row_len && s.gather_values == line_len {
+                s.gather_values = k * cn + c;
+            }
+            s.value_offsets.push(offset as i32);
+            s.value_weights.push(((COEFF_ONE - w1) | (w1 << 16)) as i32);
+        }
+    }
+    // Later values can still have earlier offsets (channels of a pixel that repeats the
+    // previous one's source), so stop at the first unsafe one, rounded down to whole vectors.
+    s.gather_values -= s.gather_values % 8;
     for line in &mut s.lines {
         line.resize(line_len, 0);
     }
@@ -180,10 +205,15 @@ fn resize_impl(
                 };
                 let (left, right, weights) = (&s.x_left, &s.x_right, &s.x_table.weights);
                 let line = &mut s.lines[slot];
+                let tables = GatherTables {
+                    offsets: &s.value_offsets,
+                    weights: &s.value_weights,
+                    count: if GATHER { s.gather_values } else { 0 },
+                };
                 if cn == 1 {
-                    horizontal_line::<1>(src.row(row), left, right, weights, line);
+                    horizontal_line::<1>(src.row(row), left, right, weights, &tables, line);
                 } else {
-                    horizontal_line::<3>(src.row(row), left, right, weights, line);
+                    horizontal_line::<3>(src.row(row), left, right, weights, &tables, line);
                 }
                 s.line_rows[slot] = row;
             }
@@ -195,19 +225,121 @@ fn resize_impl(
     }
 }
 
-/// One source row resized horizontally into 8.8 fixed point.
+/// Per-value tables for [`gather_line`]; `count` leading values are gathered (0: none).
+struct GatherTables<'a> {
+    offsets: &'a [i32],
+    weights: &'a [i32],
+    count: usize,
+}
+
+/// One source row resized horizontally into 8.8 fixed point: the first `tables.count` values
+/// by AVX2 gathers, the rest pixel by pixel.
 #[inline(always)]
 fn horizontal_line<const CN: usize>(
     src: &[u8],
     left: &[usize],
     right: &[usize],
     weights: &[u32],
+    tables: &GatherTables<'_>,
     line: &mut [u32],
 ) {
-    for (((out, &l), &r), &w1) in line.chunks_exact_mut(CN).zip(left).zip(right).zip(weights) {
+    let first_pixel = tables.count / CN;
+    #[cfg(target_arch = "x86_64")]
+    if tables.count > 0 {
+        // SAFETY: a non-zero count is only passed from the AVX2 build (resize_avx2), and
+        // the tables promise that every gathered 4-byte read lies inside `src`.
+        unsafe {
+            gather_line::<CN>(
+                src,
+                &tables.offsets[..tables.count],
+                &tables.weights[..tables.count],
+                &mut line[..tables.count],
+            )
+        };
+    }
+    // Values of a pixel split by the vector boundary are recomputed here (same result).
+    let pixels = line.chunks_exact_mut(CN).zip(left).zip(right).zip(weights);
+    for (((out, &l), &r), &w1) in pixels.skip(first_pixel) {
         let w0 = COEFF_ONE - w1;
         for c in 0..CN {
             out[c] = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
+        }
+    }
+}
+
+/// `line[k] = src[o] * w0 + src[o + CN] * w1` for `o = offsets[k]`, 8 values at a time: one
+/// gather of 4 bytes at `o` holds both samples, a byte shuffle makes them two 16-bit lanes and
+/// `madd` applies both weights (each at most 256, products below 2^16).
+///
+/// # Safety
+/// AVX2 must be available; `offsets.len()` is a multiple of 8, `weights` and `line` are as
+/// long, and `offsets[k] + 4 <= src.len()` for every k.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn gather_line<const CN: usize>(
+    src: &[u8],
+    offsets: &[i32],
+    weights: &[i32],
+    line: &mut [u32],
+) {
+    use std::arch::x86_64::{
+        __m256i, _mm256_i32gather_epi32, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_setr_epi8,
+        _mm256_shuffle_epi8, _mm256_storeu_si256,
+    };
+    debug_assert!(offsets.len() % 8 == 0 && weights.len() == offsets.len());
+    debug_assert!(line.len() == offsets.len());
+    debug_assert!(
+        offsets
+            .iter()
+            .all(|&o| o >= 0 && o as usize + 4 <= src.len())
+    );
+    // Per 32-bit lane: byte 0 (left sample) and byte CN (right sample), zero-extended.
+    let r = CN as i8;
+    let z = -128i8;
+    let spread = _mm256_setr_epi8(
+        0,
+        z,
+        r,
+        z,
+        4,
+        z,
+        4 + r,
+        z,
+        8,
+        z,
+        8 + r,
+        z,
+        12,
+        z,
+        12 + r,
+        z,
+        0,
+        z,
+        r,
+        z,
+        4,
+        z,
+        4 + r,
+        z,
+        8,
+        z,
+        8 + r,
+        z,
+        12,
+        z,
+        12 + r,
+        z,
+    );
+    let base = src.as_ptr() as *const i32;
+    for k in (0..offsets.len()).step_by(8) {
+        // SAFETY: k + 8 <= len for all three slices; gathered reads are inside `src` (caller).
+        unsafe {
+            let index = _mm256_loadu_si256(offsets.as_ptr().add(k) as *const __m256i);
+            let bytes = _mm256_i32gather_epi32::<1>(base, index);
+            let pairs = _mm256_shuffle_epi8(bytes, spread);
+            let w = _mm256_loadu_si256(weights.as_ptr().add(k) as *const __m256i);
+            let value = _mm256_madd_epi16(pairs, w);
+            _mm256_storeu_si256(line.as_mut_ptr().add(k) as *mut __m256i, value);
         }
     }
 }
@@ -282,5 +414,40 @@ mod tests {
         resize_linear_exact(src, 2, 1, &mut dst, &mut ResizeScratch::default());
         // (0 + 1 + 10 + 11 + 2) >> 2 = 6, (2 + 3 + 12 + 14 + 2) >> 2 = 8.
         assert_eq!(dst.view().data(), &[6, 8]);
+    }
+
+    #[test]
+    fn gathered_resize_matches_the_portable_one() {
+        use rand::{Rng, SeedableRng};
+        if !cpu::has_avx2_fma() {
+            return;
+        }
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        // Odd sizes, tails shorter than a vector, upscaling, one-pixel sources and the exact
+        // halving case.
+        let cases = [
+            (37, 23, 35, 21),
+            (640, 480, 609, 457),
+            (33, 81, 32, 80),
+            (5, 3, 9, 7),
+            (1, 4, 1, 3),
+            (120, 240, 40, 80),
+            (64, 64, 32, 32),
+        ];
+        for (sw, sh, dw, dh) in cases {
+            for cn in [1, 3] {
+                let data: Vec<u8> = (0..sw * sh * cn).map(|_| rng.r#gen()).collect();
+                let src = ImageRef::new(sw, sh, cn, &data).unwrap();
+                let (mut fast, mut portable) = (ImageBuf::default(), ImageBuf::default());
+                let mut scratch = ResizeScratch::default();
+                resize_linear_exact(src, dw, dh, &mut fast, &mut scratch);
+                resize_impl::<false>(src, dw, dh, &mut portable, &mut scratch);
+                assert_eq!(
+                    fast.view().data(),
+                    portable.view().data(),
+                    "{sw}x{sh}x{cn} -> {dw}x{dh}"
+                );
+            }
+        }
     }
 }
