@@ -336,6 +336,7 @@ impl PlanarRows {
         self.rows = [usize::MAX; 3];
     }
 
+    #[inline(always)]
     fn load(&mut self, image: ImageRef<'_>, y: usize) {
         let slot = y % 3;
         if self.rows[slot] == y {
@@ -507,7 +508,7 @@ fn block_grid_impl<const FMA: bool>(
     s.planes.reset(width);
     for y in 0..used_h {
         gradient_row(image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
-        orientation_votes(kernel, used_w, s);
+        orientation_votes::<FMA>(kernel, used_w, s);
         horizontal_pass(step.0, column_len, used_w, s);
         let row_hist = &s.row_hist[guard * column_len..(guard + cols) * column_len];
 
@@ -676,16 +677,23 @@ const ATAN_COEFFS: [f32; 8] = [
     -0.004_054_563,
 ];
 
-/// atan2(dy, dx) in [0, 2 pi), branch-free so that the vote loop vectorises.
+/// atan2(dy, dx) in [0, 2 pi), branch-free so that the vote loop vectorises. Comparisons
+/// rather than `f32::min`/`max`, whose NaN rules cost blends (gradients are never NaN).
 #[inline(always)]
-fn angle_0_2pi(dx: f32, dy: f32) -> f32 {
+fn angle_0_2pi<const FMA: bool>(dx: f32, dy: f32) -> f32 {
     use std::f32::consts::{FRAC_PI_2, PI, TAU};
     let (ax, ay) = (dx.abs(), dy.abs());
-    let t = ax.min(ay) / ax.max(ay).max(f32::MIN_POSITIVE);
+    let (low, high) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    let t = low
+        / if high > f32::MIN_POSITIVE {
+            high
+        } else {
+            f32::MIN_POSITIVE
+        };
     let s = t * t;
     let mut p = ATAN_COEFFS[7];
     for &c in ATAN_COEFFS[..7].iter().rev() {
-        p = p * s + c;
+        p = cpu::mul_add::<FMA>(p, s, c);
     }
     let first_octant = p * t;
     let quadrant = if ay > ax {
@@ -699,7 +707,7 @@ fn angle_0_2pi(dx: f32, dy: f32) -> f32 {
 
 /// Magnitude split between the two nearest bins, as OpenCV's `computeGradient` does.
 #[inline(always)]
-fn orientation_votes(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
+fn orientation_votes<const FMA: bool>(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
     let bins = kernel.params.bins as i32;
     let scale = kernel.angle_scale;
     let (dx, dy) = (&s.dx[..n], &s.dy[..n]);
@@ -707,8 +715,8 @@ fn orientation_votes(kernel: &BlockKernel, n: usize, s: &mut HogScratch) {
     let bin = &mut s.bin[..n];
     for x in 0..n {
         let (gx, gy) = (dx[x], dy[x]);
-        let magnitude = (gx * gx + gy * gy).sqrt();
-        let a = angle_0_2pi(gx, gy) * scale - 0.5;
+        let magnitude = cpu::mul_add::<FMA>(gx, gx, gy * gy).sqrt();
+        let a = cpu::mul_add::<FMA>(angle_0_2pi::<FMA>(gx, gy), scale, -0.5);
         let floor = a.floor();
         let frac = a - floor;
         votes[2 * x] = magnitude * (1.0 - frac);
@@ -828,7 +836,9 @@ mod pair {
 }
 
 /// Reorders a finished block row into OpenCV's in-block order (folding each cell's extra
-/// float into bin 0) and L2-Hys normalises each block.
+/// float into bin 0) and L2-Hys normalises each block. Inlined so that the AVX2 build of
+/// `block_grid` gets AVX2 normalisation.
+#[inline(always)]
 fn finish_block_row(
     slot: &[f32],
     plane_len: usize,
@@ -875,6 +885,7 @@ fn finish_block_row_bins<const BINS: usize>(
 
 /// OpenCV's L2-Hys: scale by 1 / (||v|| + 0.1 * len), clip at 0.2, scale by 1 / (||v|| + 1e-3).
 /// `block` may carry zero padding after its `len` features (zeros stay zeros).
+#[inline(always)]
 fn l2_hys(block: &mut [f32], len: usize) {
     let sum = sum_of_squares(block);
     let scale = 1.0 / (sum.sqrt() + L2HYS_FIRST_EPS_PER_FEATURE * len as f32);
@@ -888,6 +899,7 @@ fn l2_hys(block: &mut [f32], len: usize) {
 }
 
 /// Sum of squares with 8 partial sums (vectorisable).
+#[inline(always)]
 fn sum_of_squares(values: &[f32]) -> f32 {
     let mut acc = [0.0f32; 8];
     let mut chunks = values.chunks_exact(8);
@@ -1108,10 +1120,14 @@ mod tests {
                 let exact = f64::from(dy)
                     .atan2(f64::from(dx))
                     .rem_euclid(std::f64::consts::TAU);
-                let got = f64::from(angle_0_2pi(dx as f32, dy as f32));
-                let mut diff = (got - exact).abs();
-                diff = diff.min(std::f64::consts::TAU - diff);
-                worst = worst.max(diff);
+                for got in [
+                    angle_0_2pi::<false>(dx as f32, dy as f32),
+                    angle_0_2pi::<true>(dx as f32, dy as f32),
+                ] {
+                    let mut diff = (f64::from(got) - exact).abs();
+                    diff = diff.min(std::f64::consts::TAU - diff);
+                    worst = worst.max(diff);
+                }
             }
         }
         assert!(worst < 1e-6, "worst angle error {worst}");
