@@ -1211,4 +1211,55 @@ mod tests {
         );
         assert!(d.unwrap().is_empty());
     }
+
+    #[test]
+    fn simd_build_matches_the_portable_one_on_random_images() {
+        use rand::{Rng, SeedableRng};
+        #[cfg(target_arch = "x86_64")]
+        if !cpu::has_avx2_fma() {
+            return;
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        return;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+        let odd = HogParams {
+            window: (48, 40),
+            block: (24, 16),
+            block_stride: (12, 8),
+            cell: (12, 8),
+            bins: 7,
+        };
+        let layouts = [
+            (HogParams::PAPER, (8, 8)),
+            (HogParams::PAPER, (4, 4)),
+            (odd, (12, 8)),
+            (odd, (6, 4)),
+        ];
+        let mut scratch = HogScratch::default();
+        let (mut portable, mut simd) = (BlockGrid::default(), BlockGrid::default());
+        // Odd widths leave tails after the 8-lane loops and OpenCV's 4-lane RGB loop.
+        for (w, h) in [(37, 83), (101, 97), (64, 128)] {
+            for cn in [1, 3] {
+                let data: Vec<u8> = (0..w * h * cn).map(|_| rng.r#gen()).collect();
+                let image = ImageRef::new(w, h, cn, &data).unwrap();
+                for (params, step) in layouts {
+                    let kernel = BlockKernel::new(&params);
+                    block_grid_impl::<false>(image, &kernel, step, &mut scratch, &mut portable);
+                    // SAFETY: the CPU supports AVX2 and FMA (checked above).
+                    #[cfg(target_arch = "x86_64")]
+                    unsafe {
+                        block_grid_avx2(image, &kernel, step, &mut scratch, &mut simd)
+                    };
+                    assert_eq!(simd.dims(), portable.dims());
+                    let worst = portable
+                        .values
+                        .iter()
+                        .zip(&simd.values)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0f32, f32::max);
+                    assert!(worst < 1e-5, "{w}x{h}x{cn} {params:?} {step:?}: {worst}");
+                }
+            }
+        }
+    }
 }
