@@ -143,7 +143,7 @@ fn score_windows_avx2(
     threshold: f32,
     hits: &mut impl FnMut(LevelHit),
 ) {
-    use std::arch::x86_64::{_mm256_add_ps, _mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps};
+    use std::arch::x86_64::{_mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps};
 
     let (width, height) = grid.image_size();
     if width < params.window.0 || height < params.window.1 {
@@ -161,89 +161,98 @@ fn score_windows_avx2(
     let features = |col0: usize, row: usize, kx: usize| -> *const f32 {
         grid.blocks(col0 + kx * col_step, row, 1).as_ptr()
     };
+    // Windows are scored two at a time (neighbours in a row), each weight vector then serving
+    // two windows and each feature vector two detectors: one load per FMA instead of 1.5.
+    let col_gap = win_stride.0 / step.0;
+    let chunks = len / 8;
     for iy in 0..ny {
         let y = iy * win_stride.1;
         let row0 = y / step.1;
-        for ix in 0..nx {
-            let x = ix * win_stride.0;
-            let col0 = x / step.0;
+        let mut ix = 0;
+        while ix < nx {
+            let windows = (nx - ix).min(2);
+            let (x, col0) = (ix * win_stride.0, ix * win_stride.0 / step.0);
+            // A lone last window is scored against itself as its partner.
+            let col1 = col0 + (windows - 1) * col_gap;
             let mut d = 0;
             while d < packed.len() {
                 let pairs = (packed.len() - d).min(2);
                 let a = &packed[d];
                 let b = &packed[d + pairs - 1];
-                // Four accumulators per detector, in named variables (an indexed array of
-                // vectors would live on the stack), hide the FMA latency.
                 let z = _mm256_setzero_ps();
-                let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
-                let (mut b0, mut b1, mut b2, mut b3) = (z, z, z, z);
+                // (window, detector) accumulators, two sets alternating by chunk to hide the
+                // FMA latency; named variables so that they stay in registers.
+                let (mut p1a, mut p1b, mut p2a, mut p2b) = (z, z, z, z);
+                let (mut q1a, mut q1b, mut q2a, mut q2b) = (z, z, z, z);
                 for ky in 0..nby {
                     let row = row0 + ky * row_step;
                     for kx in 0..nbx {
-                        let f = features(col0, row, kx);
+                        let f1 = features(col0, row, kx);
+                        let f2 = features(col1, row, kx);
                         let wa = a.rows[ky * row_len + kx * len..].as_ptr();
                         let wb = b.rows[ky * row_len + kx * len..].as_ptr();
-                        let chunks = len / 8;
                         let mut c = 0;
-                        // SAFETY (both loops): the grid block and both packed weight rows hold
-                        // `len` floats from these pointers (len is a multiple of 8).
-                        while c + 4 <= chunks {
+                        // SAFETY (both loops): both grid blocks and both packed weight rows
+                        // hold `len` floats from these pointers (len is a multiple of 8).
+                        while c + 2 <= chunks {
                             unsafe {
                                 let o = 8 * c;
-                                let (v0, v1) =
-                                    (_mm256_loadu_ps(f.add(o)), _mm256_loadu_ps(f.add(o + 8)));
-                                let (v2, v3) = (
-                                    _mm256_loadu_ps(f.add(o + 16)),
-                                    _mm256_loadu_ps(f.add(o + 24)),
-                                );
-                                a0 = _mm256_fmadd_ps(v0, _mm256_loadu_ps(wa.add(o)), a0);
-                                a1 = _mm256_fmadd_ps(v1, _mm256_loadu_ps(wa.add(o + 8)), a1);
-                                a2 = _mm256_fmadd_ps(v2, _mm256_loadu_ps(wa.add(o + 16)), a2);
-                                a3 = _mm256_fmadd_ps(v3, _mm256_loadu_ps(wa.add(o + 24)), a3);
-                                b0 = _mm256_fmadd_ps(v0, _mm256_loadu_ps(wb.add(o)), b0);
-                                b1 = _mm256_fmadd_ps(v1, _mm256_loadu_ps(wb.add(o + 8)), b1);
-                                b2 = _mm256_fmadd_ps(v2, _mm256_loadu_ps(wb.add(o + 16)), b2);
-                                b3 = _mm256_fmadd_ps(v3, _mm256_loadu_ps(wb.add(o + 24)), b3);
+                                let (v1, v2) =
+                                    (_mm256_loadu_ps(f1.add(o)), _mm256_loadu_ps(f2.add(o)));
+                                let (xa, xb) =
+                                    (_mm256_loadu_ps(wa.add(o)), _mm256_loadu_ps(wb.add(o)));
+                                p1a = _mm256_fmadd_ps(v1, xa, p1a);
+                                p1b = _mm256_fmadd_ps(v1, xb, p1b);
+                                p2a = _mm256_fmadd_ps(v2, xa, p2a);
+                                p2b = _mm256_fmadd_ps(v2, xb, p2b);
+                                let o = o + 8;
+                                let (v1, v2) =
+                                    (_mm256_loadu_ps(f1.add(o)), _mm256_loadu_ps(f2.add(o)));
+                                let (xa, xb) =
+                                    (_mm256_loadu_ps(wa.add(o)), _mm256_loadu_ps(wb.add(o)));
+                                q1a = _mm256_fmadd_ps(v1, xa, q1a);
+                                q1b = _mm256_fmadd_ps(v1, xb, q1b);
+                                q2a = _mm256_fmadd_ps(v2, xa, q2a);
+                                q2b = _mm256_fmadd_ps(v2, xb, q2b);
                             }
-                            c += 4;
+                            c += 2;
                         }
-                        while c < chunks {
+                        if c < chunks {
                             unsafe {
                                 let o = 8 * c;
-                                let v = _mm256_loadu_ps(f.add(o));
-                                // Rotate so that the tail does not always hit one accumulator.
-                                (a0, a1, a2, a3) = (
-                                    a1,
-                                    a2,
-                                    a3,
-                                    _mm256_fmadd_ps(v, _mm256_loadu_ps(wa.add(o)), a0),
-                                );
-                                (b0, b1, b2, b3) = (
-                                    b1,
-                                    b2,
-                                    b3,
-                                    _mm256_fmadd_ps(v, _mm256_loadu_ps(wb.add(o)), b0),
-                                );
+                                let (v1, v2) =
+                                    (_mm256_loadu_ps(f1.add(o)), _mm256_loadu_ps(f2.add(o)));
+                                let (xa, xb) =
+                                    (_mm256_loadu_ps(wa.add(o)), _mm256_loadu_ps(wb.add(o)));
+                                // Swap the sets so that the odd chunk does not always land in
+                                // the first one.
+                                (p1a, q1a) = (q1a, _mm256_fmadd_ps(v1, xa, p1a));
+                                (p1b, q1b) = (q1b, _mm256_fmadd_ps(v1, xb, p1b));
+                                (p2a, q2a) = (q2a, _mm256_fmadd_ps(v2, xa, p2a));
+                                (p2b, q2b) = (q2b, _mm256_fmadd_ps(v2, xb, p2b));
                             }
-                            c += 1;
                         }
                     }
                 }
-                let sum_a = sum8(_mm256_add_ps(a0, a1), _mm256_add_ps(a2, a3));
-                let sum_b = sum8(_mm256_add_ps(b0, b1), _mm256_add_ps(b2, b3));
-                let scores = [a.bias + sum_a, b.bias + sum_b];
-                for (k, &score) in scores[..pairs].iter().enumerate() {
-                    if score >= threshold {
-                        hits(LevelHit {
-                            detector: d + k,
-                            x,
-                            y,
-                            score,
-                        });
+                let scores = [
+                    [a.bias + sum8(p1a, q1a), b.bias + sum8(p1b, q1b)],
+                    [a.bias + sum8(p2a, q2a), b.bias + sum8(p2b, q2b)],
+                ];
+                for (w, window_scores) in scores[..windows].iter().enumerate() {
+                    for (k, &score) in window_scores[..pairs].iter().enumerate() {
+                        if score >= threshold {
+                            hits(LevelHit {
+                                detector: d + k,
+                                x: x + w * win_stride.0,
+                                y,
+                                score,
+                            });
+                        }
                     }
                 }
                 d += pairs;
             }
+            ix += windows;
         }
     }
 }
@@ -594,6 +603,74 @@ pub fn hard_negatives(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn simd_scores_match_the_portable_ones() {
+        use rand::{Rng, SeedableRng};
+        if !cpu::has_avx2_fma() {
+            return;
+        }
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let params = HogParams::PAPER;
+        // Widths with an odd and an even number of windows per row, strides on and off the
+        // block grid, one to three detectors (a detector pair and a lone one).
+        for (w, h, stride) in [(88, 96, (8, 8)), (96, 104, (8, 8)), (61, 90, (4, 4))] {
+            let data: Vec<u8> = (0..w * h).map(|_| rng.r#gen()).collect();
+            let image = ImageRef::new(w, h, 1, &data).unwrap();
+            let mut grid = BlockGrid::default();
+            let step = params.grid_step(stride);
+            hog::block_grid(image, &params, step, &mut HogScratch::default(), &mut grid).unwrap();
+            for count in 1..=3 {
+                let packed: Vec<PackedDetector> = (0..count)
+                    .map(|_| {
+                        let svm = LinearSvm {
+                            weights: (0..972).map(|_| rng.gen_range(-1.0..1.0)).collect(),
+                            bias: rng.gen_range(-1.0..1.0),
+                        };
+                        let mut p = PackedDetector::default();
+                        p.pack(&svm, &params);
+                        p
+                    })
+                    .collect();
+                let run = |simd: bool| {
+                    let mut out = Vec::new();
+                    let mut push = |hit: LevelHit| out.push(hit);
+                    if simd {
+                        // SAFETY: the CPU supports AVX2 and FMA (checked above).
+                        unsafe {
+                            score_windows_avx2(&grid, &params, stride, &packed, f32::MIN, &mut push)
+                        };
+                    } else {
+                        score_windows_impl::<false>(
+                            &grid,
+                            &params,
+                            stride,
+                            &packed,
+                            f32::MIN,
+                            &mut push,
+                        );
+                    }
+                    out.sort_by_key(|hit| (hit.detector, hit.y, hit.x));
+                    out
+                };
+                let (fast, portable) = (run(true), run(false));
+                assert_eq!(fast.len(), portable.len());
+                assert_eq!(
+                    fast.len(),
+                    count * params.window_positions(w, h, stride).len()
+                );
+                for (f, p) in fast.iter().zip(&portable) {
+                    assert_eq!((f.detector, f.x, f.y), (p.detector, p.x, p.y));
+                    assert!(
+                        (f.score - p.score).abs() < 1e-4,
+                        "{} vs {}",
+                        f.score,
+                        p.score
+                    );
+                }
+            }
+        }
+    }
 
     /// A 96x160 gray image with a bright 32x80 bar whose edges give strong vertical gradients.
     fn bar_image() -> Vec<u8> {
