@@ -363,19 +363,6 @@ impl PlanarRows {
     }
 }
 
-impl HogScratch {
-    fn kernel_for(&mut self, params: &HogParams) -> BlockKernel {
-        match &self.kernel {
-            Some(kernel) if kernel.params == *params => kernel.clone(),
-            _ => {
-                let kernel = BlockKernel::new(params);
-                self.kernel = Some(kernel.clone());
-                kernel
-            }
-        }
-    }
-}
-
 /// Computes the normalised block histograms of `image` on a grid of spacing `step` (which must
 /// divide the block stride) into `grid`, reusing its allocation.
 pub fn block_grid(
@@ -396,14 +383,20 @@ pub fn block_grid(
             params.block_stride
         )));
     }
-    let kernel = scratch.kernel_for(params);
+    // Taken out of the scratch while it runs (not cloned: pyramids call this once per level).
+    let kernel = match scratch.kernel.take() {
+        Some(kernel) if kernel.params == *params => kernel,
+        _ => BlockKernel::new(params),
+    };
     #[cfg(target_arch = "x86_64")]
     if cpu::has_avx2_fma() {
         // SAFETY: the CPU supports AVX2 and FMA (checked just above).
         unsafe { block_grid_avx2(image, &kernel, step, scratch, grid) };
+        scratch.kernel = Some(kernel);
         return Ok(());
     }
     block_grid_impl::<false>(image, &kernel, step, scratch, grid);
+    scratch.kernel = Some(kernel);
     Ok(())
 }
 
