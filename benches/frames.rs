@@ -1,6 +1,8 @@
 //! Frame ingestion over HTTP on loopback with 640x480 PNG RGB + 16-bit depth pairs rendered by
 //! the simulator (DESIGN section 7: >= 30 fps sustained on 2 cores, p99 upload-to-event
-//! < 100 ms), and WebSocket fan-out of one event to many clients (p99 < 50 ms).
+//! < 100 ms), and WebSocket fan-out of one event to many clients (p99 < 50 ms). The site is
+//! the demo's, with the guitar's detector trained and its readings streaming at 10 Hz, so each
+//! frame is searched as in service; the percentiles are printed from every measured event.
 
 use std::io::Cursor;
 use std::sync::Arc;
@@ -9,14 +11,21 @@ use std::time::{Duration, Instant};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use futures_util::StreamExt;
 use image::{DynamicImage, ImageFormat};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
 use reqwest::multipart::{Form, Part};
 use serde_json::{Value, json};
+use tagsight::sim::SimSite;
 use tagsight::sim::scene::{GuitarPlacement, Scene, SceneConfig};
 use tokio::sync::Mutex;
 
 /// Frames posted at once per iteration: enough to keep both workers busy.
 const IN_FLIGHT: usize = 4;
 const FANOUT_CLIENTS: usize = 1000;
+/// Seed of the simulated site, survey and training samples.
+const SEED: u64 = 1;
+/// Fan-out events are published at most this often.
+const EVENT_PERIOD: Duration = Duration::from_millis(10);
 
 fn png(image: DynamicImage) -> Vec<u8> {
     let mut bytes = Vec::new();
@@ -52,30 +61,36 @@ fn frames(c: &mut Criterion) {
         .unwrap();
     let client = reqwest::Client::new();
     let config = SceneConfig::default();
-    let (site, camera) = client_runtime.block_on(async {
-        let site = post(
-            &client,
-            format!("{base}/api/v1/sites"),
-            json!({"name": "bench", "width_m": 4.8, "length_m": 2.4}),
-        )
-        .await;
-        let site = site["id"].as_i64().unwrap();
-        let body = tagsight::demo::camera_resource(&config);
-        let camera = post(&client, format!("{base}/api/v1/sites/{site}/cameras"), body).await["id"]
-            .as_i64()
-            .unwrap();
-        (site, camera)
+    // The demo's site: readers, survey, camera and the guitar with its trained detector, so
+    // that every frame is searched for it around its live RFID fix.
+    let sim = SimSite::paper(SEED);
+    let (site, camera, _) = client_runtime
+        .block_on(tagsight::demo::seed_trained_site(
+            &base, &sim, &config, SEED,
+        ))
+        .unwrap();
+    let guitar = GuitarPlacement {
+        x: 2.4,
+        y: 1.2,
+        yaw_rad: std::f64::consts::PI,
+    };
+    let readings_url = format!("{base}/api/v1/sites/{site}/readings");
+    let readings = client_runtime.spawn({
+        let (client, sim) = (client.clone(), sim.clone());
+        async move {
+            let mut rng = Pcg64::seed_from_u64(SEED);
+            let mut ticker = tokio::time::interval(Duration::from_millis(100));
+            loop {
+                ticker.tick().await;
+                let now_ms = chrono::Utc::now().timestamp_millis();
+                if let Some(body) = tagsight::demo::readings_body(&sim, &guitar, now_ms, &mut rng) {
+                    post(&client, readings_url.clone(), body).await;
+                }
+            }
+        }
     });
-    let frame = Scene::with_guitar(
-        &config,
-        GuitarPlacement {
-            x: 2.4,
-            y: 1.2,
-            yaw_rad: std::f64::consts::PI,
-        },
-        5,
-    )
-    .render();
+    client_runtime.block_on(tokio::time::sleep(Duration::from_millis(1200)));
+    let frame = Scene::with_guitar(&config, guitar, 5).render();
     let rgb = png(DynamicImage::ImageRgb8(frame.rgb));
     let depth = png(DynamicImage::ImageLuma16(frame.depth));
     let frames_url = format!("{base}/api/v1/cameras/{camera}/frames?wait=true");
@@ -84,6 +99,22 @@ fn frames(c: &mut Criterion) {
             .part("rgb", Part::bytes(rgb.clone()))
             .part("depth", Part::bytes(depth.clone()))
     };
+
+    let first: Value = client_runtime.block_on(async {
+        let response = client
+            .post(&frames_url)
+            .multipart(form())
+            .send()
+            .await
+            .unwrap();
+        response.json().await.unwrap()
+    });
+    eprintln!(
+        "frame_ingestion: the guitar's frame gives {} detection(s) {}, stages (ms) {}",
+        first["detections"].as_array().map_or(0, Vec::len),
+        first["detections"],
+        first["timings_ms"]
+    );
 
     let mut group = c.benchmark_group("frame_ingestion");
     group.throughput(Throughput::Elements(IN_FLIGHT as u64));
@@ -107,10 +138,11 @@ fn frames(c: &mut Criterion) {
     let queued_url = format!("{base}/api/v1/cameras/{camera}/frames");
     let mut group = c.benchmark_group("frame_latency");
     group.measurement_time(Duration::from_secs(10));
+    let upload_latencies = Latencies::default();
     group.bench_function("upload_to_websocket_event", |b| {
         b.to_async(&client_runtime).iter_custom(|iterations| {
             let (client, url, socket) = (&client, &queued_url, socket.clone());
-            let form = &form;
+            let (form, latencies) = (&form, &upload_latencies);
             async move {
                 let mut socket = socket.lock().await;
                 let mut total = Duration::ZERO;
@@ -133,6 +165,7 @@ fn frames(c: &mut Criterion) {
                             break;
                         }
                     }
+                    latencies.record(started.elapsed());
                     total += started.elapsed();
                 }
                 total
@@ -140,6 +173,8 @@ fn frames(c: &mut Criterion) {
         })
     });
     group.finish();
+    upload_latencies.report("upload_to_websocket_event", 100.0);
+    readings.abort();
 
     // One event fanned out to many connected clients: time until the last has it. Each client
     // reads in its own task, as separate dashboards would.
@@ -164,9 +199,11 @@ fn frames(c: &mut Criterion) {
     let bus = server.state.tracker.events().clone();
     let mut group = c.benchmark_group("websocket_fanout");
     group.sample_size(20);
+    let fanout_latencies = Latencies::default();
     group.bench_function("one_event_to_1000_clients", |b| {
         b.to_async(&client_runtime).iter_custom(|iterations| {
             let (bus, received, arrived) = (&bus, received.clone(), arrived.clone());
+            let latencies = &fanout_latencies;
             async move {
                 let mut total = Duration::ZERO;
                 for i in 0..iterations {
@@ -177,18 +214,52 @@ fn frames(c: &mut Criterion) {
                     while received.load(std::sync::atomic::Ordering::Acquire) < target {
                         arrived.notified().await;
                     }
-                    total += started.elapsed();
+                    let latency = started.elapsed();
+                    latencies.record(latency);
+                    total += latency;
+                    // At most 100 events per second (DESIGN section 7).
+                    tokio::time::sleep_until((started + EVENT_PERIOD).into()).await;
                 }
                 total
             }
         })
     });
     group.finish();
+    fanout_latencies.report("one_event_to_1000_clients", 50.0);
     for reader in &readers {
         reader.abort();
     }
     drop(socket);
     server_runtime.block_on(server.stop()).unwrap();
+}
+
+/// Every measured latency, for the percentiles criterion does not give (it reports the spread
+/// of per-sample means, not of single events).
+#[derive(Default)]
+struct Latencies(std::sync::Mutex<Vec<Duration>>);
+
+impl Latencies {
+    fn record(&self, latency: Duration) {
+        self.0.lock().unwrap().push(latency);
+    }
+
+    fn report(&self, name: &str, target_p99_ms: f64) {
+        let mut all = self.0.lock().unwrap();
+        if all.is_empty() {
+            return;
+        }
+        all.sort();
+        let ms = |q: f64| all[((all.len() - 1) as f64 * q).round() as usize].as_secs_f64() * 1e3;
+        let p99 = ms(0.99);
+        eprintln!(
+            "{name}: {} events, p50 {:.2} ms, p90 {:.2} ms, p99 {p99:.2} ms, max {:.2} ms (target p99 < {target_p99_ms} ms: {})",
+            all.len(),
+            ms(0.5),
+            ms(0.9),
+            ms(1.0),
+            if p99 < target_p99_ms { "met" } else { "MISSED" }
+        );
+    }
 }
 
 criterion_group!(benches, frames);

@@ -28,7 +28,7 @@ pub const READINGS_PER_FRAME: i64 = 2;
 /// The guitar walks a loop around the floor in this long.
 pub const LAP_S: f64 = 40.0;
 
-type DemoResult<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
+pub type DemoResult<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
 /// A client of the running server that fails loudly on any non-2xx answer.
 struct Client {
@@ -113,6 +113,43 @@ pub fn survey_resource(sim: &SimSite, seed: u64) -> Value {
         })
         .collect();
     Value::Array(rows)
+}
+
+/// The demo's site on the server at `base` (readers, survey, camera, the guitar) with the
+/// guitar's detector trained on simulated samples: `(site, camera, object)`. Shared with the
+/// frame benchmark, so that its frames are searched as the demo's are.
+pub async fn seed_trained_site(
+    base: &str,
+    sim: &SimSite,
+    config: &SceneConfig,
+    seed: u64,
+) -> DemoResult<(i64, i64, i64)> {
+    let client = Client {
+        http: reqwest::Client::new(),
+        base: base.to_owned(),
+    };
+    let (site, camera, object) = seed_site(&client, sim, config, seed).await?;
+    train(&client, config, object, seed).await?;
+    Ok((site, camera, object))
+}
+
+/// The readings body of one period of the guitar's tag, read from `guitar` by `sim`'s readers.
+pub fn readings_body(
+    sim: &SimSite,
+    guitar: &GuitarPlacement,
+    at_ms: i64,
+    rng: &mut Pcg64,
+) -> Option<Value> {
+    let tag = sim.tag_at(guitar.x, guitar.y, guitar.yaw_rad.to_degrees());
+    let readings: Vec<Value> = sim
+        .reads(&tag, at_ms - READINGS_PERIOD_MS, READINGS_PERIOD_MS, rng)
+        .iter()
+        .map(|r| {
+            json!({"epc": DEMO_EPC, "reader": sim.readers()[r.reader].name, "rssi_dbm": r.rssi_dbm,
+                   "timestamp": crate::tracking::millis_to_datetime(r.timestamp_ms)})
+        })
+        .collect();
+    (!readings.is_empty()).then(|| json!({ "readings": readings }))
 }
 
 async fn seed_site(
@@ -235,21 +272,9 @@ async fn drive(
         let t_s = started.elapsed().as_secs_f64();
         let at_ms = epoch_ms + (t_s * 1000.0) as i64;
         let guitar = guitar_at(config, t_s);
-        let tag = sim.tag_at(guitar.x, guitar.y, guitar.yaw_rad.to_degrees());
-        let readings: Vec<Value> = sim
-            .reads(&tag, at_ms - READINGS_PERIOD_MS, READINGS_PERIOD_MS, &mut rng)
-            .iter()
-            .map(|r| {
-                json!({"epc": DEMO_EPC, "reader": sim.readers()[r.reader].name, "rssi_dbm": r.rssi_dbm,
-                       "timestamp": crate::tracking::millis_to_datetime(r.timestamp_ms)})
-            })
-            .collect();
-        if !readings.is_empty() {
+        if let Some(body) = readings_body(sim, &guitar, at_ms, &mut rng) {
             client
-                .post(
-                    &format!("/api/v1/sites/{site}/readings"),
-                    &json!({"readings": readings}),
-                )
+                .post(&format!("/api/v1/sites/{site}/readings"), &body)
                 .await?;
         }
         let frame_due = tick % READINGS_PER_FRAME == 0;

@@ -128,7 +128,7 @@ pub enum MissCause {
     /// RoS1 does not hold the object (RFID error beyond delta).
     Ros1MissesObject,
     /// Depth segmentation gave a RoS2 that does not hold the object (it kept something else);
-    /// the pipeline then searches only RoS2.
+    /// the pipeline searches RoS1 only when RoS2 gives no hit.
     Ros2MissesObject,
     /// RoS2 holds the object but is narrower than a window-shaped box around it (a side view's
     /// silhouette is a tenth as wide as tall, the 32x80 window four tenths), so no window at

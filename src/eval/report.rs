@@ -231,7 +231,7 @@ fn miss_text(cause: MissCause) -> &'static str {
         MissCause::SquareOutOfView => "delta-square out of view",
         MissCause::Ros1MissesObject => "RoS1 does not hold the object (RFID error beyond delta)",
         MissCause::Ros2MissesObject => {
-            "RoS2 does not hold the object (depth kept something else; RoS1 is not searched then)"
+            "RoS2 does not hold the object (depth kept something else; RoS1 is searched only when RoS2 gives no hit)"
         }
         MissCause::Ros2NarrowerThanWindow => {
             "RoS2 holds the object but is narrower than a window-shaped box around it"
