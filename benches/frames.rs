@@ -89,7 +89,8 @@ fn frames(c: &mut Criterion) {
             }
         }
     });
-    client_runtime.block_on(tokio::time::sleep(Duration::from_millis(1200)));
+    // A full one-second window of readings before the first frame.
+    client_runtime.block_on(async { tokio::time::sleep(Duration::from_millis(1200)).await });
     let frame = Scene::with_guitar(&config, guitar, 5).render();
     let rgb = png(DynamicImage::ImageRgb8(frame.rgb));
     let depth = png(DynamicImage::ImageLuma16(frame.depth));
