@@ -46,7 +46,13 @@ fn bench(c: &mut Criterion) {
     let window = PixelRect::new(150, 100, 32, 80);
     c.bench_function("object_position_32x80", |b| {
         b.iter(|| {
-            black_box(segmenter.object_position(&depth, &camera, Some(&fit.plane), window, 0.1))
+            black_box(segmenter.object_position(
+                &depth,
+                &camera,
+                Some(&fit.plane),
+                window,
+                AxisDepth::round(0.1),
+            ))
         })
     });
     c.bench_function("floor_ransac_371x250_stride4", |b| {

@@ -90,7 +90,7 @@ impl GroundConstraint {
             .filter(|(_, r)| r.is_some_and(plausible))
             .map(|(i, _)| self.region.y + i as i32);
         let first = feet.next()?;
-        let last = feet.last().unwrap_or(first);
+        let last = feet.next_back().unwrap_or(first);
         // Windows whose bottom edge (one past their last row) lies in [first, last + 1].
         let pad = (self.stride_px * scale).ceil() as i32;
         let top = first - height.ceil() as i32 - pad;
