@@ -177,13 +177,14 @@ pub fn process_frame(
         };
         outcome.timings.depth += elapsed_ms(started);
 
-        let started = Instant::now();
-        // RoS2 first; when it holds nothing the detector accepts (the object's own surface had
-        // no depth, so RoS2 framed only other objects), the whole RoS1.
-        // Each scale only where an object of the target's height stands with its foot in the
+        // RoS2 first; when it holds nothing the detector and depth accept (the object's own
+        // surface had no depth, so RoS2 framed only other things), the whole RoS1. Each scale
+        // is searched only where an object of the target's height stands with its foot in the
         // square; the RGB-only baseline searches everywhere, as the paper's did.
-        let mut best = None;
+        let window_px = detector.params.window.1 as f64;
+        let mut found = None;
         for region in ros2.into_iter().chain([ros1]) {
+            let started = Instant::now();
             let ground = square.map(|square| {
                 GroundConstraint::new(
                     camera,
@@ -194,7 +195,6 @@ pub fn process_frame(
                     detector.options.win_stride.1 as f64,
                 )
             });
-            let window_px = detector.params.window.1 as f64;
             let narrow = ground
                 .as_ref()
                 .map(|g| move |scale: f64| g.level_region(scale, window_px));
@@ -207,27 +207,27 @@ pub fn process_frame(
                 &detector.options,
                 &mut scratch.detect,
             )?;
-            best = views
-                .iter()
-                .flat_map(|hits| hits.iter().copied())
-                .max_by(|a, b| a.score.total_cmp(&b.score));
-            if best.is_some() {
+            let mut hits: Vec<Detection> = views.into_iter().flatten().collect();
+            hits.sort_by(|a, b| b.score.total_cmp(&a.score));
+            outcome.timings.hog += elapsed_ms(started);
+
+            let started = Instant::now();
+            found = hits.into_iter().find_map(|hit| {
+                back_project(camera, frame, &floor, target, hit, ros1, ros2, scratch)
+            });
+            outcome.timings.depth += elapsed_ms(started);
+            if found.is_some() {
                 break;
             }
         }
-        outcome.timings.hog += elapsed_ms(started);
-        let Some(hit) = best else { continue };
-
-        let started = Instant::now();
-        let found = back_project(camera, frame, &floor, target, hit, ros1, ros2, scratch);
-        outcome.timings.depth += elapsed_ms(started);
         outcome.found.extend(found);
     }
     Ok(outcome)
 }
 
 /// The world position of a detection: its depth pixels when there are enough, else the floor
-/// point under the window's bottom centre.
+/// point under the window's bottom centre. `None` when depth shows that what stands on the
+/// window's foot is too short to be the object (a chair whose black back fooled the detector).
 #[allow(clippy::too_many_arguments)]
 fn back_project(
     camera: &Camera,
@@ -251,6 +251,9 @@ fn back_project(
             .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
             .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
     });
+    if from_depth.is_some_and(|fix| fix.top_m < MIN_SURFACE_TOP_SHARE * target.size.height_m) {
+        return None;
+    }
     let (x, y, z, error_m, source) = match from_depth {
         Some(fix) => (
             fix.world.x,
@@ -322,6 +325,11 @@ fn stands_on_the_window_foot(
     // The window's foot is the object's nearest edge; its axis lies up to half its width behind.
     (range(nearest)..=farthest + target.size.width_m / 2.0).contains(&range(*world))
 }
+
+/// A surface standing on a window's foot must reach above this share of the object's height to
+/// be the object: a guitar's black back still shows its rim up to its upper bout (0.66 of its
+/// height), a chair's legs end under its black seat, below half.
+pub const MIN_SURFACE_TOP_SHARE: f64 = 0.55;
 
 /// How far, as a share of the window's height, its bottom edge may lie from the object's foot:
 /// the eval's true detections stay within 6% (frame 42: 20 px of 299).

@@ -60,7 +60,8 @@ pub struct DepthParams {
     /// That cluster must hold at least this share of the window's valid pixels.
     pub min_surface_share: f64,
     /// The visible surface's width across the line of sight runs between these quantiles of
-    /// its pixels' lateral offsets (speckle and edge pixels stay out).
+    /// its pixels' lateral offsets, and its top is at this quantile from the highest (speckle
+    /// and edge pixels stay out).
     pub lateral_extent_quantile: f64,
     /// The object's nearest point is this quantile of the cluster's distances: a curved side
     /// (a guitar's rim) bends away from the camera, so its median lies behind its front-most
@@ -138,12 +139,13 @@ impl AxisDepth {
 /// The object's position from depth: `world` is the estimated centre (floor x, y of its axis;
 /// z the median height of the visible surface), `surface_camera` the robust visible-surface
 /// point in camera coordinates, `visible_half_width_m` half the visible surface's extent across
-/// the line of sight.
+/// the line of sight, `top_m` the height its top reaches.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DepthFix {
     pub world: Point3<f64>,
     pub surface_camera: Point3<f64>,
     pub visible_half_width_m: f64,
+    pub top_m: f64,
     pub error_m: f64,
     /// Image pixels of the visible surface (sampled every `sample_step`).
     pub pixels: usize,
@@ -632,6 +634,12 @@ impl DepthSegmenter {
         // `retain` kept the range order: the nearest part of the surface is a low quantile.
         let nearest_range =
             f64::from(self.samples[(pixels as f64 * params.nearest_surface_quantile) as usize][0]);
+        let top =
+            ((pixels as f64 * (1.0 - params.lateral_extent_quantile)) as usize).min(pixels - 1);
+        let (_, top, _) = self
+            .samples
+            .select_nth_unstable_by(top, |a, b| a[3].total_cmp(&b[3]));
+        let top_m = f64::from(top[3]);
         let surface_world = Point3::new(
             median_of(&mut self.samples, 1),
             median_of(&mut self.samples, 2),
@@ -662,6 +670,7 @@ impl DepthSegmenter {
             world,
             surface_camera,
             visible_half_width_m,
+            top_m,
             error_m,
             pixels: area(pixels),
         })
@@ -901,7 +910,15 @@ mod tests {
             max: Point3::new(2.2, 1.25, 1.0),
             dark_band: None,
         };
-        for (object, half_width_m) in [(face_on, 0.2), (edge_on, 0.05)] {
+        // A chair's legs and edge, under its black seat: 0.45 m tall.
+        let low = WorldBox {
+            min: Point3::new(1.95, 1.0, 0.0),
+            max: Point3::new(2.05, 1.4, 0.45),
+            dark_band: None,
+        };
+        for (object, half_width_m, top_m) in
+            [(face_on, 0.2, 1.0), (edge_on, 0.05, 1.0), (low, 0.2, 0.45)]
+        {
             let data = render(&camera, std::slice::from_ref(&object));
             let depth = DepthView::new(camera.width, camera.height, &data, 0.001).unwrap();
             let window = projected_box(&camera, &object);
@@ -915,6 +932,7 @@ mod tests {
                 "{}",
                 fix.visible_half_width_m
             );
+            assert!((fix.top_m - top_m).abs() < 0.03, "{}", fix.top_m);
         }
     }
 
