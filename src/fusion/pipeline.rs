@@ -263,8 +263,13 @@ fn back_project(
             FixSource::Depth,
         ),
         None => {
-            let u = f64::from(bbox.x) + f64::from(bbox.w) / 2.0;
-            let v = f64::from(bbox.bottom());
+            let window = match target.detector {
+                Some(detector) => refine_window(frame.rgb, detector, hit, &mut scratch.detect)
+                    .map_or(bbox, |d| d.rect),
+                None => bbox,
+            };
+            let u = f64::from(window.x) + f64::from(window.w) / 2.0;
+            let v = f64::from(window.bottom());
             let foot = camera.floor_point(u, v)?;
             let error_m = (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M);
             (foot.x, foot.y, 0.0, error_m, FixSource::Rgb)
@@ -283,6 +288,59 @@ fn back_project(
         ros2,
     })
 }
+
+/// The best-scoring window near `hit` on a grid [`REFINE_STEPS`] times finer than the
+/// detector's stride, at the hit's pyramid level and its two neighbours: without depth, the
+/// floor under the window's bottom edge is the fix, and one stride at 4 m is 0.3 m of floor.
+fn refine_window(
+    image: ImageRef<'_>,
+    detector: &ObjectDetector,
+    hit: Detection,
+    scratch: &mut DetectScratch,
+) -> Option<Detection> {
+    let scale = f64::from(hit.rect.h) / detector.params.window.1 as f64;
+    let (sx, sy) = detector.options.win_stride;
+    let (step_x, step_y) = (sx as f64 * scale, sy as f64 * scale);
+    let options = DetectOptions {
+        hit_threshold: f32::NEG_INFINITY,
+        grouping: crate::vision::Grouping::None,
+        ..detector.options
+    };
+    let near_scale = |level: f64| (level / scale).ln().abs() < 1.5 * options.scale_step.ln();
+    let mut candidates: Vec<Detection> = Vec::new();
+    for ky in 0..REFINE_STEPS {
+        for kx in 0..1 {
+            let dx = (kx as f64 * 2.0 * step_x / REFINE_STEPS as f64).round() as i32;
+            let dy = (ky as f64 * step_y / REFINE_STEPS as f64).round() as i32;
+            let (mx, my) = (step_x.round() as i32, step_y.round() as i32);
+            let part = PixelRect::new(
+                hit.rect.x - mx + dx,
+                hit.rect.y - my + dy,
+                hit.rect.w + 2 * mx,
+                hit.rect.h + 2 * my,
+            )
+            .clip(image.width() as u32, image.height() as u32);
+            let narrow = |level: f64| near_scale(level).then_some(part);
+            let views = detect_multiscale_where(
+                image,
+                part,
+                Some(&narrow),
+                &[&detector.frontal, &detector.side],
+                &detector.params,
+                &options,
+                scratch,
+            )
+            .ok()?;
+            candidates.extend(views.into_iter().flatten());
+        }
+    }
+    candidates
+        .into_iter()
+        .max_by(|a, b| a.score.total_cmp(&b.score))
+}
+
+/// Window positions tried per stride by [`refine_window`] (vertically; half as many across).
+pub const REFINE_STEPS: usize = 4;
 
 /// Whether a depth `z_cam_m` is plausible for a window of `bbox`'s height around an object of
 /// the target's height: a window on a guitar whose own surface returned no depth otherwise
@@ -360,6 +418,54 @@ mod tests {
     use super::*;
     use crate::geometry::{KINECT_V1_RGB, Pose};
     use nalgebra::{Matrix3, Vector3};
+
+    #[test]
+    fn refinement_finds_the_window_between_strides() {
+        // A bright 16x80 bar whose aligned 32x80 window (32, 50) is off the 8 px stride grid.
+        let (w, h) = (96usize, 200usize);
+        let pixels: Vec<u8> = (0..h)
+            .flat_map(|y| {
+                (0..w).map(move |x| {
+                    if (40..56).contains(&x) && (50..130).contains(&y) {
+                        220
+                    } else {
+                        30
+                    }
+                })
+            })
+            .collect();
+        let image = ImageRef::new(w, h, 1, &pixels).unwrap();
+        let params = HogParams::PAPER;
+        // The detector is the aligned window's own descriptor: it scores highest there.
+        let mut aligned = crate::vision::ImageBuf::default();
+        aligned.copy_from(image, PixelRect::new(32, 50, 32, 80));
+        let mut template = Vec::new();
+        crate::vision::hog::window_descriptor(
+            aligned.view(),
+            &params,
+            &mut Default::default(),
+            &mut Default::default(),
+            &mut template,
+        )
+        .unwrap();
+        let svm = LinearSvm {
+            weights: template,
+            bias: 0.0,
+        };
+        let detector = ObjectDetector {
+            params,
+            frontal: svm.clone(),
+            side: svm,
+            options: default_detect_options(),
+        };
+        // The stride-grid hit nearest the bar, 2 px above it.
+        let hit = Detection {
+            rect: PixelRect::new(32, 48, 32, 80),
+            score: 0.0,
+        };
+        let refined = refine_window(image, &detector, hit, &mut DetectScratch::default()).unwrap();
+        assert_eq!(refined.rect, PixelRect::new(32, 50, 32, 80));
+    }
 
     #[test]
     fn depth_must_stand_on_the_window_foot() {
