@@ -5,6 +5,7 @@ use tagsight::eval::localization::{Estimate, FoundRecord, FrameRecord, ModeRecor
 use tagsight::eval::metrics::{FrameVerdict, ObjectBoxes, Truth, cdf, verdict};
 use tagsight::eval::summary;
 use tagsight::fusion::FixSource;
+use tagsight::fusion::pipeline::StageTimings;
 use tagsight::geometry::PixelRect;
 
 /// The guitar seen from the side: 20 px wide, 100 tall, at (100, 100).
@@ -39,6 +40,12 @@ fn mode(found: Option<FoundRecord>, time_ms: f64) -> ModeRecord {
         verdict: verdict(bbox.as_ref(), &truth, Some(0.4)),
         verdict_raw_box: verdict(bbox.as_ref(), &truth, None),
         time_ms,
+        // A quarter in depth, the rest in the HOG search.
+        stages_ms: StageTimings {
+            rfid: 0.0,
+            depth: time_ms / 4.0,
+            hog: time_ms * 3.0 / 4.0,
+        },
     }
 }
 
@@ -126,6 +133,8 @@ fn table2_rows_of_four_hand_made_frames() {
         (4.06f64 / 4.0).sqrt()
     ));
     assert!(close(table.fused.time_median_ms, 4.5));
+    assert!(close(table.fused.stages_median_ms.depth, 4.5 / 4.0));
+    assert!(close(table.fused.stages_median_ms.hog, 4.5 * 3.0 / 4.0));
 
     // Two directions, two frames each: fused recall 100% at 0 degrees (frames 0 and 2), 50% at
     // 90 (frame 1 found, frame 3 missed).

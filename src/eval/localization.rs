@@ -17,7 +17,8 @@ use super::metrics::{FrameVerdict, ObjectBoxes, Truth, verdict, with_aspect};
 use super::rfid_cases::{LiveReads, RssiQuery, fix_error_m, locate_query};
 use crate::fusion::FixSource;
 use crate::fusion::pipeline::{
-    Found, FrameData, Mode, ObjectDetector, PipelineOptions, Scratch, Target, process_frame,
+    Found, FrameData, Mode, ObjectDetector, PipelineOptions, Scratch, StageTimings, Target,
+    process_frame,
 };
 use crate::geometry::{DepthView, FloorSquare, GeometryError, PixelRect, Ros1Rule};
 use crate::rfid::{LocateParams, Survey};
@@ -80,6 +81,8 @@ pub struct ModeRecord {
     /// Against the raw ground-truth box.
     pub verdict_raw_box: FrameVerdict,
     pub time_ms: f64,
+    /// The pipeline's own stage times (RFID here is RoS1's construction, not locate).
+    pub stages_ms: StageTimings,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -301,6 +304,7 @@ fn run_frame(
             &frame.truth,
             setup.window_aspect,
             time_ms,
+            outcome.timings,
         ))
     };
     let rgb = run(Mode::Rgb, Ros1Rule::ObjectVolume, 0.0)?;
@@ -394,6 +398,7 @@ fn mode_record(
     ground: &GroundTruth,
     aspect: f64,
     time_ms: f64,
+    stages_ms: StageTimings,
 ) -> ModeRecord {
     let bbox = found.map(|f| f.bbox);
     ModeRecord {
@@ -412,6 +417,7 @@ fn mode_record(
         verdict: verdict(bbox.as_ref(), truth, Some(aspect)),
         verdict_raw_box: verdict(bbox.as_ref(), truth, None),
         time_ms,
+        stages_ms,
     }
 }
 

@@ -266,6 +266,7 @@ impl Report {
         let zero = |m: &mut MethodResult| {
             m.time_ms = 0.0;
             m.time_median_ms = 0.0;
+            m.stages_median_ms = Default::default();
         };
         zero(&mut r.table2.rfid);
         zero(&mut r.table2.rgb);
@@ -275,9 +276,14 @@ impl Report {
         }
         for frame in &mut r.frames {
             frame.rfid_time_ms = 0.0;
-            frame.rgb.time_ms = 0.0;
-            frame.fused.time_ms = 0.0;
-            frame.fused_paper_square.time_ms = 0.0;
+            for mode in [
+                &mut frame.rgb,
+                &mut frame.fused,
+                &mut frame.fused_paper_square,
+            ] {
+                mode.time_ms = 0.0;
+                mode.stages_ms = Default::default();
+            }
         }
         for target in r.targets.iter_mut().filter(|t| t.timing) {
             target.value = None;

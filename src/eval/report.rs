@@ -421,7 +421,9 @@ pub fn markdown(report: &Report) -> String {
          not in the paper). With the RFID fix standing in where the fused pipeline found \
          nothing: {} m. Fused positions from depth: {}, from the floor under the window (no \
          depth there): {}; RoS2 found in {} of {} detections; mean searched area {:.0} px \
-         against RoS1's {:.0} px.",
+         against RoS1's {:.0} px.\n\
+         - RFID+RGB-D stage medians per frame: regions {:.2} ms, depth (RoS2 and the depth \
+         fix) {:.2} ms, HOG-SVM search {:.2} ms.",
         report.protocol.iou_threshold,
         report.protocol.window_aspect,
         pct(t2.rgb.precision_raw_box),
@@ -437,6 +439,9 @@ pub fn markdown(report: &Report) -> String {
         t2.fused.reported,
         fd.mean_search_area_px,
         fd.mean_ros1_area_px,
+        t2.fused.stages_median_ms.rfid,
+        t2.fused.stages_median_ms.depth,
+        t2.fused.stages_median_ms.hog,
     );
 
     if !fd.miss_causes.is_empty() {

@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use super::localization::{FrameRecord, MissCause, ModeRecord};
 use super::metrics::{DetectionCounts, ErrorStats, FrameVerdict, mean, median};
+use crate::fusion::pipeline::StageTimings;
 
 /// One method's row.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -22,6 +23,8 @@ pub struct MethodResult {
     /// Mean and median time per frame, single-threaded, milliseconds.
     pub time_ms: f64,
     pub time_median_ms: f64,
+    /// Median of each pipeline stage per frame (zero for RFID only, which runs none).
+    pub stages_median_ms: StageTimings,
     /// Frames with a reported position.
     pub reported: usize,
     pub frames: usize,
@@ -116,6 +119,7 @@ pub fn table2(records: &[FrameRecord], delta_m: f64) -> Table2 {
         recall_raw_box: None,
         time_ms: mean(&rfid_times),
         time_median_ms: median(&rfid_times),
+        stages_median_ms: StageTimings::default(),
         reported: rfid_errors.len(),
         frames: records.len(),
     };
@@ -175,9 +179,18 @@ fn method(records: &[FrameRecord], mode: impl Fn(&FrameRecord) -> &ModeRecord) -
         recall_raw_box: raw.recall_percent(),
         time_ms: mean(&times),
         time_median_ms: median(&times),
+        stages_median_ms: StageTimings {
+            rfid: median_of(records, |r| mode(r).stages_ms.rfid),
+            depth: median_of(records, |r| mode(r).stages_ms.depth),
+            hog: median_of(records, |r| mode(r).stages_ms.hog),
+        },
         reported: errors.len(),
         frames: records.len(),
     }
+}
+
+fn median_of(records: &[FrameRecord], stage: impl Fn(&FrameRecord) -> f64) -> f64 {
+    median(&records.iter().map(stage).collect::<Vec<_>>())
 }
 
 fn fused_details(
