@@ -9,6 +9,14 @@ use nalgebra::{Point2, Point3};
 
 use crate::geometry::{Camera, FloorSquare, PixelRect};
 
+/// Where the object's foot can be: on floor inside `square`, on image rows `rows` (inclusive).
+/// `None` leaves either free.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Footing<'a> {
+    pub square: Option<&'a FloorSquare>,
+    pub rows: Option<(i32, i32)>,
+}
+
 /// Per image row of a region: the window heights in pixels that an object standing there can
 /// have, and whether its foot can be there.
 #[derive(Debug, Clone)]
@@ -23,7 +31,7 @@ pub struct GroundConstraint {
 
 impl GroundConstraint {
     /// `window_height_m`: the object's height plus the context its detector's windows carry
-    /// above it. `square`: where the foot must be (None: anywhere on the floor). A window is
+    /// above it. `footing`: where the foot may be. A window is
     /// plausible when its height is within `tolerance` (a fraction) of the expected one;
     /// `stride_px` (the window stride at scale 1) pads each level's rows so that its window
     /// grid still reaches them.
@@ -31,17 +39,23 @@ impl GroundConstraint {
         camera: &Camera,
         region: PixelRect,
         window_height_m: f64,
-        square: Option<&FloorSquare>,
+        footing: Footing<'_>,
         tolerance: f64,
         stride_px: f64,
     ) -> Self {
         let (left, right) = (f64::from(region.x), f64::from(region.right() - 1));
         let centre = (left + right) / 2.0;
         let rows = (region.y..region.bottom())
-            .map(|v| {
-                let v = f64::from(v);
+            .map(|row| {
+                if footing
+                    .rows
+                    .is_some_and(|(first, last)| !(first..=last).contains(&row))
+                {
+                    return None;
+                }
+                let v = f64::from(row);
                 let on_floor = [left, centre, right].map(|u| camera.floor_point(u, v));
-                if let Some(square) = square {
+                if let Some(square) = footing.square {
                     let (Some(a), Some(b)) = (on_floor[0], on_floor[2]) else {
                         return None;
                     };
@@ -160,7 +174,7 @@ mod tests {
     fn each_scale_is_searched_where_an_object_of_its_size_stands() {
         let camera = camera();
         let whole = PixelRect::new(0, 0, 640, 480);
-        let constraint = GroundConstraint::new(&camera, whole, 1.12, None, 0.1, 8.0);
+        let constraint = GroundConstraint::new(&camera, whole, 1.12, Footing::default(), 0.1, 8.0);
         for (x, y) in [(1.0, 1.2), (2.5, 0.6), (4.0, 2.0)] {
             let (height, foot_v) = pole(&camera, x, y, 1.12);
             let scale = height / 80.0;
@@ -185,12 +199,36 @@ mod tests {
         let camera = camera();
         let whole = PixelRect::new(0, 0, 640, 480);
         let square = FloorSquare::new(3.0, 1.2, 0.5);
-        let constraint = GroundConstraint::new(&camera, whole, 1.12, Some(&square), 0.25, 8.0);
+        let footing = Footing {
+            square: Some(&square),
+            rows: None,
+        };
+        let constraint = GroundConstraint::new(&camera, whole, 1.12, footing, 0.25, 8.0);
         let (height, foot_v) = pole(&camera, 3.0, 1.2, 1.12);
         let part = constraint.level_region(height / 80.0, 80.0).unwrap();
         assert!(f64::from(part.y) <= foot_v - height && f64::from(part.bottom()) >= foot_v);
         // An object standing at 1.5 m from the camera's feet is outside the square (2.5..3.5).
         let (near_height, _) = pole(&camera, 1.0, 1.2, 1.12);
+        assert_eq!(constraint.level_region(near_height / 80.0, 80.0), None);
+    }
+
+    #[test]
+    fn the_foot_must_be_on_its_rows() {
+        let camera = camera();
+        let whole = PixelRect::new(0, 0, 640, 480);
+        let (height, foot_v) = pole(&camera, 3.0, 1.2, 1.12);
+        let v = foot_v.round() as i32;
+        let footing = Footing {
+            square: None,
+            rows: Some((v - 5, v + 5)),
+        };
+        let constraint = GroundConstraint::new(&camera, whole, 1.12, footing, 0.2, 8.0);
+        let part = constraint.level_region(height / 80.0, 80.0).unwrap();
+        assert!(f64::from(part.y) <= foot_v - height && f64::from(part.bottom()) >= foot_v);
+        // Only the window standing on those rows: about its own height, not the image's.
+        assert!(f64::from(part.h) < 1.5 * height, "{part:?} {height}");
+        // An object 1 m nearer would stand far below those rows.
+        let (near_height, _) = pole(&camera, 2.0, 1.2, 1.12);
         assert_eq!(constraint.level_region(near_height / 80.0, 80.0), None);
     }
 

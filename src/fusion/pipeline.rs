@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::ground::GroundConstraint;
+use super::ground::{Footing, GroundConstraint};
 use super::location_state::FixSource;
 use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
 use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize};
@@ -168,14 +168,21 @@ pub fn process_frame(
         }
 
         let started = Instant::now();
-        let ros2 = match (frame.depth.as_ref(), square) {
-            (Some(depth), Some(square)) => scratch
-                .depth
-                .ros2(depth, camera, &floor, ros1, &square, &target.size)
-                .map(|r| r.rect),
+        let segmented = match (frame.depth.as_ref(), square) {
+            (Some(depth), Some(square)) => {
+                scratch
+                    .depth
+                    .ros2(depth, camera, &floor, ros1, &square, &target.size)
+            }
             _ => None,
         };
+        let ros2 = segmented.map(|r| r.rect);
         outcome.timings.depth += elapsed_ms(started);
+        // One object in RoS2 has its foot at the bottom of its depth pixels' box.
+        let ros2_feet = segmented.filter(|r| r.groups == 1).map(|r| {
+            let slack = (FOOT_ROW_TOLERANCE * f64::from(r.tight.h)).ceil() as i32;
+            (r.tight.bottom() - slack, r.tight.bottom() + slack)
+        });
 
         // RoS2 first; when it holds nothing the detector and depth accept (the object's own
         // surface had no depth, so RoS2 framed only other things), the whole RoS1. Each scale
@@ -183,14 +190,21 @@ pub fn process_frame(
         // square; the RGB-only baseline searches everywhere, as the paper's did.
         let window_px = detector.params.window.1 as f64;
         let mut found = None;
-        for region in ros2.into_iter().chain([ros1]) {
+        let regions = ros2
+            .map(|r| (r, ros2_feet))
+            .into_iter()
+            .chain([(ros1, None)]);
+        for (region, feet) in regions {
             let started = Instant::now();
             let ground = square.map(|square| {
                 GroundConstraint::new(
                     camera,
                     region,
                     target.size.height_m * WINDOW_HEIGHT_PER_OBJECT_HEIGHT,
-                    Some(&square),
+                    Footing {
+                        square: Some(&square),
+                        rows: feet,
+                    },
                     GROUND_HEIGHT_TOLERANCE,
                     detector.options.win_stride.1 as f64,
                 )
