@@ -310,11 +310,9 @@ pub struct HogScratch {
     bin: Vec<u32>,
     /// Each pixel's (lower bin, upper bin) vote, interleaved.
     votes: Vec<f32>,
-    /// Per pixel phase (x mod grid step): (offset into the row histogram, weight) taps.
-    /// `taps_per_phase` entries per phase; phases with fewer real taps are padded with
-    /// zero-weight ones (which add 0.0 to a valid float).
-    phase_taps: Vec<(isize, f32)>,
-    taps_per_phase: usize,
+    /// Per pixel phase (x mod grid step): the horizontal weights of its `tile_stride` lanes
+    /// (see [`TileLayout`]), zero where the phase has no tap.
+    phase_weights: Vec<f32>,
     row_hist: Vec<f32>,
     ring: Vec<f32>,
     planes: PlanarRows,
@@ -450,60 +448,28 @@ fn block_grid_impl<const FMA: bool>(
     // Only pixels that some block covers are needed.
     let used_w = (cols - 1) * step.0 + block_w;
     let used_h = (rows - 1) * step.1 + block_h;
-    // Histogram of one (block column, cell column): `bins` + 1 floats, the last one collecting
-    // the upper vote of the last bin, which belongs to bin 0 and is folded in at the end. Each
-    // pixel then adds its two votes to two adjacent floats.
-    let cell_stride = bins + 1;
-    let column_len = cells_x * cell_stride;
-    // Pixels near the left and right ends vote into block columns that do not exist; guard
-    // columns on both sides take those votes so the inner loop needs no bounds tests.
-    let guard = (block_w - 1) / step.0;
-    let plane_len = cols * column_len;
+    let layout = TileLayout::new(kernel, step.0, used_w);
+    let plane_len = layout.tiles * layout.tile_len;
     let slot_len = plane_len * cells_y;
     let ring_len = block_h.div_ceil(step.1);
 
     let s = scratch;
-    s.dx.resize(used_w, 0.0);
-    s.dy.resize(used_w, 0.0);
-    s.votes.resize(2 * used_w, 0.0);
-    s.bin.resize(used_w, 0);
-    // Two copies (even and odd pixels, see horizontal_pass).
-    s.row_hist.resize(2 * (cols + 2 * guard) * column_len, 0.0);
+    // Whole 8-lane vectors for the vote loop (the extra lanes are computed and not used).
+    let vote_w = used_w.next_multiple_of(8);
+    s.dx.resize(vote_w, 0.0);
+    s.dy.resize(vote_w, 0.0);
+    s.votes.resize(2 * vote_w, 0.0);
+    s.bin.resize(vote_w, 0);
+    s.row_hist.resize(plane_len, 0.0);
     s.ring.resize(slot_len * ring_len, 0.0);
-    // Pixel x = tile * step + phase votes, through tap (j, cell) with j = phase + k * step,
-    // into block column tile - k.
-    let phase_of = |t: &&Tap| t.offset % step.0;
-    let per_phase = (0..step.0)
-        .map(|phase| {
-            kernel
-                .x_taps
-                .iter()
-                .filter(|t| phase_of(t) == phase)
-                .count()
-        })
-        .max()
-        .unwrap_or(0);
-    s.phase_taps.clear();
-    s.taps_per_phase = per_phase;
-    for phase in 0..step.0 {
-        let begin = s.phase_taps.len();
-        for tap in kernel.x_taps.iter().filter(|t| phase_of(t) == phase) {
-            let k = (tap.offset / step.0) as isize;
-            let offset =
-                (guard as isize - k) * column_len as isize + (tap.cell * cell_stride) as isize;
-            s.phase_taps.push((offset, tap.weight));
-        }
-        // Padding: weight 0 at offset 0, i.e. into the pixel's own tile column (valid).
-        let pad = (0, 0.0);
-        s.phase_taps.resize(begin + per_phase, pad);
-    }
+    layout.phase_weights(kernel, &mut s.phase_weights);
 
     s.planes.reset(width);
     for y in 0..used_h {
         gradient_row(image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
-        orientation_votes::<FMA>(kernel, used_w, s);
-        horizontal_pass(step.0, column_len, used_w, s);
-        let row_hist = &s.row_hist[guard * column_len..(guard + cols) * column_len];
+        orientation_votes::<FMA>(kernel, vote_w, s);
+        horizontal_pass::<FMA>(&layout, used_w, s);
+        let row_hist = &s.row_hist[..];
 
         // Block rows containing pixel row y: by <= y < by + block_h.
         let first = (y + 1).saturating_sub(block_h).div_ceil(step.1);
@@ -521,7 +487,7 @@ fn block_grid_impl<const FMA: bool>(
             }
             if offset == block_h - 1 {
                 let out = &mut grid.values[block_row * cols * padded_len..][..cols * padded_len];
-                finish_block_row(slot, plane_len, kernel.cells, bins, padded_len, out);
+                finish_block_row(slot, &layout, kernel.cells, bins, padded_len, out);
             }
         }
     }
@@ -714,7 +680,8 @@ fn orientation_votes<const FMA: bool>(kernel: &BlockKernel, n: usize, s: &mut Ho
         let frac = a - floor;
         votes[2 * x] = magnitude * (1.0 - frac);
         votes[2 * x + 1] = magnitude * frac;
-        // SAFETY: `a` is finite and in [-0.5, 2 * bins - 0.5], so its floor fits an i32.
+        // SAFETY: dx and dy only ever hold image gradients or zeros (also in the lanes past
+        // the row), so `a` is finite and in [-0.5, 2 * bins - 0.5] and its floor fits an i32.
         let mut b: i32 = unsafe { floor.to_int_unchecked() };
         b += if b < 0 { bins } else { 0 };
         b -= if b >= bins { bins } else { 0 };
@@ -722,154 +689,199 @@ fn orientation_votes<const FMA: bool>(kernel: &BlockKernel, n: usize, s: &mut Ho
     }
 }
 
-/// Sums one row's votes per (block column, cell column, bin) with the horizontal weights.
-///
-/// Even and odd pixels go to two copies of the histogram, summed at the end: neighbouring
-/// pixels often vote into the same bin, and alternating copies halves the chains of dependent
-/// read-modify-writes on one address.
-#[inline(always)]
-fn horizontal_pass(step_x: usize, column_len: usize, used_w: usize, s: &mut HogScratch) {
-    // A known tap count lets the compiler unroll the innermost loop.
-    match s.taps_per_phase {
-        2 => horizontal_pass_taps::<2>(step_x, column_len, used_w, s),
-        3 => horizontal_pass_taps::<3>(step_x, column_len, used_w, s),
-        4 => horizontal_pass_taps::<4>(step_x, column_len, used_w, s),
-        _ => horizontal_pass_taps::<0>(step_x, column_len, used_w, s),
+/// Where one row's votes go. Pixel `x = tile * step + phase` votes into block columns
+/// `tile - k` (`k < reach`), at pixel offset `phase + k * step` inside the block. The row
+/// histogram keeps, per tile and bin, the `reach * cells_x` (k, cell column) sums side by side,
+/// padded to `tile_stride` floats, so that a pixel's two votes (bins b and b + 1) update one
+/// contiguous run of `2 * tile_stride` floats: one 8-lane vector in the paper's layout, and one
+/// store per pixel instead of one per tap. A block's own sums are gathered from its `reach`
+/// tiles when its block row is finished: the vertical pass is linear, so that is done once per
+/// block row rather than once per pixel row.
+#[derive(Debug, Clone, Copy)]
+struct TileLayout {
+    step: usize,
+    reach: usize,
+    cells_x: usize,
+    tile_stride: usize,
+    /// `(bins + 1) * tile_stride`: bin `bins` takes the upper vote of the last bin, folded into
+    /// bin 0 at the end.
+    tile_len: usize,
+    tiles: usize,
+}
+
+impl TileLayout {
+    fn new(kernel: &BlockKernel, step_x: usize, used_w: usize) -> TileLayout {
+        let reach = kernel.params.block.0.div_ceil(step_x);
+        let cells_x = kernel.cells.0;
+        let tile_stride = (reach * cells_x).next_multiple_of(4);
+        TileLayout {
+            step: step_x,
+            reach,
+            cells_x,
+            tile_stride,
+            tile_len: (kernel.params.bins + 1) * tile_stride,
+            tiles: used_w.div_ceil(step_x),
+        }
+    }
+
+    /// Per phase, the weight of each (k, cell column) lane (zero where there is no tap).
+    fn phase_weights(&self, kernel: &BlockKernel, out: &mut Vec<f32>) {
+        out.clear();
+        out.resize(self.step * self.tile_stride, 0.0);
+        for tap in &kernel.x_taps {
+            let (phase, k) = (tap.offset % self.step, tap.offset / self.step);
+            out[phase * self.tile_stride + k * self.cells_x + tap.cell] = tap.weight;
+        }
     }
 }
 
-/// [`horizontal_pass`] with `TAPS` taps per phase (0: read the count at run time).
+/// Sums one row's votes per (tile, bin, k, cell column) with the horizontal weights.
 #[inline(always)]
-fn horizontal_pass_taps<const TAPS: usize>(
-    step_x: usize,
-    column_len: usize,
+fn horizontal_pass<const FMA: bool>(layout: &TileLayout, used_w: usize, s: &mut HogScratch) {
+    #[cfg(target_arch = "x86_64")]
+    if FMA && layout.tile_stride == 4 {
+        // SAFETY: the FMA build of `block_grid_impl` is only instantiated inside
+        // `block_grid_avx2`, which runs only on CPUs with AVX2 and FMA.
+        unsafe { horizontal_pass_avx2(layout, used_w, s) };
+        return;
+    }
+    // A known stride lets the compiler unroll the update.
+    match layout.tile_stride {
+        4 => horizontal_pass_stride::<FMA, 4>(layout, used_w, s),
+        8 => horizontal_pass_stride::<FMA, 8>(layout, used_w, s),
+        _ => horizontal_pass_stride::<FMA, 0>(layout, used_w, s),
+    }
+}
+
+/// [`horizontal_pass`] for 4 lanes per bin (the paper's layout): a pixel's update is one
+/// 8-lane fused multiply-add, (lower vote x4, upper vote x4) times the phase's weights twice.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn horizontal_pass_avx2(layout: &TileLayout, used_w: usize, s: &mut HogScratch) {
+    use std::arch::x86_64::{
+        _mm_castpd_ps, _mm_load_sd, _mm256_broadcast_ps, _mm256_castps128_ps256, _mm256_fmadd_ps,
+        _mm256_loadu_ps, _mm256_permutevar8x32_ps, _mm256_setr_epi32, _mm256_storeu_ps,
+    };
+    const STRIDE: usize = 4;
+    debug_assert_eq!(layout.tile_stride, STRIDE);
+    let hist = &mut s.row_hist[..layout.tiles * layout.tile_len];
+    hist.fill(0.0);
+    let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
+    let ptr = hist.as_mut_ptr();
+    let spread = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
+    // Phase outer, tile inner, as in `horizontal_pass_stride`.
+    for phase in 0..layout.step.min(used_w) {
+        let weights = &s.phase_weights[phase * STRIDE..(phase + 1) * STRIDE];
+        // SAFETY: `weights` holds 4 floats.
+        let weights = unsafe { _mm256_broadcast_ps(&*(weights.as_ptr() as *const _)) };
+        let mut tile_start = 0;
+        for x in (phase..used_w).step_by(layout.step) {
+            let start = tile_start + bin[x] as usize * STRIDE;
+            debug_assert!(start + 2 * STRIDE <= hist.len());
+            // SAFETY: votes has 2 * used_w floats; bin[x] < bins, so the 8 floats from
+            // `start` end at or before the end of tile x / step, inside `hist`.
+            unsafe {
+                let pair = _mm_castpd_ps(_mm_load_sd(votes.as_ptr().add(2 * x) as *const f64));
+                let spread_votes = _mm256_permutevar8x32_ps(_mm256_castps128_ps256(pair), spread);
+                let run = ptr.add(start);
+                _mm256_storeu_ps(
+                    run,
+                    _mm256_fmadd_ps(spread_votes, weights, _mm256_loadu_ps(run)),
+                );
+            }
+            tile_start += layout.tile_len;
+        }
+    }
+}
+
+/// [`horizontal_pass`] with `STRIDE` lanes per bin (0: read it at run time).
+#[inline(always)]
+fn horizontal_pass_stride<const FMA: bool, const STRIDE: usize>(
+    layout: &TileLayout,
     used_w: usize,
     s: &mut HogScratch,
 ) {
-    let per_phase = if TAPS == 0 { s.taps_per_phase } else { TAPS };
-    let hist = &mut s.row_hist[..];
-    hist.fill(0.0);
-    let half = hist.len() / 2;
-    let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
-    let taps = &s.phase_taps[..step_x * per_phase];
-    let ptr = hist.as_mut_ptr();
-    for tile in 0..used_w.div_ceil(step_x) {
-        let tile_base = tile * column_len;
-        for phase in 0..step_x.min(used_w - tile * step_x) {
-            let x = tile * step_x + phase;
-            let base = ((x & 1) * half + tile_base + bin[x] as usize) as isize;
-            // SAFETY: votes has 2 * used_w floats.
-            let pair = unsafe { pair::load(votes.as_ptr().add(2 * x)) };
-            for &(offset, weight) in &taps[phase * per_phase..(phase + 1) * per_phase] {
-                let i = base + offset;
-                debug_assert!(i >= 0 && (i + 1) as usize <= hist.len());
-                // SAFETY: the guard columns make tile * column_len + offset a valid column
-                // start in either copy for every pixel below used_w (padding taps have offset
-                // 0, the pixel's own tile column), and bin + 1 <= bins < column_len.
-                unsafe { pair::add_scaled(ptr.offset(i), pair, weight) };
-            }
-        }
-    }
-    let (even, odd) = hist.split_at_mut(half);
-    for (e, o) in even.iter_mut().zip(odd.iter()) {
-        *e += *o;
-    }
-}
-
-/// Two adjacent floats handled as one 64-bit vector where SSE2 has one.
-#[cfg(target_arch = "x86_64")]
-mod pair {
-    use std::arch::x86_64::{
-        __m128, __m128i, _mm_add_ps, _mm_castps_si128, _mm_castsi128_ps, _mm_loadl_epi64,
-        _mm_mul_ps, _mm_set1_ps, _mm_storel_epi64,
+    let stride = if STRIDE == 0 {
+        layout.tile_stride
+    } else {
+        STRIDE
     };
-
-    pub(super) type Pair = __m128;
-
-    /// # Safety
-    /// `p` and `p + 1` must be readable.
-    #[inline(always)]
-    pub(super) unsafe fn load(p: *const f32) -> Pair {
-        unsafe { _mm_castsi128_ps(_mm_loadl_epi64(p as *const __m128i)) }
-    }
-
-    /// `p[0..2] += weight * pair`.
-    ///
-    /// # Safety
-    /// `p` and `p + 1` must be readable and writable.
-    #[inline(always)]
-    pub(super) unsafe fn add_scaled(p: *mut f32, pair: Pair, weight: f32) {
-        unsafe {
-            let sum = _mm_add_ps(load(p), _mm_mul_ps(_mm_set1_ps(weight), pair));
-            _mm_storel_epi64(p as *mut __m128i, _mm_castps_si128(sum));
+    let hist = &mut s.row_hist[..layout.tiles * layout.tile_len];
+    hist.fill(0.0);
+    let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
+    // Phase outer, tile inner: consecutive updates go to different tiles, so neighbouring
+    // pixels with the same bin do not wait on each other's stores.
+    for phase in 0..layout.step.min(used_w) {
+        let weights = &s.phase_weights[phase * stride..(phase + 1) * stride];
+        let mut tile_start = 0;
+        for x in (phase..used_w).step_by(layout.step) {
+            // bin < bins, so the run ends at or before the end of the tile.
+            let start = tile_start + bin[x] as usize * stride;
+            let run = &mut hist[start..start + 2 * stride];
+            let (lower, upper) = run.split_at_mut(stride);
+            let (vote_lower, vote_upper) = (votes[2 * x], votes[2 * x + 1]);
+            for i in 0..stride {
+                lower[i] = cpu::mul_add::<FMA>(vote_lower, weights[i], lower[i]);
+                upper[i] = cpu::mul_add::<FMA>(vote_upper, weights[i], upper[i]);
+            }
+            tile_start += layout.tile_len;
         }
     }
 }
 
-#[cfg(not(target_arch = "x86_64"))]
-mod pair {
-    pub(super) type Pair = (f32, f32);
-
-    /// # Safety
-    /// `p` and `p + 1` must be readable.
-    #[inline(always)]
-    pub(super) unsafe fn load(p: *const f32) -> Pair {
-        unsafe { (*p, *p.add(1)) }
-    }
-
-    /// # Safety
-    /// `p` and `p + 1` must be readable and writable.
-    #[inline(always)]
-    pub(super) unsafe fn add_scaled(p: *mut f32, pair: Pair, weight: f32) {
-        unsafe {
-            *p += weight * pair.0;
-            *p.add(1) += weight * pair.1;
-        }
-    }
-}
-
-/// Reorders a finished block row into OpenCV's in-block order (folding each cell's extra
-/// float into bin 0) and L2-Hys normalises each block. Inlined so that the AVX2 build of
-/// `block_grid` gets AVX2 normalisation.
+/// Gathers each block of a finished block row from its tiles (see [`TileLayout`]) into
+/// OpenCV's in-block order, folding bin `bins` into bin 0, and L2-Hys normalises it. Inlined
+/// so that the AVX2 build of `block_grid` gets AVX2 normalisation.
 #[inline(always)]
 fn finish_block_row(
     slot: &[f32],
-    plane_len: usize,
+    layout: &TileLayout,
     cells: (usize, usize),
     bins: usize,
     padded_len: usize,
     out: &mut [f32],
 ) {
-    // The paper's 9 bins get fixed-size copies (no memcpy calls per cell).
-    if bins == 9 {
-        finish_block_row_bins::<9>(slot, plane_len, cells, bins, padded_len, out);
+    // The paper's layout gets fixed-size loops.
+    if bins == 9 && layout.tile_stride == 4 {
+        finish_block_row_sized::<9, 4>(slot, layout, cells, bins, padded_len, out);
     } else {
-        finish_block_row_bins::<0>(slot, plane_len, cells, bins, padded_len, out);
+        finish_block_row_sized::<0, 0>(slot, layout, cells, bins, padded_len, out);
     }
 }
 
-/// [`finish_block_row`] for `BINS` bins (0: read `bins` at run time).
+/// [`finish_block_row`] for `BINS` bins and `STRIDE` lanes (0: read them at run time).
 #[inline(always)]
-fn finish_block_row_bins<const BINS: usize>(
+fn finish_block_row_sized<const BINS: usize, const STRIDE: usize>(
     slot: &[f32],
-    plane_len: usize,
+    layout: &TileLayout,
     (cells_x, cells_y): (usize, usize),
     bins: usize,
     padded_len: usize,
     out: &mut [f32],
 ) {
     let bins = if BINS == 0 { bins } else { BINS };
-    let cell_stride = bins + 1;
+    let stride = if STRIDE == 0 {
+        layout.tile_stride
+    } else {
+        STRIDE
+    };
+    let (tile_len, plane_len) = (layout.tile_len, layout.tiles * layout.tile_len);
     let block_len = cells_x * cells_y * bins;
     for (col, stored) in out.chunks_exact_mut(padded_len).enumerate() {
         let block = &mut stored[..block_len];
-        for cx in 0..cells_x {
-            for cy in 0..cells_y {
-                let start = cy * plane_len + (col * cells_x + cx) * cell_stride;
-                let src = &slot[start..start + cell_stride];
-                let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
-                dst.copy_from_slice(&src[..bins]);
-                dst[0] += src[bins];
+        for cy in 0..cells_y {
+            let plane = &slot[cy * plane_len..(cy + 1) * plane_len];
+            // Block column `col` gets offset `phase + k * step` from tile `col + k`.
+            for k in 0..layout.reach {
+                let tile = &plane[(col + k) * tile_len..][..tile_len];
+                for cx in 0..cells_x {
+                    let lane = k * cells_x + cx;
+                    let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
+                    for (b, d) in dst.iter_mut().enumerate() {
+                        *d += tile[b * stride + lane];
+                    }
+                    dst[0] += tile[bins * stride + lane];
+                }
             }
         }
         l2_hys(stored, block_len);
