@@ -753,27 +753,25 @@ fn horizontal_pass<const FMA: bool>(layout: &TileLayout, used_w: usize, s: &mut 
     }
 }
 
-/// [`horizontal_pass`] for 4 lanes per bin (the paper's layout): a pixel's update is one
-/// 8-lane fused multiply-add, (lower vote x4, upper vote x4) times the phase's weights twice.
+/// [`horizontal_pass`] for 4 lanes per bin (the paper's layout): a pixel's update is two
+/// 4-lane fused multiply-adds, one per bin. Not one 8-lane update over both bins: that would
+/// half-overlap the runs of neighbouring bins, and a load that half-overlaps a pending store
+/// waits for it to retire.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn horizontal_pass_avx2(layout: &TileLayout, used_w: usize, s: &mut HogScratch) {
-    use std::arch::x86_64::{
-        _mm_castpd_ps, _mm_load_sd, _mm256_broadcast_ps, _mm256_castps128_ps256, _mm256_fmadd_ps,
-        _mm256_loadu_ps, _mm256_permutevar8x32_ps, _mm256_setr_epi32, _mm256_storeu_ps,
-    };
+    use std::arch::x86_64::{_mm_fmadd_ps, _mm_loadu_ps, _mm_set1_ps, _mm_storeu_ps};
     const STRIDE: usize = 4;
     debug_assert_eq!(layout.tile_stride, STRIDE);
     let hist = &mut s.row_hist[..layout.tiles * layout.tile_len];
     hist.fill(0.0);
     let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
     let ptr = hist.as_mut_ptr();
-    let spread = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
     // Phase outer, tile inner, as in `horizontal_pass_stride`.
     for phase in 0..layout.step.min(used_w) {
         let weights = &s.phase_weights[phase * STRIDE..(phase + 1) * STRIDE];
         // SAFETY: `weights` holds 4 floats.
-        let weights = unsafe { _mm256_broadcast_ps(&*(weights.as_ptr() as *const _)) };
+        let weights = unsafe { _mm_loadu_ps(weights.as_ptr()) };
         let mut tile_start = 0;
         for x in (phase..used_w).step_by(layout.step) {
             let start = tile_start + bin[x] as usize * STRIDE;
@@ -781,13 +779,12 @@ fn horizontal_pass_avx2(layout: &TileLayout, used_w: usize, s: &mut HogScratch) 
             // SAFETY: votes has 2 * used_w floats; bin[x] < bins, so the 8 floats from
             // `start` end at or before the end of tile x / step, inside `hist`.
             unsafe {
-                let pair = _mm_castpd_ps(_mm_load_sd(votes.as_ptr().add(2 * x) as *const f64));
-                let spread_votes = _mm256_permutevar8x32_ps(_mm256_castps128_ps256(pair), spread);
                 let run = ptr.add(start);
-                _mm256_storeu_ps(
-                    run,
-                    _mm256_fmadd_ps(spread_votes, weights, _mm256_loadu_ps(run)),
-                );
+                let lower = _mm_set1_ps(*votes.get_unchecked(2 * x));
+                let upper = _mm_set1_ps(*votes.get_unchecked(2 * x + 1));
+                _mm_storeu_ps(run, _mm_fmadd_ps(lower, weights, _mm_loadu_ps(run)));
+                let run = run.add(STRIDE);
+                _mm_storeu_ps(run, _mm_fmadd_ps(upper, weights, _mm_loadu_ps(run)));
             }
             tile_start += layout.tile_len;
         }
