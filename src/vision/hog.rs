@@ -422,7 +422,7 @@ fn block_grid_impl<const FMA: bool>(
     let (width, height) = (image.width(), image.height());
     let (block_w, block_h) = params.block;
     let bins = params.bins;
-    let (cells_x, cells_y) = kernel.cells;
+    let cells_y = kernel.cells.1;
     let block_len = params.block_len();
     let (cols, rows) = if width >= block_w && height >= block_h {
         (
@@ -466,7 +466,7 @@ fn block_grid_impl<const FMA: bool>(
 
     s.planes.reset(width);
     for y in 0..used_h {
-        gradient_row(image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
+        gradient_row::<FMA>(image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
         orientation_votes::<FMA>(kernel, vote_w, s);
         horizontal_pass::<FMA>(&layout, used_w, s);
         let row_hist = &s.row_hist[..];
@@ -513,8 +513,9 @@ type ChannelGradient = (f32, f32, f32);
 /// OpenCV (of the whole image). For RGB, each pixel keeps the channel with the largest
 /// dx^2 + dy^2, breaking ties as OpenCV 4.14 does: in its 4-lane loop (columns below
 /// 4 * floor(width / 4)) blue, then green win ties; in its scalar tail red, then green win.
+/// `SIMD`: the build has AVX2 (only then true).
 #[inline(always)]
-fn gradient_row(
+fn gradient_row<const SIMD: bool>(
     image: ImageRef<'_>,
     y: usize,
     used_w: usize,
@@ -572,7 +573,51 @@ fn gradient_row(
     // Interior pixels of OpenCV's 4-lane loop need no border reflection; written branch-free
     // over whole rows so that it vectorises.
     let interior_end = lane_end.min(width.saturating_sub(1));
+    #[cfg(target_arch = "x86_64")]
+    if SIMD && interior_end > 8 {
+        // SAFETY: SIMD is only true in the build inside `block_grid_avx2` (AVX2 checked);
+        // rows hold 3 * width bytes and interior_end <= width - 1.
+        unsafe { rgb_interior_avx2(row, prev, next, interior_end, dx, dy) };
+    } else if interior_end > 1 {
+        rgb_interior_planes(image, [y_prev, y, y_next], interior_end, planes, dx, dy);
+    }
+    #[cfg(not(target_arch = "x86_64"))]
     if interior_end > 1 {
+        rgb_interior_planes(image, [y_prev, y, y_next], interior_end, planes, dx, dy);
+    }
+    let border = (0..used_w.min(1)).chain(interior_end.max(1)..used_w);
+    for x in border {
+        let channels = pixel(x, left(x), right(x));
+        let best = if x < lane_end {
+            lane_rule(channels)
+        } else {
+            let (red, green, blue) = channels;
+            let mut best = red;
+            if best.2 < green.2 {
+                best = green;
+            }
+            if best.2 < blue.2 {
+                best = blue;
+            }
+            best
+        };
+        dx[x] = best.0;
+        dy[x] = best.1;
+    }
+}
+
+/// Interior pixels `1..interior_end` of an RGB row (no border reflection, OpenCV's 4-lane tie
+/// rule) from f32 planes, written branch-free over whole rows so that it vectorises.
+#[inline(always)]
+fn rgb_interior_planes(
+    image: ImageRef<'_>,
+    [y_prev, y, y_next]: [usize; 3],
+    interior_end: usize,
+    planes: &mut PlanarRows,
+    dx: &mut [f32],
+    dy: &mut [f32],
+) {
+    {
         for r in [y_prev, y, y_next] {
             planes.load(image, r);
         }
@@ -602,24 +647,93 @@ fn gradient_row(
             dy_out[i] = if pick_blue { b.1 } else { cy };
         }
     }
-    let border = (0..used_w.min(1)).chain(interior_end.max(1)..used_w);
-    for x in border {
-        let channels = pixel(x, left(x), right(x));
-        let best = if x < lane_end {
-            lane_rule(channels)
-        } else {
-            let (red, green, blue) = channels;
-            let mut best = red;
-            if best.2 < green.2 {
-                best = green;
-            }
-            if best.2 < blue.2 {
-                best = blue;
-            }
-            best
+}
+
+/// [`rgb_interior_planes`] straight from the interleaved bytes, 8 pixels at a time: each
+/// group of 8 pixels' 24 bytes is split into channels with byte shuffles and widened to f32.
+/// The last group overlaps the one before it (the same pixels get the same values).
+///
+/// # Safety
+/// `row`, `prev` and `next` hold at least `3 * (interior_end + 1)` bytes and `interior_end > 8`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rgb_interior_avx2(
+    row: &[u8],
+    prev: &[u8],
+    next: &[u8],
+    interior_end: usize,
+    dx: &mut [f32],
+    dy: &mut [f32],
+) {
+    use std::arch::x86_64::{
+        __m128i, __m256, _CMP_GT_OQ, _CMP_LE_OQ, _mm_loadl_epi64, _mm_loadu_si128, _mm_or_si128,
+        _mm_setr_epi8, _mm_shuffle_epi8, _mm_srli_si128, _mm256_add_ps, _mm256_blendv_ps,
+        _mm256_cmp_ps, _mm256_cvtepi32_ps, _mm256_cvtepu8_epi32, _mm256_mul_ps, _mm256_storeu_ps,
+        _mm256_sub_ps,
+    };
+    debug_assert!(interior_end > 8);
+    debug_assert!(row.len().min(prev.len()).min(next.len()) >= 3 * (interior_end + 1));
+    debug_assert!(dx.len().min(dy.len()) >= interior_end);
+    // Bytes 0..16 and 16..24 of 8 RGB pixels to (red x8, green x8) and (blue x8); -1 is zero.
+    let red_green_lo = _mm_setr_epi8(0, 3, 6, 9, 12, 15, -1, -1, 1, 4, 7, 10, 13, -1, -1, -1);
+    let red_green_hi = _mm_setr_epi8(-1, -1, -1, -1, -1, -1, 2, 5, -1, -1, -1, -1, -1, 0, 3, 6);
+    let blue_lo = _mm_setr_epi8(2, 5, 8, 11, 14, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+    let blue_hi = _mm_setr_epi8(-1, -1, -1, -1, -1, 1, 4, 7, -1, -1, -1, -1, -1, -1, -1, -1);
+    // SAFETY (whole body): every group read starts at byte 3 * (x - 1) or later with
+    // x + 8 <= interior_end and spans 24 bytes: 3 * (x + 9) <= 3 * (interior_end + 1).
+    let channels = |p: *const u8| -> [__m256; 3] {
+        unsafe {
+            let lo = _mm_loadu_si128(p as *const __m128i);
+            let hi = _mm_loadl_epi64(p.add(16) as *const __m128i);
+            let rg = _mm_or_si128(
+                _mm_shuffle_epi8(lo, red_green_lo),
+                _mm_shuffle_epi8(hi, red_green_hi),
+            );
+            let b = _mm_or_si128(_mm_shuffle_epi8(lo, blue_lo), _mm_shuffle_epi8(hi, blue_hi));
+            [rg, _mm_srli_si128(rg, 8), b].map(|v| _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v)))
+        }
+    };
+    let mut x = 1;
+    loop {
+        let x0 = x.min(interior_end - 8);
+        let (left, right, up, down) = unsafe {
+            (
+                channels(row.as_ptr().add(3 * (x0 - 1))),
+                channels(row.as_ptr().add(3 * (x0 + 1))),
+                channels(prev.as_ptr().add(3 * x0)),
+                channels(next.as_ptr().add(3 * x0)),
+            )
         };
-        dx[x] = best.0;
-        dy[x] = best.1;
+        let grad = |c: usize| {
+            let gx = _mm256_sub_ps(right[c], left[c]);
+            let gy = _mm256_sub_ps(down[c], up[c]);
+            (
+                gx,
+                gy,
+                _mm256_add_ps(_mm256_mul_ps(gx, gx), _mm256_mul_ps(gy, gy)),
+            )
+        };
+        let (r, g, b) = (grad(0), grad(1), grad(2));
+        // As in the plane loop: red beats green only if strictly larger; blue wins ties.
+        let pick_red = _mm256_cmp_ps::<_CMP_GT_OQ>(r.2, g.2);
+        let cx = _mm256_blendv_ps(g.0, r.0, pick_red);
+        let cy = _mm256_blendv_ps(g.1, r.1, pick_red);
+        let cm = _mm256_blendv_ps(g.2, r.2, pick_red);
+        let pick_blue = _mm256_cmp_ps::<_CMP_LE_OQ>(cm, b.2);
+        unsafe {
+            _mm256_storeu_ps(
+                dx.as_mut_ptr().add(x0),
+                _mm256_blendv_ps(cx, b.0, pick_blue),
+            );
+            _mm256_storeu_ps(
+                dy.as_mut_ptr().add(x0),
+                _mm256_blendv_ps(cy, b.1, pick_blue),
+            );
+        }
+        if x0 + 8 >= interior_end {
+            break;
+        }
+        x += 8;
     }
 }
 
@@ -1198,9 +1312,36 @@ mod tests {
         let (mut dx, mut dy) = (vec![0.0; 6], vec![0.0; 6]);
         let mut planes = PlanarRows::default();
         planes.reset(6);
-        gradient_row(image, 1, 6, &mut planes, &mut dx, &mut dy);
+        gradient_row::<false>(image, 1, 6, &mut planes, &mut dx, &mut dy);
         assert_eq!((dx[2], dy[2]), (5.0, 0.0));
         assert_eq!((dx[4], dy[4]), (3.0, 4.0));
+    }
+
+    #[test]
+    fn simd_rgb_gradient_breaks_ties_as_the_portable_one() {
+        use rand::{Rng, SeedableRng};
+        #[cfg(target_arch = "x86_64")]
+        if !cpu::has_avx2_fma() {
+            return;
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        return;
+        // Values 0..4 make equal channel magnitudes common; widths 9..41 cover every tail
+        // length of the 8-pixel groups and of OpenCV's 4-lane loop.
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let mut planes = PlanarRows::default();
+        for w in 9..41 {
+            let data: Vec<u8> = (0..w * 4 * 3).map(|_| rng.gen_range(0..4)).collect();
+            let image = ImageRef::new(w, 4, 3, &data).unwrap();
+            planes.reset(w);
+            for y in 0..4 {
+                let mut portable = (vec![0.0; w], vec![0.0; w]);
+                let mut simd = (vec![0.0; w], vec![0.0; w]);
+                gradient_row::<false>(image, y, w, &mut planes, &mut portable.0, &mut portable.1);
+                gradient_row::<true>(image, y, w, &mut planes, &mut simd.0, &mut simd.1);
+                assert_eq!(portable, simd, "width {w} row {y}");
+            }
+        }
     }
 
     #[test]
