@@ -13,6 +13,7 @@ const COEFF_BITS: u32 = 8;
 const COEFF_ONE: u32 = 1 << COEFF_BITS;
 
 /// OpenCV's `cvRound` (round half to even, as `_mm_cvtsd_si32` does).
+#[inline]
 pub fn cv_round(value: f64) -> i64 {
     value.round_ties_even() as i64
 }
@@ -60,7 +61,9 @@ struct AxisTable {
 impl AxisTable {
     /// OpenCV's `interpolationLinear<uchar>::getCoeffs`: coordinates in double precision,
     /// weights rounded to 8 bits; destinations that map before the first or past the last
-    /// source pixel copy that pixel.
+    /// source pixel copy that pixel. Inlined so that the AVX2 build rounds with SSE4.1
+    /// instructions rather than libm calls.
+    #[inline(always)]
     fn build(&mut self, src: usize, dst: usize) {
         let inv_scale = dst as f64 / src as f64;
         let scale = 1.0 / inv_scale;
