@@ -225,11 +225,30 @@ pub fn process_frame(
             hits.sort_by(|a, b| b.score.total_cmp(&a.score));
             outcome.timings.hog += elapsed_ms(started);
 
-            let started = Instant::now();
             found = hits.into_iter().find_map(|hit| {
-                back_project(camera, frame, &floor, target, hit, ros1, ros2, scratch)
+                let fix = back_project(
+                    camera,
+                    frame,
+                    &floor,
+                    target,
+                    detector,
+                    hit,
+                    scratch,
+                    &mut outcome.timings,
+                )?;
+                Some(Found {
+                    object_id: target.object_id,
+                    x: fix.x,
+                    y: fix.y,
+                    z: fix.z,
+                    error_m: fix.error_m,
+                    source: fix.source,
+                    score: hit.score,
+                    bbox: hit.rect,
+                    ros1,
+                    ros2,
+                })
             });
-            outcome.timings.depth += elapsed_ms(started);
             if found.is_some() {
                 break;
             }
@@ -240,19 +259,21 @@ pub fn process_frame(
 }
 
 /// The world position of a detection: its depth pixels when there are enough, else the floor
-/// point under the window's bottom centre. `None` when depth shows that what stands on the
-/// window's foot is too short to be the object (a chair whose black back fooled the detector).
+/// point under the window's bottom centre, refined. `None` when depth shows that what stands on
+/// the window's foot is too short to be the object (a chair whose black back fooled the
+/// detector). Its depth and search work are added to `timings`.
 #[allow(clippy::too_many_arguments)]
 fn back_project(
     camera: &Camera,
     frame: &FrameData<'_>,
     floor: &crate::geometry::Plane,
     target: &Target<'_>,
+    detector: &ObjectDetector,
     hit: Detection,
-    ros1: PixelRect,
-    ros2: Option<PixelRect>,
     scratch: &mut Scratch,
-) -> Option<Found> {
+    timings: &mut StageTimings,
+) -> Option<WorldFix> {
+    let started = Instant::now();
     let axis = AxisDepth {
         face_on_m: FRONT_SURFACE_TO_AXIS_M,
         edge_on_m: target.size.width_m / 2.0,
@@ -265,42 +286,38 @@ fn back_project(
             .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
             .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
     });
-    if from_depth.is_some_and(|fix| fix.top_m < MIN_SURFACE_TOP_SHARE * target.size.height_m) {
-        return None;
+    timings.depth += elapsed_ms(started);
+    if let Some(fix) = from_depth {
+        return (fix.top_m >= MIN_SURFACE_TOP_SHARE * target.size.height_m).then_some(WorldFix {
+            x: fix.world.x,
+            y: fix.world.y,
+            z: fix.world.z,
+            error_m: fix.error_m,
+            source: FixSource::Depth,
+        });
     }
-    let (x, y, z, error_m, source) = match from_depth {
-        Some(fix) => (
-            fix.world.x,
-            fix.world.y,
-            fix.world.z,
-            fix.error_m,
-            FixSource::Depth,
-        ),
-        None => {
-            let window = match target.detector {
-                Some(detector) => refine_window(frame.rgb, detector, hit, &mut scratch.detect)
-                    .map_or(bbox, |d| d.rect),
-                None => bbox,
-            };
-            let u = f64::from(window.x) + f64::from(window.w) / 2.0;
-            let v = f64::from(window.bottom());
-            let foot = camera.floor_point(u, v)?;
-            let error_m = (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M);
-            (foot.x, foot.y, 0.0, error_m, FixSource::Rgb)
-        }
-    };
-    Some(Found {
-        object_id: target.object_id,
-        x,
-        y,
-        z,
-        error_m,
-        source,
-        score: hit.score,
-        bbox,
-        ros1,
-        ros2,
+    let started = Instant::now();
+    let window =
+        refine_window(frame.rgb, detector, hit, &mut scratch.detect).map_or(bbox, |d| d.rect);
+    timings.hog += elapsed_ms(started);
+    let u = f64::from(window.x) + f64::from(window.w) / 2.0;
+    let foot = camera.floor_point(u, f64::from(window.bottom()))?;
+    Some(WorldFix {
+        x: foot.x,
+        y: foot.y,
+        z: 0.0,
+        error_m: (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M),
+        source: FixSource::Rgb,
     })
+}
+
+/// Where [`back_project`] puts a detection, world metres.
+struct WorldFix {
+    x: f64,
+    y: f64,
+    z: f64,
+    error_m: f64,
+    source: FixSource,
 }
 
 /// The best-scoring window near `hit` on a grid [`REFINE_STEPS`] times finer than the
@@ -321,39 +338,42 @@ fn refine_window(
         ..detector.options
     };
     let near_scale = |level: f64| (level / scale).ln().abs() < 1.5 * options.scale_step.ln();
-    let mut candidates: Vec<Detection> = Vec::new();
-    for ky in 0..REFINE_STEPS {
-        for kx in 0..1 {
-            let dx = (kx as f64 * 2.0 * step_x / REFINE_STEPS as f64).round() as i32;
-            let dy = (ky as f64 * step_y / REFINE_STEPS as f64).round() as i32;
-            let (mx, my) = (step_x.round() as i32, step_y.round() as i32);
-            let part = PixelRect::new(
-                hit.rect.x - mx + dx,
-                hit.rect.y - my + dy,
-                hit.rect.w + 2 * mx,
-                hit.rect.h + 2 * my,
-            )
-            .clip(image.width() as u32, image.height() as u32);
-            let narrow = |level: f64| near_scale(level).then_some(part);
-            let views = detect_multiscale_where(
-                image,
-                part,
-                Some(&narrow),
-                &[&detector.frontal, &detector.side],
-                &detector.params,
-                &options,
-                scratch,
-            )
-            .ok()?;
-            candidates.extend(views.into_iter().flatten());
+    // A region one stride larger on every side holds the hit's window and its neighbours;
+    // shifting it down by a fraction of a stride shifts every window in it by as much.
+    let (mx, my) = (step_x.round() as i32, step_y.round() as i32);
+    let mut best: Option<Detection> = None;
+    for k in 0..REFINE_STEPS {
+        let dy = (k as f64 * step_y / REFINE_STEPS as f64).round() as i32;
+        let part = PixelRect::new(
+            hit.rect.x - mx,
+            hit.rect.y - my + dy,
+            hit.rect.w + 2 * mx,
+            hit.rect.h + 2 * my,
+        )
+        .clip(image.width() as u32, image.height() as u32);
+        let narrow = |level: f64| near_scale(level).then_some(part);
+        let views = detect_multiscale_where(
+            image,
+            part,
+            Some(&narrow),
+            &[&detector.frontal, &detector.side],
+            &detector.params,
+            &options,
+            scratch,
+        )
+        .ok()?;
+        for candidate in views.into_iter().flatten() {
+            if best.is_none_or(|b| candidate.score > b.score) {
+                best = Some(candidate);
+            }
         }
     }
-    candidates
-        .into_iter()
-        .max_by(|a, b| a.score.total_cmp(&b.score))
+    best
 }
 
-/// Window positions tried per stride by [`refine_window`] (vertically; half as many across).
+/// Vertical window positions tried per stride by [`refine_window`]: the bottom edge is what a
+/// floor fix depends on. In the eval a grid of 8 was no better, and shifts across gained 4 mm for
+/// twice the time.
 pub const REFINE_STEPS: usize = 4;
 
 /// Whether a depth `z_cam_m` is plausible for a window of `bbox`'s height around an object of

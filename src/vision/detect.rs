@@ -115,6 +115,48 @@ struct LevelHit {
     score: f32,
 }
 
+/// Where a level's windows and their blocks lie in the block grid, for the scoring kernels.
+struct WindowLayout {
+    /// The grid's cell step in pixels.
+    step: (usize, usize),
+    /// Blocks per window across and down.
+    nbx: usize,
+    nby: usize,
+    /// Floats per (padded) block, and per block row of a window in a packed detector.
+    len: usize,
+    row_len: usize,
+    /// Grid cells between a window's neighbouring blocks.
+    col_step: usize,
+    row_step: usize,
+    /// Windows across and down the level.
+    nx: usize,
+    ny: usize,
+}
+
+impl WindowLayout {
+    /// `None` when no window fits in the level.
+    fn of(grid: &BlockGrid, params: &HogParams, win_stride: (usize, usize)) -> Option<Self> {
+        let (width, height) = grid.image_size();
+        if width < params.window.0 || height < params.window.1 {
+            return None;
+        }
+        let step = grid.step();
+        let (nbx, nby) = params.blocks_per_window();
+        let len = grid.padded_len();
+        Some(Self {
+            step,
+            nbx,
+            nby,
+            len,
+            row_len: nbx * len,
+            col_step: params.block_stride.0 / step.0,
+            row_step: params.block_stride.1 / step.1,
+            nx: (width - params.window.0) / win_stride.0 + 1,
+            ny: (height - params.window.1) / win_stride.1 + 1,
+        })
+    }
+}
+
 /// Scores every window of a level with every detector.
 fn score_windows(
     grid: &BlockGrid,
@@ -147,18 +189,20 @@ fn score_windows_avx2(
 ) {
     use std::arch::x86_64::{_mm256_fmadd_ps, _mm256_loadu_ps, _mm256_setzero_ps};
 
-    let (width, height) = grid.image_size();
-    if width < params.window.0 || height < params.window.1 {
+    let Some(WindowLayout {
+        step,
+        nbx,
+        nby,
+        len,
+        row_len,
+        col_step,
+        row_step,
+        nx,
+        ny,
+    }) = WindowLayout::of(grid, params, win_stride)
+    else {
         return;
-    }
-    let step = grid.step();
-    let (nbx, nby) = params.blocks_per_window();
-    let len = grid.padded_len();
-    let row_len = nbx * len;
-    let col_step = params.block_stride.0 / step.0;
-    let row_step = params.block_stride.1 / step.1;
-    let nx = (width - params.window.0) / win_stride.0 + 1;
-    let ny = (height - params.window.1) / win_stride.1 + 1;
+    };
     // Features of block kx of the window's grid row `row`; weights at kx * len.
     let features = |col0: usize, row: usize, kx: usize| -> *const f32 {
         grid.blocks(col0 + kx * col_step, row, 1).as_ptr()
@@ -282,18 +326,20 @@ fn score_windows_impl<const FMA: bool>(
     threshold: f32,
     hits: &mut impl FnMut(LevelHit),
 ) {
-    let (width, height) = grid.image_size();
-    if width < params.window.0 || height < params.window.1 {
+    let Some(WindowLayout {
+        step,
+        nbx,
+        nby,
+        len,
+        row_len,
+        col_step,
+        row_step,
+        nx,
+        ny,
+    }) = WindowLayout::of(grid, params, win_stride)
+    else {
         return;
-    }
-    let step = grid.step();
-    let (nbx, nby) = params.blocks_per_window();
-    let len = grid.padded_len();
-    let row_len = nbx * len;
-    let col_step = params.block_stride.0 / step.0;
-    let row_step = params.block_stride.1 / step.1;
-    let nx = (width - params.window.0) / win_stride.0 + 1;
-    let ny = (height - params.window.1) / win_stride.1 + 1;
+    };
     // The window's blocks of grid row `row`, as (features, offset into a packed weight row).
     let window_row = |col0: usize, row: usize, kx: usize| {
         if col_step == 1 {
