@@ -1258,7 +1258,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid RSSI or unknown reader; nothing was accepted
+          description: Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted
           content:
             application/json:
               schema:
@@ -1308,7 +1308,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: An RSSI out of range
+          description: An invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted
           content:
             application/json:
               schema:
@@ -1776,6 +1776,7 @@ components:
       - status
       - reads_total
       - reads_per_s
+      - unknown_epc_reads
       properties:
         last_error:
           type:
@@ -1795,6 +1796,13 @@ components:
           minimum: 0
         status:
           $ref: '#/components/schemas/ConnectionState'
+        unknown_epc_reads:
+          type: integer
+          format: int64
+          description: |-
+            Reads of EPCs that no object of the site carries: a tag registered with a typo, or one
+            not registered yet, shows up here.
+          minimum: 0
     DeviceView:
       allOf:
       - $ref: '#/components/schemas/DeviceStatus'
@@ -2303,13 +2311,19 @@ components:
       required:
       - accepted
       - unknown_epc
+      - dropped
       properties:
         accepted:
           type: integer
+          description: Readings of the site's objects' tags that entered the windows.
+          minimum: 0
+        dropped:
+          type: integer
+          description: Readings older than the tag's kept history, so not used.
           minimum: 0
         unknown_epc:
           type: integer
-          description: Readings of tags that belong to no object (kept for survey captures).
+          description: Readings of tags that belong to no object (recorded only by survey captures).
           minimum: 0
     ReadingsBatch:
       type: object

@@ -68,7 +68,7 @@ async fn seeded_site(base: &str) -> Site {
     for o in 0..OBJECTS {
         post(
             format!("{base}/api/v1/sites/{site}/objects"),
-            json!({"name": format!("object-{o}"), "tags": [format!("EPC{o:04}")], "width_m": 0.4, "height_m": 1.0}),
+            json!({"name": format!("object-{o}"), "tags": [format!("E9C{o:04}")], "width_m": 0.4, "height_m": 1.0}),
         )
         .await;
     }
@@ -83,7 +83,7 @@ fn batch(sequence: u64) -> String {
     let readings: Vec<Value> = (0..BATCH)
         .map(|i| {
             json!({
-                "epc": format!("EPC{:04}", i % OBJECTS),
+                "epc": format!("E9C{:04}", i % OBJECTS),
                 "reader": format!("r{}", i % READERS),
                 "rssi_dbm": -50.0 - (i % 17) as f64,
                 "timestamp": chrono::DateTime::from_timestamp_millis(1_700_000_000_000 + sequence as i64 * 10).unwrap(),

@@ -12,6 +12,7 @@ use utoipa::{IntoParams, ToSchema};
 use super::cameras::{camera_model, existing_camera};
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::validate;
 use crate::app::AppState;
 use crate::fusion::decode::{self, DecodeError};
 use crate::fusion::pipeline::Mode;
@@ -173,7 +174,14 @@ async fn read_upload(mut multipart: Multipart) -> ApiResult<Upload> {
     Ok(Upload {
         rgb: rgb.ok_or_else(|| ApiError::invalid("the rgb image is missing"))?,
         depth,
-        captured_at: captured_at.unwrap_or_else(Utc::now),
+        captured_at: match captured_at {
+            Some(at) => {
+                let now_ms = Utc::now().timestamp_millis();
+                validate::not_future("timestamp", at.timestamp_millis(), now_ms)?;
+                at
+            }
+            None => Utc::now(),
+        },
     })
 }
 

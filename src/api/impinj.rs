@@ -28,6 +28,13 @@ pub struct ImpinjAccepted {
     pub ignored: usize,
 }
 
+/// One device's share of a webhook body.
+#[derive(Default)]
+struct DeviceCounts {
+    reads: u64,
+    unknown_epc: u64,
+}
+
 #[utoipa::path(operation_id = "impinj_post", post, path = "/api/v1/sites/{site}/readings/impinj", tag = "readings", params(("site" = i64, Path)),
     request_body(content = String, description = "A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)",
         content_type = "application/json"),
@@ -35,7 +42,7 @@ pub struct ImpinjAccepted {
               (status = 400, description = "Not JSON / NDJSON", body = Problem),
               (status = 404, description = "No such site", body = Problem),
               (status = 413, description = "Body too large", body = Problem),
-              (status = 422, description = "An RSSI out of range", body = Problem)))]
+              (status = 422, description = "An invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted", body = Problem)))]
 pub async fn post(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
@@ -44,16 +51,18 @@ pub async fn post(
     let runtime = state.runtime(site_id).await?;
     let parsed = impinj::parse_body(&body).map_err(|e| ApiError::BadRequest(e.to_string()))?;
     let devices = state.store.list_devices(Some(site_id)).await?;
-    let by_host: HashMap<&str, _> = devices
+    let by_host: HashMap<String, _> = devices
         .iter()
         .filter(|d| d.kind == "impinj-iot" && d.enabled)
-        .filter_map(|d| Some((d.host.as_deref()?, d)))
+        .filter_map(|d| Some((impinj::normalize_hostname(d.host.as_deref()?), d)))
         .collect();
+    let now_ms = Utc::now().timestamp_millis();
     let mut readings = Vec::with_capacity(parsed.tags.len());
-    let mut per_device: HashMap<i64, u64> = HashMap::new();
+    let mut per_device: HashMap<i64, DeviceCounts> = HashMap::new();
     let mut unknown = 0;
     for (i, tag) in parsed.tags.iter().enumerate() {
-        let reader = by_host.get(tag.hostname.as_str()).and_then(|device| {
+        let host = impinj::normalize_hostname(&tag.hostname);
+        let reader = by_host.get(&host).and_then(|device| {
             let name = device.antennas.get(&tag.antenna_port)?;
             Some((device.id, runtime.reader_index(name)?))
         });
@@ -65,14 +74,25 @@ pub async fn post(
             epc: validate::epc(&format!("[{i}].epcHex"), &tag.epc)?,
             reader,
             rssi_dbm: validate::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm)?,
-            timestamp_ms: tag.timestamp.timestamp_millis(),
+            timestamp_ms: validate::not_future(
+                &format!("[{i}].timestamp"),
+                tag.timestamp.timestamp_millis(),
+                now_ms,
+            )?,
         });
-        *per_device.entry(device_id).or_default() += 1;
+        let counts = per_device.entry(device_id).or_default();
+        counts.reads += 1;
+        if runtime
+            .owner_of(&readings[readings.len() - 1].epc)
+            .is_none()
+        {
+            counts.unknown_epc += 1;
+        }
     }
     let summary = state.tracker.ingest(&runtime, &readings).await?;
-    let now_ms = Utc::now().timestamp_millis();
-    for (device_id, reads) in per_device {
-        state.devices.report(device_id, reads, now_ms);
+    for (device_id, counts) in per_device {
+        state.devices.report(device_id, counts.reads, now_ms);
+        state.devices.count_unknown(device_id, counts.unknown_epc);
     }
     state.metrics.readings(summary.accepted as u64);
     Ok((

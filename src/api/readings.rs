@@ -34,9 +34,12 @@ pub struct ReadingsBatch {
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ReadingsAccepted {
+    /// Readings of the site's objects' tags that entered the windows.
     pub accepted: usize,
-    /// Readings of tags that belong to no object (kept for survey captures).
+    /// Readings of tags that belong to no object (recorded only by survey captures).
     pub unknown_epc: usize,
+    /// Readings older than the tag's kept history, so not used.
+    pub dropped: usize,
 }
 
 impl From<IngestSummary> for ReadingsAccepted {
@@ -44,6 +47,7 @@ impl From<IngestSummary> for ReadingsAccepted {
         Self {
             accepted: summary.accepted,
             unknown_epc: summary.unknown_epc,
+            dropped: summary.dropped,
         }
     }
 }
@@ -67,11 +71,16 @@ pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResu
                     input.reader
                 ))
             })?;
+            let timestamp_ms = input.timestamp.map_or(now_ms, |t| t.timestamp_millis());
             Ok(Reading {
                 epc: validate::epc(&format!("readings[{i}].epc"), &input.epc)?,
                 reader,
                 rssi_dbm: validate::rssi(&format!("readings[{i}].rssi_dbm"), input.rssi_dbm)?,
-                timestamp_ms: input.timestamp.map_or(now_ms, |t| t.timestamp_millis()),
+                timestamp_ms: validate::not_future(
+                    &format!("readings[{i}].timestamp"),
+                    timestamp_ms,
+                    now_ms,
+                )?,
             })
         })
         .collect()
@@ -83,7 +92,7 @@ pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResu
               (status = 400, description = "Malformed JSON", body = Problem),
               (status = 404, description = "No such site", body = Problem),
               (status = 413, description = "Too many readings", body = Problem),
-              (status = 422, description = "Invalid RSSI or unknown reader; nothing was accepted", body = Problem)))]
+              (status = 422, description = "Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted", body = Problem)))]
 pub async fn post(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,

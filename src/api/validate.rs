@@ -1,11 +1,13 @@
 //! Field checks shared by the handlers; each error names the field and says what to fix.
 
 use super::problem::ApiError;
+use crate::rfid;
+use crate::tracking;
 
 /// RSSI bounds of DESIGN section 2: finite and in [-120, 0] dBm.
 pub const RSSI_MIN_DBM: f64 = -120.0;
 pub const RSSI_MAX_DBM: f64 = 0.0;
-/// Longest name or EPC we accept; EPC-96 is 24 hex digits, the longest Gen2 EPC 124.
+/// Longest name we accept.
 pub const MAX_NAME_LEN: usize = 128;
 
 pub fn name(field: &str, value: &str) -> Result<String, ApiError> {
@@ -21,17 +23,25 @@ pub fn name(field: &str, value: &str) -> Result<String, ApiError> {
     Ok(trimmed.to_owned())
 }
 
-/// An EPC as readers print it: printable, no spaces.
+/// An EPC in its canonical spelling (upper-case hex, separators stripped), so that every
+/// spelling of one tag matches.
 pub fn epc(field: &str, value: &str) -> Result<String, ApiError> {
-    if value.is_empty()
-        || value.len() > MAX_NAME_LEN
-        || !value.chars().all(|c| c.is_ascii_graphic())
-    {
-        return Err(ApiError::invalid(format!(
-            "{field} must be 1 to {MAX_NAME_LEN} printable ASCII characters without spaces, got {value:?}"
-        )));
+    rfid::normalize_epc(value)
+        .map_err(|error| ApiError::invalid(format!("{field}: {error}, got {value:?}")))
+}
+
+/// A reading's or frame's time, refused when it is further ahead of the server's clock than
+/// drift explains: a fix dated in the future would outrank every present one.
+pub fn not_future(field: &str, timestamp_ms: i64, now_ms: i64) -> Result<i64, ApiError> {
+    if tracking::is_future_dated(timestamp_ms, now_ms) {
+        let ahead_s = (timestamp_ms - now_ms) as f64 / 1000.0;
+        Err(ApiError::invalid(format!(
+            "{field} is {ahead_s:.0} s ahead of the server's clock; at most {} s is allowed (is the sender's clock set?)",
+            tracking::MAX_CLOCK_AHEAD_MS / 1000
+        )))
+    } else {
+        Ok(timestamp_ms)
     }
-    Ok(value.to_owned())
 }
 
 pub fn finite(field: &str, value: f64) -> Result<f64, ApiError> {
@@ -118,6 +128,23 @@ mod tests {
     }
 
     #[test]
+    fn timestamps_beyond_clock_drift_are_refused() {
+        let now = 1_700_000_000_000;
+        assert_eq!(not_future("t", now + 5_000, now).unwrap(), now + 5_000);
+        assert_eq!(
+            not_future("t", now - 86_400_000, now).unwrap(),
+            now - 86_400_000
+        );
+        let refused = not_future("readings[3].timestamp", now + 5_001, now).unwrap_err();
+        assert!(
+            refused
+                .to_string()
+                .starts_with("readings[3].timestamp is 5 s ahead")
+        );
+        assert!(not_future("t", i64::MAX, now).is_err());
+    }
+
+    #[test]
     fn names_are_trimmed_and_bounded() {
         assert_eq!(name("n", "  hall ").unwrap(), "hall");
         assert!(name("n", "   ").is_err());
@@ -125,9 +152,11 @@ mod tests {
     }
 
     #[test]
-    fn epcs_are_printable() {
-        assert!(epc("e", "E2801190A5021F80055817CA").is_ok());
-        assert!(epc("e", "E280 1190").is_err());
+    fn epcs_are_normalised_hex() {
+        assert_eq!(epc("e", "e2801190a5021f80").unwrap(), "E2801190A5021F80");
+        assert_eq!(epc("e", "E280 1190").unwrap(), "E2801190");
         assert!(epc("e", "").is_err());
+        let refused = epc("tags[0]", "tag-one").unwrap_err().to_string();
+        assert!(refused.contains("tags[0]"), "{refused}");
     }
 }

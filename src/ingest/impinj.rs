@@ -9,6 +9,16 @@ use serde::Deserialize;
 /// Impinj reports RSSI in hundredths of a dBm.
 pub const CENTI_DBM_PER_DBM: f64 = 100.0;
 
+/// A reader's hostname as one spelling: mDNS shows `impinj-13-F8-F5.local` where the reader's
+/// events say `impinj-13-f8-f5`, and both name the same reader.
+pub fn normalize_hostname(hostname: &str) -> String {
+    let host = hostname.trim().trim_end_matches('.').to_ascii_lowercase();
+    match host.strip_suffix(".local") {
+        Some(bare) if !bare.is_empty() => bare.to_owned(),
+        _ => host,
+    }
+}
+
 /// One tag sighting.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TagEvent {
@@ -127,6 +137,24 @@ pub fn parse_body(body: &[u8]) -> Result<ParsedEvents, ImpinjError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hostnames_match_whatever_their_case_and_mdns_suffix() {
+        for spelling in [
+            "impinj-13-F8-F5.local",
+            "impinj-13-f8-f5",
+            "IMPINJ-13-F8-F5.LOCAL.",
+            " impinj-13-f8-f5.local ",
+        ] {
+            assert_eq!(
+                normalize_hostname(spelling),
+                "impinj-13-f8-f5",
+                "{spelling:?}"
+            );
+        }
+        assert_eq!(normalize_hostname("10.0.0.5"), "10.0.0.5");
+        assert_eq!(normalize_hostname(".local"), ".local");
+    }
 
     /// The event of READERS.md, from Impinj's documentation.
     const DOC_EVENT: &str = r#"{"timestamp":"2021-07-09T23:35:59.278427551Z","hostname":"impinj-13-f8-f5",

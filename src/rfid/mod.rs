@@ -4,6 +4,7 @@
 //! Plain synchronous Rust over plain data: the API and the store adapt it.
 
 mod distance;
+mod epc;
 mod error;
 mod evaluation;
 mod locate;
@@ -11,6 +12,7 @@ mod params;
 mod survey;
 mod window;
 
+pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
 pub use error::LocateError;
 pub use evaluation::{Evaluation, PointError, derive_delta_m, leave_one_out};
 pub use locate::{Fix, Neighbor, locate, mean_fix};

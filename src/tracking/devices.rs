@@ -30,6 +30,9 @@ pub struct DeviceStatus {
     pub last_report_at: Option<DateTime<Utc>>,
     pub reads_total: u64,
     pub reads_per_s: f64,
+    /// Reads of EPCs that no object of the site carries: a tag registered with a typo, or one
+    /// not registered yet, shows up here.
+    pub unknown_epc_reads: u64,
 }
 
 #[derive(Debug, Default)]
@@ -38,6 +41,7 @@ struct Live {
     last_error: Option<String>,
     last_report_ms: Option<i64>,
     reads_total: u64,
+    unknown_epc_reads: u64,
     /// (arrival ms, reads) of recent reports, for the rate.
     recent: VecDeque<(i64, u64)>,
 }
@@ -76,6 +80,14 @@ impl DeviceRegistry {
         }
     }
 
+    /// Counts reads of EPCs that belong to no object.
+    pub fn count_unknown(&self, device_id: i64, reads: u64) {
+        lock(&self.devices)
+            .entry(device_id)
+            .or_default()
+            .unknown_epc_reads += reads;
+    }
+
     pub fn forget(&self, device_id: i64) {
         lock(&self.devices).remove(&device_id);
     }
@@ -112,6 +124,7 @@ impl DeviceRegistry {
             last_report_at: last_report_ms.map(super::millis_to_datetime),
             reads_total: live.map_or(0, |l| l.reads_total),
             reads_per_s: recent_reads as f64 * 1000.0 / READ_RATE_WINDOW_MS as f64,
+            unknown_epc_reads: live.map_or(0, |l| l.unknown_epc_reads),
         }
     }
 }
@@ -130,6 +143,10 @@ mod tests {
         assert_eq!(status.reads_total, 250);
         assert_eq!(status.reads_per_s, 50.0);
         assert_eq!(status.status, ConnectionState::Connected);
+        assert_eq!(status.unknown_epc_reads, 0);
+        registry.count_unknown(1, 7);
+        registry.count_unknown(1, 3);
+        assert_eq!(registry.status(1, true, true, 4_500).unknown_epc_reads, 10);
         // the first report falls out of the window
         assert_eq!(registry.status(1, true, true, 5_500).reads_per_s, 30.0);
         assert_eq!(

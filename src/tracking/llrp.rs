@@ -377,7 +377,12 @@ impl Feeder {
             return Ok(());
         }
         match self.tracker.ingest(&map.runtime, &readings).await {
-            Ok(summary) => self.metrics.readings(summary.accepted as u64),
+            Ok(summary) => {
+                self.metrics.readings(summary.accepted as u64);
+                let unknown = summary.unknown_epc as u64;
+                self.mirror
+                    .write(|registry, id| registry.count_unknown(id, unknown));
+            }
             Err(error) => {
                 tracing::warn!(device = self.device.id, %error, "LLRP reads not ingested")
             }

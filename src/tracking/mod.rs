@@ -26,6 +26,16 @@ pub use runtime::{PAPER_DELTA_M, SiteRuntime, TrackedObject, build_survey, site_
 
 use capture::ActiveCapture;
 
+/// How far ahead of the server's clock a reading or frame may be dated. Reader clocks drift by
+/// seconds; anything further ahead is a wrong clock, and a fix dated in the future would never
+/// be replaced by the present ones.
+pub const MAX_CLOCK_AHEAD_MS: i64 = 5_000;
+
+/// Whether `timestamp_ms` lies further ahead of `now_ms` than a drifting clock explains.
+pub fn is_future_dated(timestamp_ms: i64, now_ms: i64) -> bool {
+    timestamp_ms > now_ms.saturating_add(MAX_CLOCK_AHEAD_MS)
+}
+
 /// One validated reading: the reader is an index into the runtime's readers.
 #[derive(Debug, Clone)]
 pub struct Reading {
@@ -35,10 +45,15 @@ pub struct Reading {
     pub timestamp_ms: i64,
 }
 
+/// What became of a batch of readings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct IngestSummary {
+    /// Readings of known tags that entered the windows.
     pub accepted: usize,
+    /// Readings of tags that belong to no object: counted, and recorded only by a capture.
     pub unknown_epc: usize,
+    /// Readings not used: dated too far in the future, or older than the tag's kept history.
+    pub dropped: usize,
 }
 
 /// A `location` event on the stream (DESIGN section 3).
@@ -104,11 +119,21 @@ impl Tracker {
     pub async fn new(store: Store, events: EventBus) -> Result<Self, StoreError> {
         store.fail_interrupted_captures().await?;
         let mut locations = HashMap::new();
+        let now_ms = Utc::now().timestamp_millis();
         for site in store.list_sites().await? {
             for stored in store.site_locations(site.id).await? {
                 let Some(source) = FixSource::parse(&stored.source) else {
                     continue;
                 };
+                if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
+                    // Saved before future dates were refused: it would outrank every real fix.
+                    tracing::warn!(
+                        object = stored.object_id,
+                        timestamp = %stored.timestamp,
+                        "ignoring a stored location dated in the future"
+                    );
+                    continue;
+                }
                 let fix = LocationFix {
                     x: stored.x,
                     y: stored.y,
@@ -183,32 +208,40 @@ impl Tracker {
         runtime: &SiteRuntime,
         readings: &[Reading],
     ) -> Result<IngestSummary, StoreError> {
-        let mut summary = IngestSummary {
-            accepted: readings.len(),
-            unknown_epc: 0,
-        };
+        let mut summary = IngestSummary::default();
+        let now_ms = Utc::now().timestamp_millis();
         let mut touched = BTreeSet::new();
         let fixes = {
             let mut live = lock(&self.live);
             let site = Self::live_site(&mut live, runtime);
             for reading in readings {
-                site.windows.push(
-                    &reading.epc,
-                    reading.reader,
-                    reading.rssi_dbm,
-                    reading.timestamp_ms,
-                );
+                if is_future_dated(reading.timestamp_ms, now_ms) {
+                    summary.dropped += 1;
+                    continue;
+                }
                 for capture in site.captures.iter_mut().filter(|c| c.epc == reading.epc) {
                     capture.record(
                         runtime.readers[reading.reader].name.clone(),
                         reading.rssi_dbm,
                     );
                 }
-                match runtime.owner_of(&reading.epc) {
-                    Some(object_id) => {
-                        touched.insert(object_id);
-                    }
-                    None => summary.unknown_epc += 1,
+                let Some(object_id) = runtime.owner_of(&reading.epc) else {
+                    // An unknown tag is never located, so its readings are counted but not
+                    // windowed (captures keep their own): new EPCs must not grow memory.
+                    summary.unknown_epc += 1;
+                    continue;
+                };
+                let kept = site.windows.push(
+                    &reading.epc,
+                    reading.reader,
+                    reading.rssi_dbm,
+                    reading.timestamp_ms,
+                );
+                if kept {
+                    summary.accepted += 1;
+                    touched.insert(object_id);
+                } else {
+                    summary.dropped += 1;
                 }
             }
             touched

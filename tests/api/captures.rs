@@ -24,7 +24,8 @@ async fn capture_averages_live_readings_into_a_fingerprint() {
     let site = app.create_site("lab").await;
     app.create_reader(site, "r1", 0.0, 0.0).await;
     app.create_reader(site, "r2", 4.0, 0.0).await;
-    let body = json!({"epc": "SURVEY", "x": 1.2, "y": 0.8, "survey": "north", "duration_ms": 300});
+    // The capture names the tag in lower case; readings come in upper case and with separators.
+    let body = json!({"epc": "5e5e", "x": 1.2, "y": 0.8, "survey": "north", "duration_ms": 300});
     let capture = app
         .post_ok(
             &format!("/api/v1/sites/{site}/captures"),
@@ -35,9 +36,9 @@ async fn capture_averages_live_readings_into_a_fingerprint() {
     assert_eq!(capture["status"], "recording");
     let id = capture["id"].as_i64().unwrap();
     let readings = json!([
-        {"epc": "SURVEY", "reader": "r1", "rssi_dbm": -50.0},
-        {"epc": "SURVEY", "reader": "r1", "rssi_dbm": -54.0},
-        {"epc": "OTHER", "reader": "r2", "rssi_dbm": -40.0},
+        {"epc": "5E5E", "reader": "r1", "rssi_dbm": -50.0},
+        {"epc": "5E-5E", "reader": "r1", "rssi_dbm": -54.0},
+        {"epc": "0E0E", "reader": "r2", "rssi_dbm": -40.0},
     ]);
     app.post_readings(site, readings).await;
     let recording = app
@@ -64,7 +65,7 @@ async fn capture_without_readings_fails_with_a_reason() {
     let app = spawn_app().await;
     let site = app.create_site("lab").await;
     app.create_reader(site, "r1", 0.0, 0.0).await;
-    let body = json!({"epc": "SURVEY", "x": 1.0, "y": 1.0, "duration_ms": 50});
+    let body = json!({"epc": "5E5E", "x": 1.0, "y": 1.0, "duration_ms": 50});
     let id = app
         .post_ok(
             &format!("/api/v1/sites/{site}/captures"),

@@ -8,7 +8,7 @@ async fn devices_map_antennas_to_readers() {
     let app = spawn_app().await;
     let site = app.surveyed_site("lab").await;
     let path = format!("/api/v1/sites/{site}/devices");
-    let body = json!({"name": "r700", "kind": "impinj-iot", "host": "impinj-13-f8-f5", "antennas": {"1": "r1", "2": "r2"}});
+    let body = json!({"name": "r700", "kind": "impinj-iot", "host": "impinj-13-F8-F5.local", "antennas": {"1": "r1", "2": "r2"}});
     let device = app.post_ok(&path, &body, StatusCode::CREATED).await;
     assert_eq!(device["port"], 5084);
     assert_eq!(device["enabled"], true);
@@ -56,7 +56,7 @@ async fn impinj_events_locate_objects() {
     let object = app
         .create_object(site, "guitar", &["E2801190A5021F80055817CA"])
         .await;
-    let body = json!({"name": "r700", "kind": "impinj-iot", "host": "impinj-13-f8-f5", "antennas": {"1": "r1", "2": "r2"}});
+    let body = json!({"name": "r700", "kind": "impinj-iot", "host": "impinj-13-F8-F5.local", "antennas": {"1": "r1", "2": "r2"}});
     let device = app
         .post_ok(
             &format!("/api/v1/sites/{site}/devices"),

@@ -342,6 +342,17 @@ async fn bad_frames_get_4xx() {
     .await;
     assert!(detail.contains("16-bit"), "{detail}");
 
+    // Regression: a frame dated far ahead would outrank every present fix.
+    let future = Form::new()
+        .part("rgb", Part::bytes(rgb.clone()))
+        .text("timestamp", "9999-01-01T00:00:00Z");
+    let detail = assert_problem(
+        post_frame(&app, camera, future).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.contains("timestamp is"), "{detail}");
+
     let truncated = rgb[..rgb.len() / 2].to_vec();
     let detail = assert_problem(
         post_frame(

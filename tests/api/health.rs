@@ -27,6 +27,7 @@ async fn healthcheck_fails_when_nothing_listens() {
 async fn metrics_count_readings() {
     let app = spawn_app().await;
     let site = app.surveyed_site("hall").await;
+    app.create_object(site, "guitar", &["E1"]).await;
     let response = app
         .post_readings(
             site,

@@ -163,7 +163,11 @@ async fn an_llrp_reader_locates_a_tag_and_its_device_survives_the_reader_dying()
     require_llrpkit();
     let mut app = spawn_app().await;
     let site = llrp_site(&app).await;
-    let object = app.create_object(site, "cart", &[TAG]).await;
+    // Registered in lower case, as sllurp and reader CSV exports print it; the reader reports
+    // upper case (regression: the two never matched).
+    let object = app
+        .create_object(site, "cart", &[&TAG.to_ascii_lowercase()])
+        .await;
     let port = free_port();
     let emulator = Emulator::start(port);
 

@@ -22,7 +22,7 @@ async fn readings_locate_the_object() {
     assert_eq!(response.status(), StatusCode::ACCEPTED);
     assert_eq!(
         response.json::<Value>().await.unwrap(),
-        json!({"accepted": 2, "unknown_epc": 0})
+        json!({"accepted": 2, "unknown_epc": 0, "dropped": 0})
     );
     let location = app
         .get_ok(&format!("/api/v1/objects/{object}/location"))
@@ -102,6 +102,8 @@ async fn bad_readings_reject_the_whole_batch() {
         (json!([{"epc": "E1", "reader": "r1", "rssi_dbm": -121}]), "readings[0].rssi_dbm"),
         (json!([{"epc": "E1", "reader": "r1", "rssi_dbm": 5}]), "readings[0].rssi_dbm"),
         (json!([{"epc": "", "reader": "r1", "rssi_dbm": -50}]), "readings[0].epc"),
+        (json!([{"epc": "E1", "reader": "r1", "rssi_dbm": -50}, {"epc": "XY", "reader": "r1", "rssi_dbm": -50}]), "readings[1].epc"),
+        (json!([{"epc": "E1", "reader": "r1", "rssi_dbm": -50, "timestamp": "2999-01-01T00:00:00Z"}]), "readings[0].timestamp"),
         (json!([{"epc": "E1", "reader": "r1", "rssi_dbm": -50, "timestamp": "yesterday"}]), "timestamp"),
     ];
     for (readings, expected) in cases {
@@ -137,10 +139,81 @@ async fn readings_of_unknown_tags_are_counted() {
     let app = spawn_app().await;
     let site = app.surveyed_site("lab").await;
     let response = app
-        .post_readings(site, at_two_zero("STRAY", "2026-01-01T10:00:00Z"))
+        .post_readings(site, at_two_zero("5A5A", "2026-01-01T10:00:00Z"))
         .await;
     assert_eq!(
         response.json::<Value>().await.unwrap(),
-        json!({"accepted": 2, "unknown_epc": 2})
+        json!({"accepted": 0, "unknown_epc": 2, "dropped": 0})
     );
+}
+
+/// Regression: an object registered with a lower-case EPC (as sllurp and reader CSV exports
+/// print it) was never located from the upper-case EPCs that readers report.
+#[tokio::test]
+async fn every_spelling_of_an_epc_is_the_same_tag() {
+    let app = spawn_app().await;
+    let site = app.surveyed_site("lab").await;
+    let object = app
+        .create_object(site, "guitar", &["303435fc8803d056d15b963f"])
+        .await;
+    let stored = app.get_ok(&format!("/api/v1/objects/{object}")).await;
+    assert_eq!(stored["tags"], json!(["303435FC8803D056D15B963F"]));
+    let response = app
+        .post_readings(
+            site,
+            at_two_zero("3034-35FC-8803-D056-D15B-963F", "2026-01-01T10:00:00Z"),
+        )
+        .await;
+    assert_eq!(
+        response.json::<Value>().await.unwrap(),
+        json!({"accepted": 2, "unknown_epc": 0, "dropped": 0})
+    );
+    let location = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+    assert_eq!(location["x"].as_f64(), Some(2.0));
+    // The upper-case spelling is the same tag, so it cannot go on a second object.
+    let duplicate = app
+        .post(
+            &format!("/api/v1/sites/{site}/objects"),
+            &json!({"name": "case", "tags": ["303435FC8803D056D15B963F"], "width_m": 0.4, "height_m": 1.0}),
+        )
+        .await;
+    assert_problem(duplicate, StatusCode::CONFLICT).await;
+    let not_hex = app
+        .post(
+            &format!("/api/v1/sites/{site}/objects"),
+            &json!({"name": "case", "tags": ["tag-one"], "width_m": 0.4, "height_m": 1.0}),
+        )
+        .await;
+    let detail = assert_problem(not_hex, StatusCode::UNPROCESSABLE_ENTITY).await;
+    assert!(detail.contains("tags[0]"), "{detail}");
+}
+
+/// Regression: one reading dated 9999-01-01 froze the object's location, because no present
+/// fix ever replaces a newer one, and the batch was still answered as accepted.
+#[tokio::test]
+async fn future_dated_readings_are_refused() {
+    let app = spawn_app().await;
+    let site = app.surveyed_site("lab").await;
+    let object = app.create_object(site, "guitar", &["E1"]).await;
+    let detail = assert_problem(
+        app.post_readings(site, at_two_zero("E1", "9999-01-01T00:00:00Z"))
+            .await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.contains("readings[0].timestamp"), "{detail}");
+    assert_problem(
+        app.get(&format!("/api/v1/objects/{object}/location")).await,
+        StatusCode::NOT_FOUND,
+    )
+    .await;
+    // A present reading still locates it.
+    let now = chrono::Utc::now().to_rfc3339();
+    app.post_readings(site, at_two_zero("E1", &now)).await;
+    let location = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+    assert_eq!(location["x"].as_f64(), Some(2.0));
 }

@@ -87,3 +87,43 @@ async fn a_capture_cut_by_a_restart_is_failed_not_lost() {
     assert_eq!(capture["status"], "failed");
     assert!(capture["error"].as_str().unwrap().contains("restarted"));
 }
+
+/// Regression: a location saved with a far-future date (before such dates were refused) froze
+/// the object across restarts, since no present fix replaces a newer one.
+#[tokio::test]
+async fn a_future_dated_stored_location_does_not_freeze_the_object() {
+    let mut app = spawn_app().await;
+    let site = app.surveyed_site("lab").await;
+    let object = app.create_object(site, "guitar", &["E1"]).await;
+    app.state()
+        .store
+        .save_location(&tagsight::store::StoredLocation {
+            object_id: object,
+            x: 4.0,
+            y: 2.0,
+            z: 0.0,
+            error_m: 1.0,
+            source: "rfid".into(),
+            timestamp: "9999-01-01T00:00:00Z".parse().unwrap(),
+            frame_id: None,
+            camera_id: None,
+        })
+        .await
+        .unwrap();
+
+    app.restart().await;
+
+    let readings = json!([
+        {"epc": "E1", "reader": "r1", "rssi_dbm": -60.0},
+        {"epc": "E1", "reader": "r2", "rssi_dbm": -60.0},
+    ]);
+    app.post_readings(site, readings).await;
+    let location = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+    assert_eq!(
+        (location["x"].as_f64(), location["y"].as_f64()),
+        (Some(2.0), Some(0.0)),
+        "{location}"
+    );
+}
