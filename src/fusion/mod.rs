@@ -6,5 +6,6 @@ pub mod guidance;
 pub mod location_state;
 pub mod pipeline;
 pub mod pool;
+pub mod tracker;
 
 pub use location_state::{FixSource, LocationFix};
