@@ -117,3 +117,36 @@ fn penalty_mode_beats_the_fill_on_the_real_survey() {
     let paper = evaluate(&survey, 3, Weighting::Paper, MissingReaders::default());
     assert!(paper.mean_m > penalty.mean_m, "paper {:.3} m", paper.mean_m);
 }
+
+#[test]
+fn the_field_model_locates_every_point_of_the_real_survey() {
+    // On a WiFi walk the interpolated field trails WKNN (2.9 against 2.4 m at K=8 and K=3):
+    // corridors leave little to interpolate between. `tune` chooses the method per site; this
+    // holds the field to locating every point, within 1.5 times the WKNN error.
+    let survey = load_survey();
+    let wknn = evaluate(&survey, 3, Weighting::Idw, MissingReaders::default());
+    let field = tagsight::rfid::FieldModel::fit(&survey).unwrap();
+    for k in [1, 3, 5, 8] {
+        for missing in [
+            MissingReaders::default(),
+            MissingReaders::Fill {
+                rssi_dbm: RADIOMAP_NOT_HEARD_DBM,
+            },
+        ] {
+            let params = LocateParams {
+                k,
+                weighting: Weighting::Idw,
+                missing,
+            };
+            let eval = field.leave_one_out(&survey, &params);
+            println!(
+                "field K={k} {missing:?}: mean {:.3} m, median {:.3} m, skipped {}",
+                eval.mean_m, eval.p50_m, eval.skipped
+            );
+            assert_eq!(eval.skipped, 0);
+            if missing == MissingReaders::default() {
+                assert!(eval.mean_m < 1.5 * wknn.mean_m, "{:.3} m", eval.mean_m);
+            }
+        }
+    }
+}

@@ -116,7 +116,6 @@ impl Query {
     }
 
     /// Distance to a reference point that heard `readers` (ascending indices) at `rssi_dbm`.
-    #[cfg(test)]
     pub(super) fn distance(&self, readers: &[u32], rssi_dbm: &[f32]) -> Distance {
         match self {
             Query::Penalty(penalty) => penalty.distance(readers, rssi_dbm),

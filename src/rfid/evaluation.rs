@@ -54,30 +54,37 @@ pub fn leave_one_out(survey: &Survey, params: &LocateParams) -> Evaluation {
             })
         })
         .collect();
-    let skipped = results.iter().filter(|r| r.is_none()).count();
-    let points: Vec<PointError> = results.into_iter().flatten().collect();
-    let mut errors: Vec<f64> = points.iter().map(|p| p.error_m).collect();
-    errors.sort_by(f64::total_cmp);
-    let n = errors.len() as f64;
-    let (rmse_m, mean_m, p50_m, p90_m, max_m) = if errors.is_empty() {
-        (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN)
-    } else {
-        (
-            (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
-            errors.iter().sum::<f64>() / n,
-            percentile_linear(&errors, 50.0),
-            percentile_linear(&errors, 90.0),
-            errors[errors.len() - 1],
-        )
-    };
-    Evaluation {
-        rmse_m,
-        mean_m,
-        p50_m,
-        p90_m,
-        max_m,
-        points,
-        skipped,
+    Evaluation::from_results(results)
+}
+
+impl Evaluation {
+    /// The statistics of per-point results; `None` results count as skipped.
+    pub fn from_results(results: Vec<Option<PointError>>) -> Self {
+        let skipped = results.iter().filter(|r| r.is_none()).count();
+        let points: Vec<PointError> = results.into_iter().flatten().collect();
+        let mut errors: Vec<f64> = points.iter().map(|p| p.error_m).collect();
+        errors.sort_by(f64::total_cmp);
+        let n = errors.len() as f64;
+        let (rmse_m, mean_m, p50_m, p90_m, max_m) = if errors.is_empty() {
+            (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN)
+        } else {
+            (
+                (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
+                errors.iter().sum::<f64>() / n,
+                percentile_linear(&errors, 50.0),
+                percentile_linear(&errors, 90.0),
+                errors[errors.len() - 1],
+            )
+        };
+        Evaluation {
+            rmse_m,
+            mean_m,
+            p50_m,
+            p90_m,
+            max_m,
+            points,
+            skipped,
+        }
     }
 }
 

@@ -19,7 +19,7 @@ pub(super) const FALLBACK_GRID_CELL_M: f64 = 0.4;
 
 /// RMS distance from a uniformly random floor point to the nearest node of a square grid of
 /// spacing s is s / sqrt(6): no fix from that grid is better than this on average.
-const GRID_QUANTISATION_RMS_PER_CELL: f64 = 0.408_248_290_463_863; // 1 / sqrt(6)
+pub(super) const GRID_QUANTISATION_RMS_PER_CELL: f64 = 0.408_248_290_463_863; // 1 / sqrt(6)
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Neighbor {
@@ -136,7 +136,7 @@ fn nearest(
 }
 
 /// Normalised weights of the neighbours (nearest first), per weighting mode.
-fn weights(distances: &[f64], weighting: Weighting) -> Vec<f64> {
+pub(super) fn weights(distances: &[f64], weighting: Weighting) -> Vec<f64> {
     let n = distances.len() as f64;
     let raw: Vec<f64> = match weighting {
         Weighting::Uniform => vec![1.0; distances.len()],

@@ -7,6 +7,7 @@ mod distance;
 mod epc;
 mod error;
 mod evaluation;
+mod field;
 mod locate;
 mod params;
 mod survey;
@@ -15,6 +16,7 @@ mod window;
 pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
 pub use error::LocateError;
 pub use evaluation::{Evaluation, PointError, derive_delta_m, leave_one_out};
+pub use field::FieldModel;
 pub use locate::{Fix, Neighbor, locate, mean_fix};
 pub use params::{
     DEFAULT_MIN_SHARED_READERS, DEFAULT_PENALTY_DB, LocateParams, MissingReaders,
