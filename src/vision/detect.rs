@@ -172,7 +172,7 @@ fn score_windows(
         unsafe { score_windows_avx2(grid, params, win_stride, packed, threshold, hits) };
         return;
     }
-    score_windows_impl::<false>(grid, params, win_stride, packed, threshold, hits);
+    score_windows_impl::<cpu::Portable>(grid, params, win_stride, packed, threshold, hits);
 }
 
 /// [`score_windows_impl`] written with AVX2 intrinsics: the compiler does not vectorise the
@@ -318,7 +318,7 @@ fn sum8(a: std::arch::x86_64::__m256, b: std::arch::x86_64::__m256) -> f32 {
 }
 
 #[inline(always)]
-fn score_windows_impl<const FMA: bool>(
+fn score_windows_impl<I: cpu::Isa>(
     grid: &BlockGrid,
     params: &HogParams,
     win_stride: (usize, usize),
@@ -369,7 +369,7 @@ fn score_windows_impl<const FMA: bool>(
                         for kx in 0..pieces {
                             let (f, o) = window_row(col0, row0 + ky * row_step, kx);
                             let n = f.len();
-                            cpu::dot2_acc::<FMA>(
+                            cpu::dot2_acc::<I>(
                                 &mut acc_a,
                                 &mut acc_b,
                                 f,
@@ -389,7 +389,7 @@ fn score_windows_impl<const FMA: bool>(
                         let w = &det.rows[ky * row_len..(ky + 1) * row_len];
                         for kx in 0..pieces {
                             let (f, o) = window_row(col0, row0 + ky * row_step, kx);
-                            cpu::dot_acc::<FMA>(&mut acc, f, &w[o..o + f.len()]);
+                            cpu::dot_acc::<I>(&mut acc, f, &w[o..o + f.len()]);
                         }
                     }
                     ([det.bias + cpu::reduce(&acc), 0.0], 1)
@@ -735,7 +735,7 @@ mod tests {
                             score_windows_avx2(&grid, &params, stride, &packed, f32::MIN, &mut push)
                         };
                     } else {
-                        score_windows_impl::<false>(
+                        score_windows_impl::<cpu::Portable>(
                             &grid,
                             &params,
                             stride,
