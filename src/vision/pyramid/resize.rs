@@ -1,54 +1,16 @@
-//! The image pyramid of `detectMultiScale`: level scales and OpenCV's bit-exact bilinear resize.
+//! OpenCV's `INTER_LINEAR_EXACT` resize of 8-bit images, bit for bit.
 
-use super::cpu;
-use super::image::{ImageBuf, ImageRef};
-
-/// OpenCV's `HOGDescriptor::nlevels` default (`DEFAULT_NLEVELS`).
-pub const OPENCV_MAX_LEVELS: usize = 64;
-/// OpenCV's `detectMultiScale` default scale step.
-pub const OPENCV_SCALE_STEP: f64 = 1.05;
+use super::cv_round;
+#[cfg(target_arch = "x86_64")]
+use super::x86_64;
+#[cfg(target_arch = "x86_64")]
+use crate::vision::cpu::Avx2Fma;
+use crate::vision::cpu::{Isa, Portable};
+use crate::vision::image::{ImageBuf, ImageRef};
 
 /// Fractional bits of OpenCV's `ufixedpoint16` resize coefficients.
 const COEFF_BITS: u32 = 8;
 const COEFF_ONE: u32 = 1 << COEFF_BITS;
-
-/// OpenCV's `cvRound` (round half to even, as `_mm_cvtsd_si32` does).
-#[inline]
-pub fn cv_round(value: f64) -> i64 {
-    value.round_ties_even() as i64
-}
-
-/// The scales of `detectMultiScale`'s levels for an image of `size`: 1, step, step^2, ... (by
-/// repeated multiplication, as OpenCV does) while the scaled image still holds a `window`.
-pub fn level_scales(
-    size: (usize, usize),
-    window: (usize, usize),
-    step: f64,
-    max_levels: usize,
-) -> Vec<f64> {
-    let mut scales = Vec::new();
-    let mut scale = 1.0f64;
-    for _ in 0..max_levels {
-        let (w, h) = level_size(size, scale);
-        if w < window.0 || h < window.1 {
-            break;
-        }
-        scales.push(scale);
-        if step <= 1.0 {
-            break;
-        }
-        scale *= step;
-    }
-    scales
-}
-
-/// The size of the level at `scale`: `cvRound(size / scale)`.
-pub fn level_size(size: (usize, usize), scale: f64) -> (usize, usize) {
-    (
-        cv_round(size.0 as f64 / scale).max(0) as usize,
-        cv_round(size.1 as f64 / scale).max(0) as usize,
-    )
-}
 
 /// Interpolation table of one axis: source index and 8-bit weights per destination index.
 #[derive(Debug, Clone, Default)]
@@ -123,29 +85,17 @@ pub fn resize_linear_exact(
     scratch: &mut ResizeScratch,
 ) {
     #[cfg(target_arch = "x86_64")]
-    if cpu::has_avx2_fma() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-        unsafe { resize_avx2(src, width, height, dst, scratch) };
+    if let Some(cpu) = Avx2Fma::detect() {
+        x86_64::resize(cpu, src, width, height, dst, scratch);
         return;
     }
-    resize_impl::<false>(src, width, height, dst, scratch);
+    resize_impl(Portable, src, width, height, dst, scratch);
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn resize_avx2(
-    src: ImageRef<'_>,
-    width: usize,
-    height: usize,
-    dst: &mut ImageBuf,
-    scratch: &mut ResizeScratch,
-) {
-    resize_impl::<true>(src, width, height, dst, scratch);
-}
-
-/// `GATHER`: the CPU has AVX2 and the horizontal pass may use [`gather_line`].
+/// [`resize_linear_exact`] for one instruction set; with AVX2, the horizontal pass gathers.
 #[inline(always)]
-fn resize_impl<const GATHER: bool>(
+pub(super) fn resize_impl<I: Isa>(
+    isa: I,
     src: ImageRef<'_>,
     width: usize,
     height: usize,
@@ -211,12 +161,13 @@ fn resize_impl<const GATHER: bool>(
                 let tables = GatherTables {
                     offsets: &s.value_offsets,
                     weights: &s.value_weights,
-                    count: if GATHER { s.gather_values } else { 0 },
+                    count: s.gather_values,
                 };
+                let src_row = src.row(row);
                 if cn == 1 {
-                    horizontal_line::<1>(src.row(row), left, right, weights, &tables, line);
+                    horizontal_line::<1, I>(isa, src_row, left, right, weights, &tables, line);
                 } else {
-                    horizontal_line::<3>(src.row(row), left, right, weights, &tables, line);
+                    horizontal_line::<3, I>(isa, src_row, left, right, weights, &tables, line);
                 }
                 s.line_rows[slot] = row;
             }
@@ -228,17 +179,19 @@ fn resize_impl<const GATHER: bool>(
     }
 }
 
-/// Per-value tables for [`gather_line`]; `count` leading values are gathered (0: none).
+/// Per-value tables for the AVX2 gathers; the `count` leading values may be gathered (their
+/// 4-byte reads lie inside the row).
 struct GatherTables<'a> {
     offsets: &'a [i32],
     weights: &'a [i32],
     count: usize,
 }
 
-/// One source row resized horizontally into 8.8 fixed point: the first `tables.count` values
-/// by AVX2 gathers, the rest pixel by pixel.
+/// One source row resized horizontally into 8.8 fixed point: with AVX2 the first
+/// `tables.count` values by gathers, the rest pixel by pixel.
 #[inline(always)]
-fn horizontal_line<const CN: usize>(
+fn horizontal_line<const CN: usize, I: Isa>(
+    isa: I,
     src: &[u8],
     left: &[usize],
     right: &[usize],
@@ -246,103 +199,36 @@ fn horizontal_line<const CN: usize>(
     tables: &GatherTables<'_>,
     line: &mut [u32],
 ) {
-    let first_pixel = tables.count / CN;
     #[cfg(target_arch = "x86_64")]
-    if tables.count > 0 {
-        // SAFETY: a non-zero count is only passed from the AVX2 build (resize_avx2), and
-        // the tables promise that every gathered 4-byte read lies inside `src`.
-        unsafe {
-            gather_line::<CN>(
-                src,
-                &tables.offsets[..tables.count],
-                &tables.weights[..tables.count],
-                &mut line[..tables.count],
-            )
-        };
-    }
+    let first_pixel = match isa.avx2_fma() {
+        Some(cpu) if tables.count > 0 => {
+            let n = tables.count;
+            // SAFETY: `src` is the row the tables were built for, and for their first `count`
+            // values every gathered 4-byte read lies inside it (see `gather_values`).
+            unsafe {
+                x86_64::gather_line::<CN>(
+                    cpu,
+                    src,
+                    &tables.offsets[..n],
+                    &tables.weights[..n],
+                    &mut line[..n],
+                )
+            };
+            n / CN
+        }
+        _ => 0,
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let first_pixel = {
+        let _ = isa;
+        0
+    };
     // Values of a pixel split by the vector boundary are recomputed here (same result).
     let pixels = line.chunks_exact_mut(CN).zip(left).zip(right).zip(weights);
     for (((out, &l), &r), &w1) in pixels.skip(first_pixel) {
         let w0 = COEFF_ONE - w1;
         for c in 0..CN {
             out[c] = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
-        }
-    }
-}
-
-/// `line[k] = src[o] * w0 + src[o + CN] * w1` for `o = offsets[k]`, 8 values at a time: one
-/// gather of 4 bytes at `o` holds both samples, a byte shuffle makes them two 16-bit lanes and
-/// `madd` applies both weights (each at most 256, products below 2^16).
-///
-/// # Safety
-/// AVX2 must be available; `offsets.len()` is a multiple of 8, `weights` and `line` are as
-/// long, and `offsets[k] + 4 <= src.len()` for every k.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn gather_line<const CN: usize>(
-    src: &[u8],
-    offsets: &[i32],
-    weights: &[i32],
-    line: &mut [u32],
-) {
-    use std::arch::x86_64::{
-        __m256i, _mm256_i32gather_epi32, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_setr_epi8,
-        _mm256_shuffle_epi8, _mm256_storeu_si256,
-    };
-    debug_assert!(offsets.len() % 8 == 0 && weights.len() == offsets.len());
-    debug_assert!(line.len() == offsets.len());
-    debug_assert!(
-        offsets
-            .iter()
-            .all(|&o| o >= 0 && o as usize + 4 <= src.len())
-    );
-    // Per 32-bit lane: byte 0 (left sample) and byte CN (right sample), zero-extended.
-    let r = CN as i8;
-    let z = -128i8;
-    let spread = _mm256_setr_epi8(
-        0,
-        z,
-        r,
-        z,
-        4,
-        z,
-        4 + r,
-        z,
-        8,
-        z,
-        8 + r,
-        z,
-        12,
-        z,
-        12 + r,
-        z,
-        0,
-        z,
-        r,
-        z,
-        4,
-        z,
-        4 + r,
-        z,
-        8,
-        z,
-        8 + r,
-        z,
-        12,
-        z,
-        12 + r,
-        z,
-    );
-    let base = src.as_ptr() as *const i32;
-    for k in (0..offsets.len()).step_by(8) {
-        // SAFETY: k + 8 <= len for all three slices; gathered reads are inside `src` (caller).
-        unsafe {
-            let index = _mm256_loadu_si256(offsets.as_ptr().add(k) as *const __m256i);
-            let bytes = _mm256_i32gather_epi32::<1>(base, index);
-            let pairs = _mm256_shuffle_epi8(bytes, spread);
-            let w = _mm256_loadu_si256(weights.as_ptr().add(k) as *const __m256i);
-            let value = _mm256_madd_epi16(pairs, w);
-            _mm256_storeu_si256(line.as_mut_ptr().add(k) as *mut __m256i, value);
         }
     }
 }
@@ -382,19 +268,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn level_count_for_the_paper_window() {
-        // DESIGN section 6: 37 levels for 32x80 at 640x480 with scale 1.05.
-        let scales = level_scales((640, 480), (32, 80), OPENCV_SCALE_STEP, OPENCV_MAX_LEVELS);
-        assert_eq!(scales.len(), 37);
-        assert_eq!(scales[0], 1.0);
-        assert!((scales[36] - 1.05f64.powi(36)).abs() < 1e-9);
-        // A scale step of 1 (or less) means a single level.
-        assert_eq!(level_scales((640, 480), (32, 80), 1.0, 64), vec![1.0]);
-        // An image smaller than the window has none.
-        assert!(level_scales((20, 60), (32, 80), 1.05, 64).is_empty());
-    }
-
-    #[test]
     fn axis_table_by_hand() {
         // 4 -> 3: scale 4/3; d = 0 maps to 0.1667 (offset 0, weight round(0.1667 * 256) = 43),
         // d = 1 to 1.5 (offset 1, weight 128), d = 2 to 2.8333 (offset 2, weight 213).
@@ -419,12 +292,13 @@ mod tests {
         assert_eq!(dst.view().data(), &[6, 8]);
     }
 
+    #[cfg(target_arch = "x86_64")]
     #[test]
     fn gathered_resize_matches_the_portable_one() {
         use rand::{Rng, SeedableRng};
-        if !cpu::has_avx2_fma() {
+        let Some(cpu) = Avx2Fma::detect() else {
             return;
-        }
+        };
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
         // Odd sizes, tails shorter than a vector, upscaling, one-pixel sources and the exact
         // halving case.
@@ -443,8 +317,8 @@ mod tests {
                 let src = ImageRef::new(sw, sh, cn, &data).unwrap();
                 let (mut fast, mut portable) = (ImageBuf::default(), ImageBuf::default());
                 let mut scratch = ResizeScratch::default();
-                resize_linear_exact(src, dw, dh, &mut fast, &mut scratch);
-                resize_impl::<false>(src, dw, dh, &mut portable, &mut scratch);
+                x86_64::resize(cpu, src, dw, dh, &mut fast, &mut scratch);
+                resize_impl(Portable, src, dw, dh, &mut portable, &mut scratch);
                 assert_eq!(
                     fast.view().data(),
                     portable.view().data(),
