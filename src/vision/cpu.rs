@@ -63,19 +63,6 @@ impl Isa for Avx2Fma {
     }
 }
 
-/// True when the AVX2+FMA builds may run on this CPU (checked once, then cached by std).
-#[inline]
-pub(crate) fn has_avx2_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        Avx2Fma::detect().is_some()
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// Fused arithmetic without intrinsics, for tests of the `FMA` paths on any CPU.
 #[cfg(test)]
 #[derive(Debug, Clone, Copy)]
