@@ -14,8 +14,8 @@ use super::objects::existing_object;
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::app::AppState;
-use crate::fusion::decode;
 use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
+use crate::vision::codec;
 use crate::vision::{DetectorTrainOptions, HogParams, ImageRef, TrainedDetector, train_detector};
 
 /// Upload bodies of many training images; 330 positives and 600 scenes as PNG fit well.
@@ -139,11 +139,11 @@ pub async fn add_samples(
             .into_iter()
             .enumerate()
             .map(|(i, bytes)| {
-                let info = decode::probe("image", &bytes).map_err(decode_problem)?;
+                let info = codec::probe("image", &bytes).map_err(decode_problem)?;
                 if info.width < MIN_SAMPLE_SIDE_PX || info.height < MIN_SAMPLE_SIDE_PX {
                     return Err(ApiError::invalid(format!("image {i}: {}x{} is smaller than {MIN_SAMPLE_SIDE_PX}x{MIN_SAMPLE_SIDE_PX}", info.width, info.height)));
                 }
-                decode::decode_rgb(&bytes, (info.width, info.height)).map_err(|e| ApiError::invalid(format!("image {i}: {e}")))?;
+                codec::decode_rgb(&bytes, (info.width, info.height)).map_err(|e| ApiError::invalid(format!("image {i}: {e}")))?;
                 Ok((label.clone(), info.width, info.height, bytes.to_vec()))
             })
             .collect::<ApiResult<Vec<_>>>()
@@ -193,8 +193,8 @@ pub async fn train(
         let decoded: Vec<(String, image::RgbImage)> = samples
             .iter()
             .map(|s| {
-                let info = decode::probe("image", &s.image).map_err(|e| e.to_string())?;
-                let rgb = decode::decode_rgb(&s.image, (info.width, info.height))
+                let info = codec::probe("image", &s.image).map_err(|e| e.to_string())?;
+                let rgb = codec::decode_rgb(&s.image, (info.width, info.height))
                     .map_err(|e| e.to_string())?;
                 Ok((s.label.clone(), rgb))
             })

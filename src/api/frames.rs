@@ -13,13 +13,13 @@ use super::cameras::{camera_model, existing_camera};
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
 use crate::app::AppState;
-use crate::fusion::decode::{self, DecodeError};
 use crate::fusion::pipeline::Mode;
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
 use crate::store::Camera;
 use crate::tracking::vision::{FrameComputed, FrameError, FrameJob, FrameTicket, OwnedTarget};
 use crate::tracking::{FixOrigin, SiteRuntime};
+use crate::vision::codec::{self, DecodeError};
 use crate::vision::depth::ObjectSize;
 
 /// A 640x480 RGB PNG is about 1 MB and its 16-bit depth about 0.6 MB; 1920x1080 pairs fit too.
@@ -329,7 +329,7 @@ pub async fn upload(
     let upload = read_upload(multipart.map_err(multipart_rejection)?).await?;
     let size = (camera.width, camera.height);
     // Header checks before queueing, so a wrong upload costs no decode.
-    let info = decode::probe("rgb", &upload.rgb).map_err(decode_problem)?;
+    let info = codec::probe("rgb", &upload.rgb).map_err(decode_problem)?;
     if (info.width, info.height) != size {
         return Err(ApiError::invalid(format!(
             "rgb: the image is {}x{}, the camera's is {}x{}",
@@ -337,7 +337,7 @@ pub async fn upload(
         )));
     }
     if let Some(depth) = &upload.depth {
-        decode::check_depth(depth, size).map_err(decode_problem)?;
+        codec::check_depth(depth, size).map_err(decode_problem)?;
     }
     let runtime = state.runtime(camera.site_id).await?;
     let job = FrameJob {
@@ -455,7 +455,7 @@ pub async fn rgb(
             "frame {frame_id} of camera {camera_id} is not kept (only the latest are)"
         ))
     })?;
-    let content_type = match decode::probe("rgb", &image) {
+    let content_type = match codec::probe("rgb", &image) {
         Ok(info) if info.format == image::ImageFormat::Jpeg => "image/jpeg",
         _ => "image/png",
     };

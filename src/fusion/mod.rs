@@ -1,6 +1,5 @@
 //! Fusing RFID and vision: which fix an object's location is, and the per-frame pipeline.
 
-pub mod decode;
 pub mod ground;
 pub mod guidance;
 pub mod location_state;

@@ -9,12 +9,12 @@ use bytes::Bytes;
 use tokio::sync::oneshot;
 
 use super::lock;
-use crate::fusion::decode::{self, DecodeError};
 use crate::fusion::pipeline::{
     self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, Scratch, Target,
 };
 use crate::fusion::pool::{QueueFull, WorkerPool};
 use crate::geometry::{Camera, DepthView};
+use crate::vision::codec::{self, DecodeError};
 use crate::vision::depth::ObjectSize;
 use crate::vision::{ImageRef, VisionError};
 
@@ -149,12 +149,12 @@ fn run_frame(
 ) -> Result<FrameComputed, FrameError> {
     let started = Instant::now();
     let size = (job.camera.width, job.camera.height);
-    let images = decode::decode_rgb(&job.rgb, size).and_then(|rgb| {
+    let images = codec::decode_rgb(&job.rgb, size).and_then(|rgb| {
         Ok((
             rgb,
             job.depth
                 .as_deref()
-                .map(|d| decode::decode_depth(d, size))
+                .map(|d| codec::decode_depth(d, size))
                 .transpose()?,
         ))
     });

@@ -1,5 +1,6 @@
 //! Dense HOG, linear SVM detectors and the depth-based region of search.
 
+pub mod codec;
 mod cpu;
 pub mod depth;
 pub mod detect;

@@ -1,5 +1,6 @@
-//! Frame images from upload bytes: formats and sizes checked from the header before any pixel
-//! is decoded, so an image that claims a huge size (a decompression bomb) is refused cheaply.
+//! The image codec: uploaded frames (PNG or JPEG colour, 16-bit PNG depth) from their bytes.
+//! Formats and sizes are checked from the header before any pixel is decoded, so an image that
+//! claims a huge size (a decompression bomb) is refused cheaply.
 
 use std::io::Cursor;
 
