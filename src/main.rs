@@ -3,7 +3,9 @@
 use std::process::ExitCode;
 
 use clap::Parser;
+use serde::Serialize;
 use tagsight::config::{Cli, Command, Inspect, ServeArgs};
+use tagsight::vision::{HogParams, LoadedImage, VisionError, hog};
 use tracing_subscriber::EnvFilter;
 
 fn main() -> ExitCode {
@@ -33,7 +35,7 @@ fn main() -> ExitCode {
                 image,
                 window,
                 stride,
-            }) => tagsight::vision::hog::inspect_json(&image, window, stride)
+            }) => inspect_hog(&image, window, stride)
                 .map(|json| println!("{json}"))
                 .map_err(Into::into),
             Command::Inspect(Inspect::Llrp { target, seconds }) => {
@@ -70,6 +72,33 @@ fn evaluate(seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::
     }
     println!("report in {}", out.display());
     Ok(())
+}
+
+/// `tagsight inspect hog`: the dense descriptors of an image file as JSON
+/// `{"window":[w,h],"positions":[[x,y],...],"descriptors":[[...],...]}`, with the paper's block
+/// layout and the given window, in OpenCV's `compute(img, (stride, stride))` order. Gray files
+/// are used as gray, colour files as RGB (max-gradient channel).
+fn inspect_hog(
+    image_path: &std::path::Path,
+    window: (usize, usize),
+    stride: usize,
+) -> Result<String, VisionError> {
+    let params = HogParams::with_window(window.0, window.1);
+    params.validate()?;
+    let image = LoadedImage::open(image_path)?;
+    let descriptors = hog::compute(image.view(), &params, (stride, stride))?;
+    #[derive(Serialize)]
+    struct Inspect<'a> {
+        window: [usize; 2],
+        positions: Vec<[usize; 2]>,
+        descriptors: Vec<&'a [f32]>,
+    }
+    let out = Inspect {
+        window: [window.0, window.1],
+        positions: descriptors.positions.iter().map(|&(x, y)| [x, y]).collect(),
+        descriptors: descriptors.iter().map(|(_, d)| d).collect(),
+    };
+    Ok(serde_json::to_string(&out).expect("serialising numbers cannot fail"))
 }
 
 async fn inspect_llrp(target: &str, seconds: u64) -> Result<(), Box<dyn std::error::Error>> {

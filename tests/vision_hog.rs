@@ -6,7 +6,7 @@ use serde::Deserialize;
 use tagsight::vision::hog::{self, HogParams};
 use tagsight::vision::{ImageRef, LoadedImage};
 
-/// DESIGN section 7: HOG features vs OpenCV 4.14, max abs diff <= 1e-3 on every feature.
+/// The accepted distance to OpenCV 4.14: max abs diff <= 1e-3 on every feature.
 const MAX_FEATURE_DIFF: f32 = 1e-3;
 
 fn fixture(name: &str) -> PathBuf {
@@ -111,10 +111,25 @@ fn window_descriptor_of_a_crop_equals_the_dense_one() {
     assert_eq!(out, dense.descriptor(0));
 }
 
+/// Runs `tagsight inspect hog IMAGE --window WxH --stride S`: its stdout, or None if it failed.
+fn inspect_hog(image: &Path, window: &str, stride: usize) -> Option<String> {
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_tagsight"))
+        .args(["inspect", "hog"])
+        .arg(image)
+        .args(["--window", window, "--stride", &stride.to_string()])
+        .env("RUST_LOG", "error")
+        .output()
+        .expect("the tagsight binary runs");
+    output
+        .status
+        .success()
+        .then(|| String::from_utf8(output.stdout).expect("JSON is UTF-8"))
+}
+
 #[test]
-fn inspect_json_lists_windows_in_opencv_order() {
+fn inspect_hog_lists_windows_in_opencv_order() {
     let path = fixture("astronaut_72x104_gray.png");
-    let json = hog::inspect_json(&path, (32, 80), 8).unwrap();
+    let json = inspect_hog(&path, "32x80", 8).unwrap();
     let value: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(value["window"], serde_json::json!([32, 80]));
     let positions = value["positions"].as_array().unwrap();
@@ -137,8 +152,8 @@ fn inspect_json_lists_windows_in_opencv_order() {
         .collect();
     assert_eq!(first, direct.descriptor(5));
 
-    assert!(hog::inspect_json(&path, (30, 80), 8).is_err()); // (30 - 16) % 8 != 0
-    assert!(hog::inspect_json(Path::new("/nonexistent.png"), (32, 80), 8).is_err());
+    assert!(inspect_hog(&path, "30x80", 8).is_none()); // (30 - 16) % 8 != 0
+    assert!(inspect_hog(Path::new("/nonexistent.png"), "32x80", 8).is_none());
 }
 
 #[test]

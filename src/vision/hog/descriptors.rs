@@ -1,12 +1,10 @@
 //! Window descriptors, OpenCV's `HOGDescriptor::compute` API, read off a [`BlockGrid`].
 
-use std::path::Path;
-
 use serde::Serialize;
 
 use super::{BlockGrid, HogParams, HogScratch, block_grid};
 use crate::vision::error::VisionError;
-use crate::vision::image::{ImageRef, LoadedImage};
+use crate::vision::image::ImageRef;
 
 /// Descriptors of every window of an image, in OpenCV's `compute(img, winStride)` order.
 #[derive(Debug, Clone, Serialize)]
@@ -106,33 +104,6 @@ pub fn window_descriptor(
     block_grid(image, params, params.block_stride, scratch, grid)?;
     grid.window_descriptor(params, 0, 0, out);
     Ok(())
-}
-
-/// `tagsight inspect hog`: the dense descriptors of an image file as JSON
-/// `{"window":[w,h],"positions":[[x,y],...],"descriptors":[[...],...]}`, with the paper's block
-/// layout and the given window, in OpenCV's `compute(img, (stride, stride))` order. Gray files
-/// are used as gray, colour files as RGB (max-gradient channel).
-pub fn inspect_json(
-    image_path: &Path,
-    window: (usize, usize),
-    stride: usize,
-) -> Result<String, VisionError> {
-    let params = HogParams::with_window(window.0, window.1);
-    params.validate()?;
-    let image = LoadedImage::open(image_path)?;
-    let descriptors = compute(image.view(), &params, (stride, stride))?;
-    #[derive(Serialize)]
-    struct Inspect<'a> {
-        window: [usize; 2],
-        positions: Vec<[usize; 2]>,
-        descriptors: Vec<&'a [f32]>,
-    }
-    let out = Inspect {
-        window: [window.0, window.1],
-        positions: descriptors.positions.iter().map(|&(x, y)| [x, y]).collect(),
-        descriptors: descriptors.iter().map(|(_, d)| d).collect(),
-    };
-    Ok(serde_json::to_string(&out).expect("serialising numbers cannot fail"))
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ mod votes;
 #[cfg(target_arch = "x86_64")]
 mod x86_64;
 
-pub use descriptors::{HogDescriptors, compute, compute_with, inspect_json, window_descriptor};
+pub use descriptors::{HogDescriptors, compute, compute_with, window_descriptor};
 pub use grid::BlockGrid;
 pub(crate) use grid::padded_block_len;
 pub use params::HogParams;
