@@ -1,4 +1,12 @@
-//! Dense HOG, linear SVM detectors and the depth-based region of search.
+//! The pure-Rust computer-vision core (see docs/ARCHITECTURE.md, Vision): dense HOG that
+//! reproduces OpenCV's, linear SVM detectors scanned over an image pyramid, the depth-based
+//! region of search and the image codec for uploaded frames.
+//!
+//! Hot loops are written once as portable code generic over an instruction set (`cpu`), with
+//! AVX2+FMA kernels in each module's `x86_64` submodule; those take an `Avx2Fma` token that only
+//! run-time feature detection creates, so the features they need are proved by their types.
+
+#![deny(clippy::undocumented_unsafe_blocks)]
 
 pub mod codec;
 mod cpu;
