@@ -102,9 +102,9 @@ impl FloorKalman {
         }
         // P = (I - K H) P
         let p = self.cov;
-        for (i, row) in gain.iter().enumerate() {
-            for j in 0..4 {
-                self.cov[i][j] = p[i][j] - (row[0] * p[0][j] + row[1] * p[1][j]);
+        for ((cov_row, p_row), k) in self.cov.iter_mut().zip(&p).zip(&gain) {
+            for (j, c) in cov_row.iter_mut().enumerate() {
+                *c = p_row[j] - (k[0] * p[0][j] + k[1] * p[1][j]);
             }
         }
     }

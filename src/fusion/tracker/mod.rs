@@ -262,9 +262,10 @@ impl ObjectTracker {
         if read.channel >= self.channels || !read.rssi_dbm.is_finite() {
             return;
         }
-        if let Some(heard) = self.last_heard_ms
-            && read.timestamp_ms - heard > self.params.gap_ms
-        {
+        let gap = self
+            .last_heard_ms
+            .is_some_and(|heard| read.timestamp_ms - heard > self.params.gap_ms);
+        if gap {
             self.lose_track(read.timestamp_ms);
         }
         let window_ms = self.params.window_ms.max(1);
@@ -504,8 +505,9 @@ impl ObjectTracker {
                 error_m: anchor.variance.sqrt() * coverage_radius_per_sigma(),
             });
         }
-        if let Some(kalman) = &self.kalman
-            && self.state != MotionState::Stationary
+        if let Some(kalman) = self
+            .kalman
+            .filter(|_| self.state != MotionState::Stationary)
         {
             let (x, y) = kalman.position();
             // position_sigma_m is sqrt(var x + var y): per axis it is that over sqrt 2.
