@@ -9,11 +9,16 @@ use tagsight::rfid::{
 /// The radiomap's own "not heard" value (its `# NaN -110` header).
 const RADIOMAP_NOT_HEARD_DBM: f64 = -110.0;
 
-/// Parses the API-format CSV (x,y,z,survey,<reader>...; empty = not heard).
+/// Floor 0's survey.
 fn load_survey() -> Survey {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/anyplace-hotelpitt/floor0-fingerprints.csv"
+    load_floor(0)
+}
+
+/// Parses the API-format CSV (x,y,z,survey,<reader>...; empty = not heard) of floor 0 or 1.
+fn load_floor(floor: u8) -> Survey {
+    let path = format!(
+        "{}/tests/fixtures/anyplace-hotelpitt/floor{floor}-fingerprints.csv",
+        env!("CARGO_MANIFEST_DIR")
     );
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -148,5 +153,33 @@ fn the_field_model_locates_every_point_of_the_real_survey() {
                 assert!(eval.mean_m < 1.5 * wknn.mean_m, "{:.3} m", eval.mean_m);
             }
         }
+    }
+}
+
+#[test]
+fn tune_matches_or_beats_both_references_on_both_floors() {
+    use tagsight::rfid::{LocateMethod, MatchSettings, tune};
+    // (floor, K=3 inverse distance at the radiomap's -110 dBm: the shared data's reference)
+    for (floor, fill_reference) in [(0u8, 3.61), (1, 3.62)] {
+        let survey = load_floor(floor);
+        let penalty = evaluate(&survey, 3, Weighting::Idw, MissingReaders::default());
+        let current = MatchSettings {
+            method: LocateMethod::Wknn,
+            params: LocateParams::default(),
+        };
+        let started = std::time::Instant::now();
+        let outcome = tune(std::slice::from_ref(&survey), &current).unwrap();
+        println!(
+            "floor {floor}: tuned {:?} mean {:.3} m (current {:.3} m, K=3 penalty {:.3} m) over {} candidates in {:.2} s",
+            outcome.best,
+            outcome.best_score.mean_m,
+            outcome.current_score.mean_m,
+            penalty.mean_m,
+            outcome.candidates,
+            started.elapsed().as_secs_f64()
+        );
+        assert_eq!(outcome.best_score.located, survey.len());
+        assert!(outcome.best_score.mean_m <= penalty.mean_m + 1e-9);
+        assert!(outcome.best_score.mean_m < fill_reference);
     }
 }

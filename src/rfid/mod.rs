@@ -11,6 +11,7 @@ mod field;
 mod locate;
 mod params;
 mod survey;
+mod tune;
 mod window;
 
 pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
@@ -23,4 +24,8 @@ pub use params::{
     ParseWeightingError, Weighting,
 };
 pub use survey::{ReferencePoint, SAME_POSITION_TOLERANCE_M, Survey};
+pub use tune::{
+    CHANGE_DB_FLOOR, FILL_MARGIN_DB, LocateMethod, MatchSettings, TuneOutcome, TuneScore,
+    survey_change_db, survey_fill_dbm, tune,
+};
 pub use window::{CaptureSummary, Reading, ReadingWindows};
