@@ -1,9 +1,11 @@
 //! The evaluation's measures: matching a frame's detection to the ground truth (IoU), precision
-//! and recall over frames, and error statistics (RMSE, percentiles, the empirical CDF).
+//! and recall over frames, and error statistics (RMSE, percentiles from `crate::stats`, the
+//! empirical CDF).
 
 use serde::Serialize;
 
 use crate::geometry::PixelRect;
+use crate::stats::{mean, percentile_linear, rmse};
 
 /// PASCAL VOC's criterion, which the issue adopts: a detection is right when its box overlaps
 /// the ground-truth box by IoU >= 0.5.
@@ -163,30 +165,16 @@ impl ErrorStats {
         }
         let mut sorted = errors.to_vec();
         sorted.sort_by(f64::total_cmp);
-        let n = sorted.len() as f64;
         Some(Self {
             count: sorted.len(),
             rmse_m: rmse(&sorted),
-            mean_m: sorted.iter().sum::<f64>() / n,
+            mean_m: mean(&sorted),
             min_m: sorted[0],
-            p50_m: percentile_sorted(&sorted, 50.0),
-            p90_m: percentile_sorted(&sorted, 90.0),
+            p50_m: percentile_linear(&sorted, 50.0),
+            p90_m: percentile_linear(&sorted, 90.0),
             max_m: sorted[sorted.len() - 1],
         })
     }
-}
-
-/// Root mean square; NaN for no values.
-pub fn rmse(errors: &[f64]) -> f64 {
-    (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt()
-}
-
-/// The p-th percentile (0..=100) of ascending, non-empty `sorted`, at rank p/100 * (n - 1).
-pub fn percentile_sorted(sorted: &[f64], p: f64) -> f64 {
-    let rank = p / 100.0 * (sorted.len() - 1) as f64;
-    let lower = rank.floor() as usize;
-    let upper = (lower + 1).min(sorted.len() - 1);
-    sorted[lower] + (rank - lower as f64) * (sorted[upper] - sorted[lower])
 }
 
 /// The empirical CDF as its steps: (error, share of errors <= it), one point per distinct error,
@@ -204,21 +192,6 @@ pub fn cdf(errors: &[f64]) -> Vec<(f64, f64)> {
         }
     }
     steps
-}
-
-/// Median of unsorted values; NaN for none.
-pub fn median(values: &[f64]) -> f64 {
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    percentile_sorted(&sorted, 50.0)
-}
-
-/// Mean of values; NaN for none.
-pub fn mean(values: &[f64]) -> f64 {
-    values.iter().sum::<f64>() / values.len() as f64
 }
 
 #[cfg(test)]
@@ -343,8 +316,6 @@ mod tests {
         );
         assert!((stats.p90_m - 3.9).abs() < 1e-12);
         assert_eq!(ErrorStats::of(&[]), None);
-        // numpy.percentile([1, 2, 3, 4], 90) = 3.7.
-        assert!((percentile_sorted(&[1.0, 2.0, 3.0, 4.0], 90.0) - 3.7).abs() < 1e-12);
     }
 
     #[test]

@@ -33,6 +33,7 @@ use crate::sim::samples::{self, SampleError, SamplePlan};
 use crate::sim::scene::SceneConfig;
 use crate::vision::{DetectorTrainOptions, HogParams, TrainOptions, TrainedDetector, VisionError};
 
+pub use crate::seed::stream_seed;
 pub use localization::FrameRecord;
 pub use rfid_cases::{CaseResult, VariantResult};
 pub use summary::{MethodResult, Ros1RuleResult, Table2};
@@ -292,17 +293,6 @@ impl Report {
         r.stage_seconds = StageSeconds::default();
         r
     }
-}
-
-/// The seed of one random stream: splitmix64 of the run's seed, a purpose and an index.
-pub fn stream_seed(seed: u64, purpose: u64, index: u64) -> u64 {
-    let mix = |value: u64| {
-        let mut z = value.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    };
-    mix(mix(seed ^ mix(purpose)) ^ index)
 }
 
 /// Runs the evaluation and writes report.md, report.json and the figures into `out_dir`

@@ -6,9 +6,10 @@ use nalgebra::Point3;
 
 use super::canvas::{BLACK, BLUE, Canvas, GRAY, GREEN, LIGHT_GRAY, ORANGE, PURPLE, RED, WHITE};
 use super::localization::FrameRecord;
-use super::metrics::{cdf, rmse};
+use super::metrics::cdf;
 use crate::geometry::PixelRect;
 use crate::sim::scene::Frame;
+use crate::stats::rmse;
 
 /// Floor map scale, pixels per metre.
 const MAP_PX_PER_M: f64 = 130.0;

@@ -12,13 +12,14 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::metrics::{ErrorStats, rmse};
+use super::metrics::ErrorStats;
 use super::paper::{self, PaperCase};
 use crate::rfid::{
     self, Fix, LocateParams, MissingReaders, ReadingWindows, ReferencePoint, Survey, Weighting,
 };
 use crate::sim::site::{SURVEY_DWELL_MS, mean_rssi_per_reader};
 use crate::sim::{ReaderLayout, SimSite};
+use crate::stats::rmse;
 
 /// The locate window of the service's default site (DESIGN section 3: `window_ms` 1000), which
 /// is the paper's one second of reads.

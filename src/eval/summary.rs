@@ -4,8 +4,9 @@
 use serde::Serialize;
 
 use super::localization::{FrameRecord, MissCause, ModeRecord};
-use super::metrics::{DetectionCounts, ErrorStats, FrameVerdict, mean, median};
+use super::metrics::{DetectionCounts, ErrorStats, FrameVerdict};
 use crate::fusion::pipeline::StageTimings;
+use crate::stats::{mean, median};
 
 /// One method's row.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -1,9 +1,11 @@
-//! Leave-one-out evaluation of a survey, and the RoS half-width delta derived from it (DESIGN 4).
+//! Leave-one-out evaluation of a survey, and the RoS half-width delta derived from it: the
+//! p90 of the leave-one-out errors bounds the square searched around an RFID fix.
 
 use serde::Serialize;
 
 use super::locate::{FALLBACK_GRID_CELL_M, locate_excluding};
 use super::{LocateParams, Survey};
+use crate::stats::{mean, percentile_linear, rmse};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PointError {
@@ -58,13 +60,12 @@ pub fn leave_one_out(survey: &Survey, params: &LocateParams) -> Evaluation {
     let points: Vec<PointError> = results.into_iter().flatten().collect();
     let mut errors: Vec<f64> = points.iter().map(|p| p.error_m).collect();
     errors.sort_by(f64::total_cmp);
-    let n = errors.len() as f64;
     let (rmse_m, mean_m, p50_m, p90_m, max_m) = if errors.is_empty() {
         (f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN)
     } else {
         (
-            (errors.iter().map(|e| e * e).sum::<f64>() / n).sqrt(),
-            errors.iter().sum::<f64>() / n,
+            rmse(&errors),
+            mean(&errors),
             percentile_linear(&errors, 50.0),
             percentile_linear(&errors, 90.0),
             errors[errors.len() - 1],
@@ -100,15 +101,6 @@ pub fn derive_delta_m(
     p90_m.min(half_diagonal_m).max(grid_cell_m)
 }
 
-/// The p-th percentile (0..=100) of ascending `sorted` values, interpolating linearly between
-/// order statistics at rank p/100 * (n - 1). `sorted` must not be empty.
-pub(super) fn percentile_linear(sorted: &[f64], p: f64) -> f64 {
-    let rank = p / 100.0 * (sorted.len() - 1) as f64;
-    let lower = rank.floor() as usize;
-    let upper = (lower + 1).min(sorted.len() - 1);
-    sorted[lower] + (rank - lower as f64) * (sorted[upper] - sorted[lower])
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,19 +122,6 @@ mod tests {
                 .unwrap();
         }
         survey
-    }
-
-    #[test]
-    fn percentiles_interpolate_linearly() {
-        // numpy.percentile([1, 2, 3, 4], [0, 50, 90, 100]) = 1, 2.5, 3.7, 4.
-        let values = [1.0, 2.0, 3.0, 4.0];
-        for (p, expected) in [(0.0, 1.0), (50.0, 2.5), (90.0, 3.7), (100.0, 4.0)] {
-            assert!(
-                (percentile_linear(&values, p) - expected).abs() < 1e-12,
-                "p{p}"
-            );
-        }
-        assert_eq!(percentile_linear(&[7.0], 90.0), 7.0);
     }
 
     #[test]

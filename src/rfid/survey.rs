@@ -4,10 +4,10 @@ use std::collections::HashMap;
 use std::sync::OnceLock;
 
 use super::LocateError;
-use super::evaluation::percentile_linear;
+use crate::stats::percentile_linear;
 
 /// Two reference points closer than this (in x and in y) stand at the same position: a site keeps
-/// one survey per tag orientation at each position (DESIGN 1.1).
+/// one survey per tag orientation at each position.
 pub const SAME_POSITION_TOLERANCE_M: f64 = 1e-6;
 
 /// One fingerprint in world coordinates (metres). `rssi_dbm[i]` is the mean RSSI heard by

@@ -20,6 +20,7 @@ use thiserror::Error;
 use super::scene::{Distractor, GroundTruth, GuitarPlacement, Scene, SceneConfig};
 use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
 use crate::geometry::PixelRect;
+use crate::seed::stream_seed;
 use crate::vision::pyramid::{ResizeScratch, resize_linear_exact};
 use crate::vision::{
     DetectorTrainOptions, HogParams, ImageBuf, ImageRef, TrainedDetector, VisionError,
@@ -197,7 +198,7 @@ pub fn generate(
                 config,
                 plan,
                 kind,
-                sample_seed(seed, 1, index as u64),
+                stream_seed(seed, 1, index as u64),
                 index,
             )
         })
@@ -209,7 +210,7 @@ pub fn generate(
                 config,
                 plan,
                 PositiveKind::Side,
-                sample_seed(seed, 2, index as u64),
+                stream_seed(seed, 2, index as u64),
                 index,
             )
         })
@@ -222,7 +223,7 @@ pub fn generate(
                 config,
                 plan,
                 index < whole_count,
-                sample_seed(seed, 3, index as u64),
+                stream_seed(seed, 3, index as u64),
             )
         })
         .collect();
@@ -524,18 +525,6 @@ fn resized(image: &RgbImage, rect: PixelRect, window: (usize, usize)) -> RgbImag
     );
     RgbImage::from_raw(window.0 as u32, window.1 as u32, out.view().data().to_vec())
         .expect("window-sized RGB buffer")
-}
-
-/// The seed of sample `index` of set `set` (splitmix64 mixing, so neighbours are unrelated).
-fn sample_seed(seed: u64, set: u64, index: u64) -> u64 {
-    splitmix64(splitmix64(seed ^ splitmix64(set)) ^ index)
-}
-
-fn splitmix64(value: u64) -> u64 {
-    let mut z = value.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 #[cfg(test)]
