@@ -10,9 +10,11 @@ use super::location_state::FixSource;
 use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
 use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize};
 use crate::vision::{
-    DetectOptions, DetectScratch, Detection, HogParams, ImageRef, LevelRegion, LinearSvm,
-    VisionError, detect_multiscale_where,
+    DetectOptions, DetectScratch, Detection, ImageRef, LevelRegion, VisionError,
+    detect_multiscale_where,
 };
+// The detector pair lives in `vision`, below both the pipeline and the simulator's training.
+pub use crate::vision::object_detector::{ObjectDetector, default_detect_options};
 
 /// Depth of the object's visible face behind its axis, seen from the front: half the body
 /// thickness of the guitar-like targets (DESIGN section 1 setup; sim::raycast's 0.1 m body).
@@ -42,15 +44,6 @@ impl Mode {
             Self::Rfid => "rfid",
         }
     }
-}
-
-/// An object's two view detectors, sharing one HOG layout (and so one feature pyramid).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ObjectDetector {
-    pub params: HogParams,
-    pub frontal: LinearSvm,
-    pub side: LinearSvm,
-    pub options: DetectOptions,
 }
 
 /// One object to look for in a frame.
@@ -438,19 +431,11 @@ pub const GROUND_HEIGHT_TOLERANCE: f64 = 0.2;
 /// height above it (`sim::samples::SamplePlan::margin_above`, after Dalal and Triggs).
 pub const WINDOW_HEIGHT_PER_OBJECT_HEIGHT: f64 = 1.12;
 
-/// Default detection options for trained object detectors: OpenCV's multi-scale defaults with
-/// non-maximum suppression, since one object is expected per region.
-pub fn default_detect_options() -> DetectOptions {
-    DetectOptions {
-        grouping: crate::vision::Grouping::Nms { iou: 0.3 },
-        ..DetectOptions::default()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::{KINECT_V1_RGB, Pose};
+    use crate::vision::{HogParams, LinearSvm};
     use nalgebra::{Matrix3, Vector3};
 
     #[test]

@@ -18,13 +18,12 @@ use rayon::prelude::*;
 use thiserror::Error;
 
 use super::scene::{Distractor, GroundTruth, GuitarPlacement, Scene, SceneConfig};
-use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
 use crate::geometry::PixelRect;
 use crate::seed::stream_seed;
 use crate::vision::pyramid::{ResizeScratch, resize_linear_exact};
 use crate::vision::{
-    DetectorTrainOptions, HogParams, ImageBuf, ImageRef, TrainedDetector, VisionError,
-    train_detector,
+    DetectorTrainOptions, HogParams, ImageBuf, ImageRef, ObjectDetector, TrainedDetector,
+    VisionError, default_detect_options, train_detector,
 };
 
 /// "We have built 168 frontal positive samples, 160 side positive samples and 600 negative
