@@ -15,6 +15,7 @@ pub mod localization;
 pub mod metrics;
 pub mod paper;
 pub mod plots;
+pub mod records;
 pub mod report;
 pub mod rfid_cases;
 pub mod summary;
@@ -34,7 +35,7 @@ use crate::sim::scene::SceneConfig;
 use crate::vision::{DetectorTrainOptions, HogParams, TrainOptions, TrainedDetector, VisionError};
 
 pub use crate::seed::stream_seed;
-pub use localization::FrameRecord;
+pub use records::FrameRecord;
 pub use rfid_cases::{CaseResult, VariantResult};
 pub use summary::{MethodResult, Ros1RuleResult, Table2};
 

@@ -5,8 +5,8 @@ use image::{Rgb, RgbImage};
 use nalgebra::Point3;
 
 use super::canvas::{BLACK, BLUE, Canvas, GRAY, GREEN, LIGHT_GRAY, ORANGE, PURPLE, RED, WHITE};
-use super::localization::FrameRecord;
 use super::metrics::cdf;
+use super::records::FrameRecord;
 use crate::geometry::PixelRect;
 use crate::sim::scene::Frame;
 use crate::stats::rmse;

@@ -5,10 +5,11 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::canvas::{BLUE, GREEN, ORANGE, PURPLE, RED};
-use super::localization::{ExampleFrame, MissCause};
+use super::localization::ExampleFrame;
 use super::metrics::ErrorStats;
 use super::paper;
 use super::plots::{self, FloorMapScene, Series};
+use super::records::MissCause;
 use super::rfid_cases::{VariantResult, missing_name};
 use super::summary::{MethodResult, Table2, fused_failures};
 use super::{EvalError, Report, TargetCheck};

@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
-use super::localization::{FrameRecord, MissCause, ModeRecord};
 use super::metrics::{DetectionCounts, ErrorStats, FrameVerdict};
+use super::records::{FrameRecord, MissCause, ModeRecord};
 use crate::fusion::pipeline::StageTimings;
 use crate::stats::{mean, median};
 
