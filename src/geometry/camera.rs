@@ -14,7 +14,7 @@ use super::pose::Pose;
 pub const NEAR_PLANE_M: f64 = 0.01;
 
 /// JSON: `{"width", "height", "intrinsics": {..}, "world_to_camera": {..}}`, the names of the
-/// camera resource in the HTTP API (DESIGN §3).
+/// camera resource in the HTTP API (`openapi.yaml`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "CameraJson")]
 pub struct Camera {
@@ -133,7 +133,7 @@ impl Camera {
     /// The world floor z = 0 in camera coordinates, normal pointing up (towards the camera when
     /// the camera is above the floor): its signed distance is the height above the floor.
     pub fn floor_in_camera(&self) -> Plane {
-        Plane::world_floor().world_to_camera(&self.pose)
+        self.pose.plane_to_camera(&Plane::world_floor())
     }
 
     /// Height of the optical centre above the floor, metres.

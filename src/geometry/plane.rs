@@ -1,8 +1,6 @@
 //! Planes as `n . X + d = 0` with a unit normal, and the floor plane seen from a camera.
 
-use nalgebra::{Point3, Unit, Vector3};
-
-use super::pose::Pose;
+use nalgebra::{Matrix3, Point3, Unit, Vector3};
 
 /// `normal . X + offset = 0`, `normal` of unit length. The signed distance is positive on the
 /// side the normal points to; for a floor, the normal points up, so it is the height.
@@ -84,14 +82,15 @@ impl Plane {
         self.normal.dot(&other.normal).abs().min(1.0).acos()
     }
 
-    /// The world plane expressed in camera coordinates for a camera at `pose`.
+    /// This plane in the frame where a point `X` is `rotation * X + translation` (for a camera
+    /// pose, the plane in camera coordinates: see `Pose::plane_to_camera`).
     ///
-    /// From `X_w = R^T (X_c - t)`: `n_w . X_w + d_w = (R n_w) . X_c + d_w - (R n_w) . t`.
-    pub fn world_to_camera(&self, pose: &Pose) -> Self {
-        let normal = Unit::new_normalize(pose.rotation * self.normal.into_inner());
+    /// From `X = R^T (X' - t)`: `n . X + d = (R n) . X' + d - (R n) . t`.
+    pub fn transformed(&self, rotation: &Matrix3<f64>, translation: &Vector3<f64>) -> Self {
+        let normal = Unit::new_normalize(rotation * self.normal.into_inner());
         Self {
             normal,
-            offset: self.offset - normal.dot(&pose.translation),
+            offset: self.offset - normal.dot(translation),
         }
     }
 }

@@ -1,4 +1,5 @@
-//! The camera's extrinsics: the rigid transform from world to camera coordinates (DESIGN §2).
+//! The camera's extrinsics: the rigid transform from world coordinates (z up, the floor at
+//! z = 0) to OpenCV camera coordinates (x right, y down, z forward).
 
 use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
@@ -125,6 +126,11 @@ impl Pose {
         })
     }
 
+    /// A world plane in camera coordinates.
+    pub fn plane_to_camera(&self, plane: &Plane) -> Plane {
+        plane.transformed(&self.rotation, &self.translation)
+    }
+
     pub fn world_to_camera(&self, world: &Point3<f64>) -> Point3<f64> {
         Point3::from(self.rotation * world.coords + self.translation)
     }
@@ -208,7 +214,7 @@ mod tests {
         let floor = Plane::from_coefficients(0.0, -pitch.cos(), -pitch.sin(), 1.5).unwrap();
         let pose = Pose::from_camera_floor(&floor).unwrap();
         validate_rotation(&pose.rotation).unwrap();
-        let again = Plane::world_floor().world_to_camera(&pose);
+        let again = pose.plane_to_camera(&Plane::world_floor());
         assert!((again.normal.into_inner() - floor.normal.into_inner()).norm() < 1e-12);
         assert!((again.offset - 1.5).abs() < 1e-12);
         assert!((pose.camera_centre_world() - Point3::new(0.0, 0.0, 1.5)).norm() < 1e-12);
