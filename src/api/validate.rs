@@ -2,9 +2,8 @@
 
 use super::problem::ApiError;
 
-/// RSSI bounds of DESIGN section 2: finite and in [-120, 0] dBm.
-pub const RSSI_MIN_DBM: f64 = -120.0;
-pub const RSSI_MAX_DBM: f64 = 0.0;
+/// RSSI bounds: finite and in [-120, 0] dBm (defined with the RFID core).
+pub use crate::rfid::{RSSI_MAX_DBM, RSSI_MIN_DBM};
 /// Longest name or EPC we accept; EPC-96 is 24 hex digits, the longest Gen2 EPC 124.
 pub const MAX_NAME_LEN: usize = 128;
 

@@ -8,6 +8,7 @@ mod error;
 mod evaluation;
 mod locate;
 mod params;
+mod rssi;
 mod survey;
 mod window;
 
@@ -18,5 +19,6 @@ pub use params::{
     DEFAULT_MIN_SHARED_READERS, DEFAULT_PENALTY_DB, LocateParams, MissingReaders,
     ParseWeightingError, Weighting,
 };
+pub use rssi::{RSSI_MAX_DBM, RSSI_MIN_DBM, is_plausible_rssi_dbm};
 pub use survey::{ReferencePoint, SAME_POSITION_TOLERANCE_M, Survey};
 pub use window::{CaptureSummary, Reading, ReadingWindows};

@@ -20,10 +20,13 @@ use tokio::time::{Instant, MissedTickBehavior, interval, timeout, timeout_at};
 
 use super::devices::{ConnectionState, DeviceRegistry};
 use super::{Reading, SiteRuntime, Tracker, lock};
-use crate::api::validate::{RSSI_MAX_DBM, RSSI_MIN_DBM};
 use crate::ingest::llrp::session::{self, DeviceRead, SessionConfig, SessionState, SessionStatus};
 use crate::metrics::Metrics;
+use crate::rfid::is_plausible_rssi_dbm;
 use crate::store::Device;
+
+/// The session teardown bound, defined with the session (`tagsight inspect llrp` uses it too).
+pub use crate::ingest::llrp::session::STOP_LIMIT;
 
 /// A batch closes this long after its first read: short next to a 1 s RSSI window, long enough
 /// that a reader at 100+ reads/s hands the tracker a few reads at a time, not one.
@@ -35,9 +38,6 @@ pub const BATCH_MAX_READS: usize = 100;
 const READ_QUEUE: usize = 4096;
 /// How often an idle device checks that its row still exists.
 const EXISTENCE_CHECK_PERIOD: Duration = Duration::from_secs(1);
-/// Longest a stopping session may spend on STOP_ROSPEC/DELETE_ROSPEC/CLOSE_CONNECTION before
-/// its socket is dropped.
-pub const STOP_LIMIT: Duration = Duration::from_secs(2);
 
 /// What happened to a device's reads besides being fed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -458,7 +458,7 @@ fn to_readings(batch: &[DeviceRead], index: &BTreeMap<u16, usize>) -> (Vec<Readi
                 skipped.unmapped += 1;
                 return None;
             };
-            if !(RSSI_MIN_DBM..=RSSI_MAX_DBM).contains(&read.rssi_dbm) {
+            if !is_plausible_rssi_dbm(read.rssi_dbm) {
                 skipped.invalid_rssi += 1;
                 return None;
             }

@@ -13,12 +13,10 @@ use tokio::sync::mpsc;
 use tokio::time::{Instant, timeout_at};
 
 use super::GeneralDeviceCapabilities;
-use super::session::{self, DeviceRead, SessionConfig, SessionState};
+use super::session::{self, DeviceRead, STOP_LIMIT, SessionConfig, SessionState};
 
 /// How long `tagsight inspect llrp` listens without `--seconds`.
 pub const DEFAULT_LISTEN: Duration = Duration::from_secs(10);
-/// Longest the closing STOP_ROSPEC/DELETE_ROSPEC/CLOSE_CONNECTION may take.
-const STOP_LIMIT: Duration = Duration::from_secs(2);
 
 #[derive(Debug, Error)]
 pub enum InspectError {

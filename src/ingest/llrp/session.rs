@@ -28,6 +28,9 @@ use super::{
 
 /// IANA-registered LLRP port.
 pub const LLRP_PORT: u16 = 5084;
+/// Longest a stopping session may spend on STOP_ROSPEC/DELETE_ROSPEC/CLOSE_CONNECTION before
+/// its socket is dropped (the `limit` callers give [`SessionHandle::stop_within`]).
+pub const STOP_LIMIT: Duration = Duration::from_secs(2);
 /// A link is declared dead after this many keepalive periods without a byte.
 const MISSED_KEEPALIVES: u32 = 3;
 const READ_CHUNK: usize = 16 * 1024;
