@@ -15,9 +15,6 @@ use tokio::time::{Instant, timeout_at};
 use super::GeneralDeviceCapabilities;
 use super::session::{self, DeviceRead, STOP_LIMIT, SessionConfig, SessionState};
 
-/// How long `tagsight inspect llrp` listens without `--seconds`.
-pub const DEFAULT_LISTEN: Duration = Duration::from_secs(10);
-
 #[derive(Debug, Error)]
 pub enum InspectError {
     #[error("{target:?} is not HOST or HOST:PORT (an IPv6 address with a port is [ADDR]:PORT)")]

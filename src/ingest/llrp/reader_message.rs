@@ -642,15 +642,6 @@ impl ReaderMessage {
         frame(self.message_type(), message_id, &w.buf)
     }
 
-    /// Appends the body to `out` without the header (for building large reports in place).
-    pub fn encode_body_into(&self, out: &mut Vec<u8>) {
-        let mut w = Writer {
-            buf: std::mem::take(out),
-        };
-        self.encode_body(&mut w);
-        *out = w.buf;
-    }
-
     fn encode_body(&self, w: &mut Writer) {
         match self {
             Self::RoAccessReport { tags } => tags.iter().for_each(|tag| tag.encode(w)),

@@ -31,10 +31,6 @@ impl Floor {
             length_m: PAPER_FLOOR_LENGTH_M,
         }
     }
-
-    pub fn centre_m(&self, height_m: f64) -> [f64; 3] {
-        [self.width_m / 2.0, self.length_m / 2.0, height_m]
-    }
 }
 
 /// One reader antenna; each has its own propagation and read rate.
