@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::Position;
+
 /// How long a vision fix outranks an RFID estimate that agrees with it. RFID windows are 1 s,
 /// and a camera at 5 fps refreshes vision fixes five times in that span; a few seconds keeps a
 /// still object at its precise position between frames without hiding a real move for long.
@@ -53,6 +55,12 @@ pub struct LocationFix {
     pub timestamp_ms: i64,
 }
 
+impl LocationFix {
+    pub fn position(&self) -> Position {
+        Position::new(self.x, self.y, self.z)
+    }
+}
+
 /// Whether `candidate` becomes the object's location, given its `current` one and the site's
 /// RFID error radius `delta_m`.
 pub fn replaces(current: Option<&LocationFix>, candidate: &LocationFix, delta_m: f64) -> bool {
@@ -64,7 +72,7 @@ pub fn replaces(current: Option<&LocationFix>, candidate: &LocationFix, delta_m:
     }
     let vision_is_fresh = current.source.is_vision()
         && candidate.timestamp_ms - current.timestamp_ms <= VISION_PRECEDENCE_MS;
-    let agrees = (candidate.x - current.x).hypot(candidate.y - current.y) <= delta_m;
+    let agrees = candidate.position().floor_distance_m(&current.position()) <= delta_m;
     !(candidate.source == FixSource::Rfid && vision_is_fresh && agrees)
 }
 

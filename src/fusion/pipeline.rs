@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ground::{Footing, GroundConstraint};
 use super::location_state::FixSource;
-use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
+use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Position, Ros1Rule};
 use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize};
 use crate::vision::{
     DetectOptions, DetectScratch, Detection, ImageRef, LevelRegion, VisionError,
@@ -106,6 +106,12 @@ pub struct Found {
     pub bbox: PixelRect,
     pub ros1: PixelRect,
     pub ros2: Option<PixelRect>,
+}
+
+impl Found {
+    pub fn position(&self) -> Position {
+        Position::new(self.x, self.y, self.z)
+    }
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -231,9 +237,9 @@ pub fn process_frame(
                 )?;
                 Some(Found {
                     object_id: target.object_id,
-                    x: fix.x,
-                    y: fix.y,
-                    z: fix.z,
+                    x: fix.position.x,
+                    y: fix.position.y,
+                    z: fix.position.z,
                     error_m: fix.error_m,
                     source: fix.source,
                     score: hit.score,
@@ -282,9 +288,7 @@ fn back_project(
     timings.depth += elapsed_ms(started);
     if let Some(fix) = from_depth {
         return (fix.top_m >= MIN_SURFACE_TOP_SHARE * target.size.height_m).then_some(WorldFix {
-            x: fix.world.x,
-            y: fix.world.y,
-            z: fix.world.z,
+            position: fix.world.into(),
             error_m: fix.error_m,
             source: FixSource::Depth,
         });
@@ -296,9 +300,7 @@ fn back_project(
     let u = f64::from(window.x) + f64::from(window.w) / 2.0;
     let foot = camera.floor_point(u, f64::from(window.bottom()))?;
     Some(WorldFix {
-        x: foot.x,
-        y: foot.y,
-        z: 0.0,
+        position: Position::new(foot.x, foot.y, 0.0),
         error_m: (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M),
         source: FixSource::Rgb,
     })
@@ -306,9 +308,7 @@ fn back_project(
 
 /// Where [`back_project`] puts a detection, world metres.
 struct WorldFix {
-    x: f64,
-    y: f64,
-    z: f64,
+    position: Position,
     error_m: f64,
     source: FixSource,
 }

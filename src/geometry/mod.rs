@@ -1,6 +1,6 @@
 //! Camera model, world/camera transforms, the floor plane and the regions of search.
 //!
-//! Conventions (DESIGN §2): world z up with the floor at z = 0; camera frame as OpenCV
+//! Conventions: world z up with the floor at z = 0; camera frame as OpenCV
 //! (x right, y down, z forward); `X_cam = R X_world + t`; pixel centres at integers.
 
 pub mod camera;
@@ -10,6 +10,7 @@ pub mod floor_fit;
 pub mod intrinsics;
 pub mod plane;
 pub mod pose;
+pub mod position;
 pub mod rect;
 pub mod region_of_search;
 pub mod unprojection;
@@ -21,6 +22,7 @@ pub use floor_fit::{FloorFit, FloorFitParams, fit_floor_plane, fit_plane_ransac}
 pub use intrinsics::{Intrinsics, KINECT_V1_RGB, KINECT_V1_RGB_SIZE};
 pub use plane::{Plane, Ray};
 pub use pose::{Pose, ROTATION_TOLERANCE, validate_rotation};
+pub use position::Position;
 pub use rect::PixelRect;
 pub use region_of_search::{FloorSquare, Ros1Rule};
 pub use unprojection::UnprojectionTable;

@@ -52,7 +52,7 @@ pub fn leave_one_out(survey: &Survey, params: &LocateParams) -> Evaluation {
                 y: held_out.y,
                 est_x: fix.x,
                 est_y: fix.y,
-                error_m: (fix.x - held_out.x).hypot(fix.y - held_out.y),
+                error_m: fix.position().floor_distance_m(&held_out.position()),
             })
         })
         .collect();

@@ -8,6 +8,7 @@ use serde::Serialize;
 use super::distance::{Distance, Query};
 use super::survey::check_rssi;
 use super::{LocateError, LocateParams, Survey, Weighting};
+use crate::geometry::Position;
 
 /// Guards the inverse-distance division only: far below any RSSI resolution (readers report
 /// 0.5-1 dB steps), so weights differ from the textbook 1/d by eps/d relative, under 1e-9 for
@@ -43,6 +44,12 @@ pub struct Fix {
     pub error_m: f64,
     /// Nearest first; ties in distance in survey order.
     pub neighbors: Vec<Neighbor>,
+}
+
+impl Fix {
+    pub fn position(&self) -> Position {
+        Position::new(self.x, self.y, self.z)
+    }
 }
 
 /// Locates one live RSSI vector (indexed like `survey.readers()`, NaN = not heard).

@@ -4,6 +4,7 @@ use std::collections::HashMap;
 use std::sync::OnceLock;
 
 use super::LocateError;
+use crate::geometry::Position;
 use crate::stats::percentile_linear;
 
 /// Two reference points closer than this (in x and in y) stand at the same position: a site keeps
@@ -22,6 +23,10 @@ pub struct ReferencePoint {
 }
 
 impl ReferencePoint {
+    pub fn position(&self) -> Position {
+        Position::new(self.x, self.y, self.z)
+    }
+
     pub(super) fn same_position(&self, x: f64, y: f64) -> bool {
         (self.x - x).abs() <= SAME_POSITION_TOLERANCE_M
             && (self.y - y).abs() <= SAME_POSITION_TOLERANCE_M

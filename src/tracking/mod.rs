@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::events::EventBus;
 use crate::fusion::{FixSource, LocationFix, location_state};
+use crate::geometry::Position;
 use crate::rfid::{self, ReadingWindows};
 use crate::store::{Store, StoreError, StoredLocation};
 
@@ -41,16 +42,17 @@ pub struct IngestSummary {
     pub unknown_epc: usize,
 }
 
-/// A `location` event on the stream (DESIGN section 3).
+/// A `location` event on a site's WebSocket stream (`/api/v1/sites/{site}/stream`), sent when
+/// an object's reported location changes.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocationEvent<'a> {
     #[serde(rename = "type")]
     pub kind: &'static str,
     pub object_id: i64,
     pub name: &'a str,
-    pub x: f64,
-    pub y: f64,
-    pub z: f64,
+    /// Flattened: the event's JSON keeps `x`, `y` and `z` at the top level.
+    #[serde(flatten)]
+    pub position: Position,
     pub error_m: f64,
     pub source: FixSource,
     pub timestamp: DateTime<Utc>,
@@ -301,9 +303,7 @@ impl Tracker {
             kind: "location",
             object_id,
             name,
-            x: fix.x,
-            y: fix.y,
-            z: fix.z,
+            position: fix.position(),
             error_m: fix.error_m,
             source: fix.source,
             timestamp,
@@ -344,5 +344,28 @@ impl Tracker {
             site.windows = ReadingWindows::new(window_ms);
         }
         site
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn location_events_serialise_flat_in_field_order() {
+        let event = LocationEvent {
+            kind: "location",
+            object_id: 7,
+            name: "guitar",
+            position: Position::new(1.5, 2.0, 0.25),
+            error_m: 0.1,
+            source: FixSource::Depth,
+            timestamp: millis_to_datetime(0),
+            frame_id: Some(3),
+        };
+        assert_eq!(
+            serde_json::to_string(&event).unwrap(),
+            r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","timestamp":"1970-01-01T00:00:00Z","frame_id":3}"#
+        );
     }
 }
