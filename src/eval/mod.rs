@@ -221,7 +221,8 @@ impl From<&TrainedDetector> for ViewTraining {
     }
 }
 
-/// A DESIGN section 7 target read from this run.
+/// One of the project's targets (see `report`: fused accuracy and speed, RFID-only accuracy
+/// near the paper's) and this run's value for it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TargetCheck {
     pub what: String,

@@ -1,4 +1,4 @@
-//! Writing the report: the DESIGN section 7 target checks, report.json, report.md with the
+//! Writing the report: the target checks (see the `TARGET_*` constants), report.json, report.md with the
 //! paper's figures beside ours, and the PNG figures.
 
 use std::fmt::Write as _;
@@ -15,11 +15,11 @@ use super::summary::{MethodResult, Table2, fused_failures};
 use super::{EvalError, Report, TargetCheck};
 use crate::sim::SimSite;
 
-/// DESIGN section 7: fused RMSE at most 0.10 m, precision 100%, recall at least 99%.
+/// Targets of the fused pipeline: RMSE at most 0.10 m, precision 100%, recall at least 99%.
 pub const TARGET_FUSED_RMSE_M: f64 = 0.10;
 pub const TARGET_FUSED_PRECISION_PERCENT: f64 = 100.0;
 pub const TARGET_FUSED_RECALL_PERCENT: f64 = 99.0;
-/// DESIGN section 7: fused pipeline per frame, excluding decode, median at most 5 ms.
+/// Target time of the fused pipeline per frame, excluding decode: median at most 5 ms.
 pub const TARGET_FUSED_MEDIAN_MS: f64 = 5.0;
 /// "RFID-only RMSE close to the paper's ~1 m": within this band around its 1.02 m (the band
 /// the simulator's own calibration test accepts for the four-survey case).

@@ -21,7 +21,7 @@ use crate::sim::site::{SURVEY_DWELL_MS, mean_rssi_per_reader};
 use crate::sim::{ReaderLayout, SimSite};
 use crate::stats::rmse;
 
-/// The locate window of the service's default site (DESIGN section 3: `window_ms` 1000), which
+/// The locate window of the service's default site (a new site's `window_ms` is 1000), which
 /// is the paper's one second of reads.
 pub const QUERY_WINDOW_MS: i64 = 1000;
 
@@ -147,7 +147,7 @@ pub fn grid_survey(site: &SimSite, facing: TagFacing, rng: &mut Pcg64Mcg) -> Sur
 }
 
 /// All of the site plan's orientation surveys in one survey, as the paper matched its four
-/// (section IV.B) and as a site keeps them (DESIGN 1.1).
+/// (section IV.B) and as a site keeps them (one survey per tag orientation at each position).
 pub fn orientation_surveys(site: &SimSite, rng: &mut Pcg64Mcg) -> Survey {
     let names = site.readers().iter().map(|r| r.name.clone()).collect();
     let mut survey = Survey::new(names);

@@ -1,4 +1,4 @@
-//! The location-state rule of DESIGN section 3: an object's reported location is its freshest
+//! The location-state rule: an object's reported location is its freshest
 //! fix, except that a coarse RFID estimate never replaces a fresh vision fix it agrees with.
 
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,4 @@
-//! The per-frame pipeline (DESIGN section 1): RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the
+//! The per-frame pipeline: RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the
 //! region -> back-projection, with the fallbacks of missing depth, and per-stage timings.
 
 use std::time::Instant;
@@ -17,13 +17,13 @@ use crate::vision::{
 pub use crate::vision::object_detector::{ObjectDetector, default_detect_options};
 
 /// Depth of the object's visible face behind its axis, seen from the front: half the body
-/// thickness of the guitar-like targets (DESIGN section 1 setup; sim::raycast's 0.1 m body).
+/// thickness of the guitar-like targets (sim::raycast's body is 0.1 m thick).
 pub const FRONT_SURFACE_TO_AXIS_M: f64 = 0.05;
 /// Error of a floor-intersection (no depth) fix beyond the window's own spread: a foot point a
 /// few pixels off at 3 m is a few centimetres off on the floor.
 pub const FLOOR_INTERSECTION_ERROR_M: f64 = 0.05;
 
-/// What a frame is searched for (DESIGN section 3).
+/// What a frame is searched for (the `mode` of a frame upload, and the eval's methods).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {

@@ -1,4 +1,4 @@
-//! Weighted k-nearest-neighbour matching of a live RSSI vector against the survey (DESIGN 1.2).
+//! Weighted k-nearest-neighbour matching of a live RSSI vector against the survey.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;

@@ -1,5 +1,5 @@
 //! RFID fingerprint localization: a reference survey, WKNN matching with missing-reader handling,
-//! per-tag reading windows, and leave-one-out evaluation (DESIGN sections 1.1, 1.2 and 4).
+//! per-tag reading windows, leave-one-out evaluation and the plausible RSSI bounds.
 //!
 //! Plain synchronous Rust over plain data: the API and the store adapt it.
 
