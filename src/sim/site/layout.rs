@@ -94,7 +94,7 @@ impl ReaderLayout {
 
 #[cfg(test)]
 mod tests {
-    use super::super::SimSite;
+    use super::super::room::SimSite;
     use super::*;
     use crate::sim::rssi::{norm, sub};
 

@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use super::SimSite;
+use super::room::SimSite;
 use crate::sim::rssi::TagPose;
 
 /// A tag whose mean RSSI is more than this many noise sigmas below the sensitivity never
@@ -90,7 +90,10 @@ impl SimSite {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{Floor, SimReader, SurveyPlan, mean_rssi_per_reader, rng};
+    use super::super::layout::{Floor, SimReader};
+    use super::super::plan::SurveyPlan;
+    use super::super::room::rng;
+    use super::super::survey::mean_rssi_per_reader;
     use super::*;
     use crate::sim::rssi::{
         AntennaPose, PatchPattern, PropagationModel, SENSITIVITY_DBM, TagPattern,

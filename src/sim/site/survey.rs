@@ -1,43 +1,10 @@
-//! How a site is surveyed: the plan (grid, tag height, dwell, orientations) and the
-//! fingerprints it gives, each reader's reads averaged at every reference point.
+//! Taking a site's surveys as its `SurveyPlan` says: the fingerprints, each reader's reads
+//! averaged at every reference point.
 
 use rand::Rng;
 
-use super::{SimRead, SimSite};
-
-/// Reference points on a 0.4 m grid (paper, section III.C.1).
-pub const PAPER_GRID_STEP_M: f64 = 0.4;
-
-/// The tag is held still for one second at each reference point (paper, section III.C.1).
-pub const SURVEY_DWELL_MS: i64 = 1000;
-
-/// Four surveys, one per tag orientation (paper, section IV.B).
-pub const PAPER_ORIENTATIONS_DEG: [f64; 4] = [0.0, 90.0, 180.0, 270.0];
-
-/// Assumed: the tag sits about mid-height on an object standing on the floor (the paper's
-/// guitar); the paper does not give it.
-pub const TAG_HEIGHT_M: f64 = 0.5;
-
-/// How a survey is taken: a grid over the floor including its edges, the tag at a fixed height,
-/// held for `dwell_ms` at each point, once per orientation.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SurveyPlan {
-    pub grid_step_m: f64,
-    pub tag_height_m: f64,
-    pub dwell_ms: i64,
-    pub orientations_deg: Vec<f64>,
-}
-
-impl Default for SurveyPlan {
-    fn default() -> Self {
-        Self {
-            grid_step_m: PAPER_GRID_STEP_M,
-            tag_height_m: TAG_HEIGHT_M,
-            dwell_ms: SURVEY_DWELL_MS,
-            orientations_deg: PAPER_ORIENTATIONS_DEG.to_vec(),
-        }
-    }
-}
+use super::reads::SimRead;
+use super::room::SimSite;
 
 /// A reference point as a survey stores it. `z` is the floor (0, the paper's convention: the
 /// point is where the object stands); the tag itself was at the plan's tag height.
@@ -134,7 +101,7 @@ fn round_mm(value_m: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::super::rng;
+    use super::super::room::rng;
     use super::*;
     use crate::sim::rssi::SENSITIVITY_DBM;
 
