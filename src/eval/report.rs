@@ -1,5 +1,5 @@
-//! Writing the report: the target checks (see the `TARGET_*` constants), report.json, report.md with the
-//! paper's figures beside ours, and the PNG figures.
+//! Writing the report: the target checks (see the `TARGET_*` constants), report.json,
+//! report.md with the paper's figures beside ours, and the PNG figures.
 
 use std::fmt::Write as _;
 use std::path::Path;

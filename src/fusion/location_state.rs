@@ -1,5 +1,5 @@
-//! The location-state rule: an object's reported location is its freshest
-//! fix, except that a coarse RFID estimate never replaces a fresh vision fix it agrees with.
+//! The location-state rule: an object's reported location is its freshest fix, except that a
+//! coarse RFID estimate never replaces a fresh vision fix it agrees with.
 
 use serde::{Deserialize, Serialize};
 

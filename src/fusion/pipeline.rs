@@ -1,5 +1,5 @@
-//! The per-frame pipeline: RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the
-//! region -> back-projection, with the fallbacks of missing depth, and per-stage timings.
+//! The per-frame pipeline: RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the region ->
+//! back-projection, with the fallbacks of missing depth, and per-stage timings.
 
 use std::time::Instant;
 
@@ -106,12 +106,6 @@ pub struct Found {
     pub bbox: PixelRect,
     pub ros1: PixelRect,
     pub ros2: Option<PixelRect>,
-}
-
-impl Found {
-    pub fn position(&self) -> Position {
-        Position::new(self.x, self.y, self.z)
-    }
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
