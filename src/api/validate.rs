@@ -4,9 +4,8 @@ use super::problem::ApiError;
 use crate::rfid;
 use crate::tracking;
 
-/// RSSI bounds of DESIGN section 2: finite and in [-120, 0] dBm.
-pub const RSSI_MIN_DBM: f64 = -120.0;
-pub const RSSI_MAX_DBM: f64 = 0.0;
+/// RSSI bounds: finite and in [-120, 0] dBm (defined with the RFID core).
+pub use crate::rfid::{RSSI_MAX_DBM, RSSI_MIN_DBM};
 /// Longest name we accept.
 pub const MAX_NAME_LEN: usize = 128;
 

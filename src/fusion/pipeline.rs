@@ -1,5 +1,5 @@
-//! The per-frame pipeline (DESIGN section 1): RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the
-//! region -> back-projection, with the fallbacks of missing depth, and per-stage timings.
+//! The per-frame pipeline: RFID fix -> RoS1 -> depth RoS2 -> HOG-SVM in the region ->
+//! back-projection, with the fallbacks of missing depth, and per-stage timings.
 
 use std::time::Instant;
 
@@ -7,21 +7,23 @@ use serde::{Deserialize, Serialize};
 
 use super::ground::{Footing, GroundConstraint};
 use super::location_state::FixSource;
-use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Ros1Rule};
+use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Position, Ros1Rule};
 use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize};
 use crate::vision::{
-    DetectOptions, DetectScratch, Detection, HogParams, ImageRef, LevelRegion, LinearSvm,
-    VisionError, detect_multiscale_where,
+    DetectOptions, DetectScratch, Detection, ImageRef, LevelRegion, VisionError,
+    detect_multiscale_where,
 };
+// The detector pair lives in `vision`, below both the pipeline and the simulator's training.
+pub use crate::vision::object_detector::{ObjectDetector, default_detect_options};
 
 /// Depth of the object's visible face behind its axis, seen from the front: half the body
-/// thickness of the guitar-like targets (DESIGN section 1 setup; sim::raycast's 0.1 m body).
+/// thickness of the guitar-like targets (sim::raycast's body is 0.1 m thick).
 pub const FRONT_SURFACE_TO_AXIS_M: f64 = 0.05;
 /// Error of a floor-intersection (no depth) fix beyond the window's own spread: a foot point a
 /// few pixels off at 3 m is a few centimetres off on the floor.
 pub const FLOOR_INTERSECTION_ERROR_M: f64 = 0.05;
 
-/// What a frame is searched for (DESIGN section 3).
+/// What a frame is searched for (the `mode` of a frame upload, and the eval's methods).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
@@ -42,15 +44,6 @@ impl Mode {
             Self::Rfid => "rfid",
         }
     }
-}
-
-/// An object's two view detectors, sharing one HOG layout (and so one feature pyramid).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ObjectDetector {
-    pub params: HogParams,
-    pub frontal: LinearSvm,
-    pub side: LinearSvm,
-    pub options: DetectOptions,
 }
 
 /// One object to look for in a frame.
@@ -238,9 +231,9 @@ pub fn process_frame(
                 )?;
                 Some(Found {
                     object_id: target.object_id,
-                    x: fix.x,
-                    y: fix.y,
-                    z: fix.z,
+                    x: fix.position.x,
+                    y: fix.position.y,
+                    z: fix.position.z,
                     error_m: fix.error_m,
                     source: fix.source,
                     score: hit.score,
@@ -289,9 +282,7 @@ fn back_project(
     timings.depth += elapsed_ms(started);
     if let Some(fix) = from_depth {
         return (fix.top_m >= MIN_SURFACE_TOP_SHARE * target.size.height_m).then_some(WorldFix {
-            x: fix.world.x,
-            y: fix.world.y,
-            z: fix.world.z,
+            position: fix.world.into(),
             error_m: fix.error_m,
             source: FixSource::Depth,
         });
@@ -303,9 +294,7 @@ fn back_project(
     let u = f64::from(window.x) + f64::from(window.w) / 2.0;
     let foot = camera.floor_point(u, f64::from(window.bottom()))?;
     Some(WorldFix {
-        x: foot.x,
-        y: foot.y,
-        z: 0.0,
+        position: Position::new(foot.x, foot.y, 0.0),
         error_m: (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M),
         source: FixSource::Rgb,
     })
@@ -313,9 +302,7 @@ fn back_project(
 
 /// Where [`back_project`] puts a detection, world metres.
 struct WorldFix {
-    x: f64,
-    y: f64,
-    z: f64,
+    position: Position,
     error_m: f64,
     source: FixSource,
 }
@@ -438,19 +425,11 @@ pub const GROUND_HEIGHT_TOLERANCE: f64 = 0.2;
 /// height above it (`sim::samples::SamplePlan::margin_above`, after Dalal and Triggs).
 pub const WINDOW_HEIGHT_PER_OBJECT_HEIGHT: f64 = 1.12;
 
-/// Default detection options for trained object detectors: OpenCV's multi-scale defaults with
-/// non-maximum suppression, since one object is expected per region.
-pub fn default_detect_options() -> DetectOptions {
-    DetectOptions {
-        grouping: crate::vision::Grouping::Nms { iou: 0.3 },
-        ..DetectOptions::default()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::{KINECT_V1_RGB, Pose};
+    use crate::vision::{HogParams, LinearSvm};
     use nalgebra::{Matrix3, Vector3};
 
     #[test]

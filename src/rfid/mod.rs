@@ -1,5 +1,5 @@
 //! RFID fingerprint localization: a reference survey, WKNN matching with missing-reader handling,
-//! per-tag reading windows, and leave-one-out evaluation (DESIGN sections 1.1, 1.2 and 4).
+//! per-tag reading windows, leave-one-out evaluation and the plausible RSSI bounds.
 //!
 //! Plain synchronous Rust over plain data: the API and the store adapt it.
 
@@ -10,6 +10,7 @@ mod evaluation;
 mod field;
 mod locate;
 mod params;
+mod rssi;
 mod survey;
 mod tune;
 mod window;
@@ -23,6 +24,7 @@ pub use params::{
     DEFAULT_MIN_SHARED_READERS, DEFAULT_PENALTY_DB, LocateParams, MissingReaders,
     ParseWeightingError, Weighting,
 };
+pub use rssi::{RSSI_MAX_DBM, RSSI_MIN_DBM, is_plausible_rssi_dbm};
 pub use survey::{ReferencePoint, SAME_POSITION_TOLERANCE_M, Survey};
 pub use tune::{
     CHANGE_DB_FLOOR, FILL_MARGIN_DB, LocateMethod, MatchSettings, TuneOutcome, TuneScore,

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::evaluation::percentile_linear;
+use crate::stats::percentile_linear;
 use super::{
     Evaluation, FieldModel, LocateError, LocateParams, MissingReaders, Survey, Weighting,
     leave_one_out, locate,
