@@ -223,6 +223,7 @@ pub async fn train(
             frontal: frontal.svm,
             side: side.svm,
             options: default_detect_options(),
+            calibration: None,
         };
         Ok((detector, summary))
     };

@@ -470,6 +470,7 @@ mod tests {
             frontal: svm.clone(),
             side: svm,
             options: default_detect_options(),
+            calibration: None,
         };
         // The stride-grid hit nearest the bar, 2 px above it.
         let hit = Detection {

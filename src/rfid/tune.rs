@@ -7,11 +7,11 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::stats::percentile_linear;
 use super::{
     Evaluation, FieldModel, LocateError, LocateParams, MissingReaders, Survey, Weighting,
     leave_one_out, locate,
 };
+use crate::stats::percentile_linear;
 
 /// How a site turns a live RSSI vector into a position.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]

@@ -270,6 +270,7 @@ pub fn train_object_detector(
             frontal: frontal.svm.clone(),
             side: side.svm.clone(),
             options: default_detect_options(),
+            calibration: None,
         },
         frontal,
         side,
