@@ -790,6 +790,36 @@ mod tests {
         }
     }
 
+    /// FNV-1a over a frame's RGB and depth bytes.
+    fn frame_hash(frame: &Frame) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let depth_bytes = frame.depth.as_raw().iter().flat_map(|d| d.to_le_bytes());
+        for b in frame.rgb.as_raw().iter().copied().chain(depth_bytes) {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+        h
+    }
+
+    #[test]
+    fn the_paper_scene_is_pinned() {
+        // Seed 1's scene (the paper's) must not change: these hashes were taken before the
+        // per-seed variations were added.
+        let config = SceneConfig::default();
+        let placed = Scene::with_guitar(
+            &config,
+            GuitarPlacement {
+                x: 2.5,
+                y: 1.2,
+                yaw_rad: std::f64::consts::PI,
+            },
+            11,
+        )
+        .render();
+        let random = Scene::random(&config, 3).render();
+        let hashes = (frame_hash(&placed), frame_hash(&random));
+        assert_eq!(hashes, (0x3f99_b4db_b577_ff53, 0xe4d5_1142_9f57_eb1a));
+    }
+
     #[test]
     fn gamma_table_and_noise() {
         assert_eq!(encode_srgb(0.0), 0.0);
