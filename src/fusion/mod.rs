@@ -5,6 +5,5 @@ pub mod ground;
 pub mod guidance;
 pub mod location_state;
 pub mod pipeline;
-pub mod pool;
 
 pub use location_state::{FixSource, LocationFix};

@@ -7,6 +7,7 @@
 mod capture;
 pub mod devices;
 pub mod llrp;
+pub mod pool;
 mod runtime;
 pub mod vision;
 

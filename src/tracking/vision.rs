@@ -9,11 +9,11 @@ use bytes::Bytes;
 use tokio::sync::oneshot;
 
 use super::lock;
+use super::pool::{QueueFull, WorkerPool};
 use crate::fusion::decode::{self, DecodeError};
 use crate::fusion::pipeline::{
     self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, Scratch, Target,
 };
-use crate::fusion::pool::{QueueFull, WorkerPool};
 use crate::geometry::{Camera, DepthView};
 use crate::vision::depth::ObjectSize;
 use crate::vision::{ImageRef, VisionError};
@@ -82,10 +82,6 @@ impl VisionWorkers {
             detectors: Mutex::default(),
             images: Mutex::default(),
         }
-    }
-
-    pub fn workers(&self) -> usize {
-        self.pool.workers()
     }
 
     /// Queues a frame, or refuses when the queue is full.

@@ -1,10 +1,9 @@
-//! A bounded pool of worker threads for CPU-heavy frames, fed by a bounded queue.
+//! A bounded pool of worker threads for CPU-heavy frames and training, fed by a bounded queue.
 //!
-//! Each worker owns a scratch value (buffers reused across frames) that its jobs borrow, so a
+//! Part of the shell, not the fusion core: it owns threads and a queue. Each worker owns a scratch value (buffers reused across frames) that its jobs borrow, so a
 //! frame allocates once per worker rather than once per request. A full queue is refused at
 //! once instead of growing: the HTTP layer turns that into 503 with Retry-After.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -22,7 +21,6 @@ pub struct QueueFull {
 pub struct WorkerPool<S> {
     sender: Option<SyncSender<Job<S>>>,
     workers: Vec<JoinHandle<()>>,
-    pending: Arc<AtomicUsize>,
     capacity: usize,
 }
 
@@ -32,11 +30,9 @@ impl<S: Default + 'static> WorkerPool<S> {
         let workers = workers.max(1);
         let (sender, receiver) = mpsc::sync_channel::<Job<S>>(queue_capacity);
         let receiver = Arc::new(Mutex::new(receiver));
-        let pending = Arc::new(AtomicUsize::new(0));
         let handles = (0..workers)
             .map(|index| {
                 let receiver = Arc::clone(&receiver);
-                let pending = Arc::clone(&pending);
                 std::thread::Builder::new()
                     .name(format!("tagsight-worker-{index}"))
                     .spawn(move || {
@@ -48,7 +44,6 @@ impl<S: Default + 'static> WorkerPool<S> {
                             };
                             let Ok(job) = job else { break };
                             job(&mut scratch);
-                            pending.fetch_sub(1, Ordering::AcqRel);
                         }
                     })
                     .expect("the OS starts a worker thread")
@@ -57,7 +52,6 @@ impl<S: Default + 'static> WorkerPool<S> {
         Self {
             sender: Some(sender),
             workers: handles,
-            pending,
             capacity: queue_capacity,
         }
     }
@@ -70,26 +64,12 @@ impl<S> WorkerPool<S> {
             .sender
             .as_ref()
             .expect("the pool is running until dropped");
-        self.pending.fetch_add(1, Ordering::AcqRel);
-        match sender.try_send(Box::new(job)) {
-            Ok(()) => Ok(()),
-            Err(TrySendError::Full(_) | TrySendError::Disconnected(_)) => {
-                self.pending.fetch_sub(1, Ordering::AcqRel);
-                Err(QueueFull {
-                    workers: self.workers.len(),
-                    queued: self.capacity,
-                })
-            }
-        }
-    }
-
-    pub fn workers(&self) -> usize {
-        self.workers.len()
-    }
-
-    /// Jobs queued or running.
-    pub fn pending(&self) -> usize {
-        self.pending.load(Ordering::Acquire)
+        sender.try_send(Box::new(job)).map_err(
+            |(TrySendError::Full(_) | TrySendError::Disconnected(_))| QueueFull {
+                workers: self.workers.len(),
+                queued: self.capacity,
+            },
+        )
     }
 }
 
@@ -149,7 +129,6 @@ mod tests {
                 queued: 1
             }
         );
-        assert_eq!(pool.pending(), 2);
         gate.wait();
     }
 }
