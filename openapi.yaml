@@ -1747,6 +1747,7 @@ components:
           format: double
     DetectorSummary:
       type: object
+      description: A trained detector as shown, and as stored beside its model.
       required:
       - object_id
       - version
@@ -2001,6 +2002,7 @@ components:
           format: int64
     FrameResult:
       type: object
+      description: A frame's result as answered and as stored.
       required:
       - frame_id
       - camera_id
@@ -2433,8 +2435,8 @@ components:
             - 'null'
             format: double
             description: |-
-              Leave-one-out p90 error of the survey, clamped (DESIGN section 4); null until the survey
-              has two positions.
+              Leave-one-out p90 error of the survey, clamped to between the survey's grid cell and half
+              the floor's diagonal; null until the survey has two positions.
           effective_delta_m:
             type: number
             format: double
@@ -2523,6 +2525,7 @@ components:
       additionalProperties: false
     ViewSummary:
       type: object
+      description: How one view's SVM (frontal or side) was trained.
       required:
       - positives
       - negatives
@@ -2552,6 +2555,7 @@ components:
           format: double
     Views:
       type: object
+      description: The training summaries of a detector's two views.
       required:
       - frontal
       - side

@@ -1,4 +1,5 @@
-//! The router built from state, and the server's lifecycle.
+//! The application's wiring: the state built over a database, the router built from the API
+//! and the web pages, and the server's lifecycle.
 
 use std::future::Future;
 use std::net::SocketAddr;
@@ -12,50 +13,15 @@ use tokio::sync::watch;
 use tower_http::services::{ServeDir, ServeFile};
 use tower_http::trace::TraceLayer;
 
-use crate::api::{self, ApiError};
+use crate::api;
 use crate::events::EventBus;
 use crate::metrics::Metrics;
-use crate::store::Device;
+pub use crate::state::AppState;
 use crate::store::{Store, StoreError};
+use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::llrp::LlrpDevices;
 use crate::tracking::vision::{QUEUE_PER_WORKER, VisionWorkers};
-use crate::tracking::{SiteRuntime, Tracker};
-
-/// Shared by every handler; cheap to clone.
-#[derive(Clone)]
-pub struct AppState {
-    pub store: Store,
-    pub tracker: Arc<Tracker>,
-    pub metrics: Arc<Metrics>,
-    pub devices: Arc<DeviceRegistry>,
-    pub vision: Arc<VisionWorkers>,
-    /// The sessions of the LLRP devices, feeding the tracker.
-    pub llrp: Arc<LlrpDevices>,
-    /// Flips to true when the server stops, so upgraded WebSockets close themselves.
-    pub shutdown: watch::Receiver<bool>,
-}
-
-impl AppState {
-    /// A site's runtime, or 404.
-    pub async fn runtime(&self, site_id: i64) -> Result<Arc<SiteRuntime>, ApiError> {
-        self.tracker
-            .runtime(site_id)
-            .await?
-            .ok_or_else(|| ApiError::not_found("site", site_id))
-    }
-
-    /// Connects to a new enabled LLRP device; its status starts as connecting.
-    pub fn device_added(&self, device: &Device) {
-        self.llrp.start(device);
-    }
-
-    /// Closes the device's session before forgetting its status, so none comes back.
-    pub fn device_removed(&self, device_id: i64) {
-        self.llrp.stop(device_id);
-        self.devices.forget(device_id);
-    }
-}
 
 /// Where the web pages live: static/ beside the crate, compiled in as a path.
 pub fn static_dir() -> &'static Path {
@@ -120,7 +86,8 @@ pub struct Settings {
 }
 
 impl Default for Settings {
-    /// One worker per core (DESIGN section 7), or `TAGSIGHT_WORKERS`.
+    /// One worker per core, or `TAGSIGHT_WORKERS`: frames are CPU-bound, so more workers than
+    /// cores only queue inside the OS instead of in the bounded queue.
     fn default() -> Self {
         let workers = std::env::var("TAGSIGHT_WORKERS")
             .ok()

@@ -5,7 +5,9 @@
 //! object, and depth back-projects the detection to world coordinates.
 //!
 //! The core (`rfid`, `geometry`, `vision`, `fusion`, `sim`) is synchronous Rust over plain data;
-//! `api`, `store` and `tracking` adapt it to HTTP, SQLite and live state.
+//! the shell adapts it to the outside: `api` (HTTP handlers) calls `service` (the use cases),
+//! which works on `state` (store, tracker, workers), `store` (SQLite) and `tracking` (live
+//! state); `app` wires them into a server.
 
 pub mod api;
 pub mod app;
@@ -19,7 +21,9 @@ pub mod healthcheck;
 pub mod ingest;
 pub mod metrics;
 pub mod rfid;
+pub mod service;
 pub mod sim;
+pub mod state;
 pub mod store;
 pub mod tracking;
 pub mod vision;

@@ -8,7 +8,8 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{Capture, CaptureStatus, Fingerprint, NewCapture};
 
 /// The paper holds the tag still for one second at each reference point.
@@ -44,7 +45,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateCapture>,
 ) -> ApiResult<(StatusCode, Json<CaptureView>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     if runtime.readers.is_empty() {
         return Err(ApiError::invalid(
             "the site has no readers: create them before capturing",

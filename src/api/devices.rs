@@ -11,7 +11,8 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{Device, NewDevice};
 use crate::tracking::devices::DeviceStatus;
 
@@ -70,14 +71,6 @@ pub fn device_view(state: &AppState, device: Device) -> DeviceView {
     }
 }
 
-async fn existing_device(state: &AppState, id: i64) -> ApiResult<Device> {
-    state
-        .store
-        .device(id)
-        .await?
-        .ok_or_else(|| ApiError::not_found("device", id))
-}
-
 #[utoipa::path(operation_id = "devices_create", post, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
     request_body = CreateDevice,
     responses((status = 201, description = "Device created; an enabled LLRP device is connected to at once", body = DeviceView),
@@ -89,7 +82,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateDevice>,
 ) -> ApiResult<(StatusCode, Json<DeviceView>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let name = validate::name("name", &body.name)?;
     let kind = validate::one_of("kind", &body.kind, DEVICE_KINDS)?.to_owned();
     let host = body
@@ -141,7 +134,7 @@ pub async fn list(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
 ) -> ApiResult<Json<Vec<DeviceView>>> {
-    super::sites::existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let devices = state.store.list_devices(Some(site_id)).await?;
     Ok(Json(
         devices
@@ -158,7 +151,7 @@ pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<DeviceView>> {
-    let device = existing_device(&state, id).await?;
+    let device = lookup::existing_device(&state, id).await?;
     Ok(Json(device_view(&state, device)))
 }
 
@@ -166,7 +159,7 @@ pub async fn get(
     responses((status = 204, description = "Deleted; its connection is closed"),
               (status = 404, description = "No such device", body = Problem)))]
 pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
-    existing_device(&state, id).await?;
+    lookup::existing_device(&state, id).await?;
     state.store.delete_device(id).await?;
     state.device_removed(id);
     Ok(StatusCode::NO_CONTENT)

@@ -10,10 +10,11 @@ use utoipa::{IntoParams, ToSchema};
 
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
+use super::settings::overridden_params;
 use super::validate;
-use crate::app::AppState;
-use crate::rfid::{self, Weighting};
+use crate::rfid;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{Fingerprint, NewFingerprint};
 use crate::tracking::SiteRuntime;
 
@@ -196,7 +197,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<FingerprintInput>,
 ) -> ApiResult<(StatusCode, Json<Fingerprint>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let fingerprint = check_fingerprint(&runtime, body, "")?;
     let mut stored = state
         .store
@@ -221,7 +222,7 @@ pub async fn import(
     headers: HeaderMap,
     body: Bytes,
 ) -> ApiResult<(StatusCode, Json<ImportSummary>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let content_type = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
@@ -277,7 +278,7 @@ pub async fn list(
     Path(site_id): Path<i64>,
     Query(filter): Query<SurveyFilter>,
 ) -> ApiResult<Json<Vec<Fingerprint>>> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     Ok(Json(
         state
             .store
@@ -294,32 +295,12 @@ pub async fn delete(
     State(state): State<AppState>,
     Path((site_id, id)): Path<(i64, i64)>,
 ) -> ApiResult<StatusCode> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     if !state.store.delete_fingerprint(site_id, id).await? {
         return Err(ApiError::not_found("fingerprint", id));
     }
     state.tracker.invalidate(site_id);
     Ok(StatusCode::NO_CONTENT)
-}
-
-/// The site's parameters with the request's overrides, validated.
-pub fn overridden_params(
-    runtime: &SiteRuntime,
-    k: Option<usize>,
-    weighting: Option<&str>,
-) -> ApiResult<rfid::LocateParams> {
-    let mut params = runtime.params;
-    if let Some(k) = k {
-        validate::int_in_range("k", k as i64, 1, 100)?;
-        params.k = k;
-    }
-    if let Some(weighting) = weighting {
-        validate::one_of("weighting", weighting, super::sites::WEIGHTINGS)?;
-        params.weighting = weighting
-            .parse::<Weighting>()
-            .map_err(|_| ApiError::invalid("weighting"))?;
-    }
-    Ok(params)
 }
 
 #[utoipa::path(operation_id = "fingerprints_evaluation", get, path = "/api/v1/sites/{site}/fingerprints/evaluation", tag = "fingerprints",
@@ -332,12 +313,10 @@ pub async fn evaluation(
     Path(site_id): Path<i64>,
     Query(query): Query<EvaluationParams>,
 ) -> ApiResult<Json<EvaluationView>> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let params = overridden_params(&runtime, query.k, query.weighting.as_deref())?;
     let evaluation =
-        tokio::task::spawn_blocking(move || rfid::leave_one_out(&runtime.survey, &params))
-            .await
-            .map_err(ApiError::internal)?;
+        tokio::task::spawn_blocking(move || rfid::leave_one_out(&runtime.survey, &params)).await?;
     if evaluation.points.is_empty() {
         return Err(ApiError::invalid(
             "leave-one-out needs fingerprints at two or more positions that share readers",

@@ -12,8 +12,9 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
 use crate::ingest::impinj;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::tracking::Reading;
 
 /// An R700 posting a few seconds of 130 reads/s stays far below this.
@@ -48,7 +49,7 @@ pub async fn post(
     Path(site_id): Path<i64>,
     body: Bytes,
 ) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let parsed = impinj::parse_body(&body).map_err(|e| ApiError::BadRequest(e.to_string()))?;
     let devices = state.store.list_devices(Some(site_id)).await?;
     let by_host: HashMap<String, _> = devices

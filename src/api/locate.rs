@@ -7,11 +7,12 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
-use super::fingerprints::overridden_params;
 use super::problem::{ApiError, ApiResult, Problem};
+use super::settings::overridden_params;
 use super::validate;
-use crate::app::AppState;
-use crate::rfid::{self, LocateError};
+use crate::rfid;
+use crate::service::lookup;
+use crate::state::AppState;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -41,16 +42,6 @@ pub struct LocateResponse {
     pub neighbors: Vec<NeighborView>,
 }
 
-/// Maps the core's refusal to an answer the caller can act on.
-pub fn locate_problem(error: LocateError) -> ApiError {
-    match error {
-        LocateError::EmptySurvey => {
-            ApiError::invalid("the site has no fingerprints yet: survey it first")
-        }
-        other => ApiError::invalid(format!("location unknown: {other}")),
-    }
-}
-
 #[utoipa::path(operation_id = "locate_locate", post, path = "/api/v1/sites/{site}/locate", tag = "locate", params(("site" = i64, Path)),
     request_body = LocateRequest,
     responses((status = 200, description = "The WKNN fix", body = LocateResponse),
@@ -61,7 +52,7 @@ pub async fn locate(
     Path(site_id): Path<i64>,
     Json(body): Json<LocateRequest>,
 ) -> ApiResult<Json<LocateResponse>> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let params = overridden_params(&runtime, body.k, body.weighting.as_deref())?;
     let mut rssi = vec![f32::NAN; runtime.readers.len()];
     for (reader, value) in &body.rssi {
@@ -72,7 +63,7 @@ pub async fn locate(
             rssi[index] = validate::rssi(&format!("rssi.{reader}"), *v)? as f32;
         }
     }
-    let fix = rfid::locate(&runtime.survey, &rssi, &params).map_err(locate_problem)?;
+    let fix = rfid::locate(&runtime.survey, &rssi, &params)?;
     Ok(Json(LocateResponse {
         x: fix.x,
         y: fix.y,

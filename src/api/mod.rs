@@ -1,4 +1,4 @@
-//! The HTTP API v1 (DESIGN section 3): one file per resource, problem+json errors.
+//! The HTTP API v1: one file per resource, problem+json errors.
 
 pub mod cameras;
 pub mod captures;
@@ -15,6 +15,7 @@ pub mod openapi;
 pub mod problem;
 pub mod readers;
 pub mod readings;
+pub mod settings;
 pub mod sites;
 pub mod stream;
 pub mod validate;
@@ -23,7 +24,7 @@ use axum::Router;
 use axum::extract::DefaultBodyLimit;
 use axum::routing::{get, post};
 
-use crate::app::AppState;
+use crate::state::AppState;
 
 pub use problem::{ApiError, ApiResult, Problem};
 

@@ -10,21 +10,29 @@ use utoipa::{IntoParams, ToSchema};
 
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
 use super::validate;
-use crate::app::AppState;
 use crate::fusion::LocationFix;
 use crate::fusion::guidance;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{NewObject, Object, Window};
 use crate::tracking::{FixOrigin, millis_to_datetime};
 
-/// The paper's detector window (DESIGN section 1.5).
+/// The paper's detector window: 32 x 80 pixels, an upright guitar at a few metres.
 pub const DEFAULT_WINDOW: Window = Window {
     width: 32,
     height: 80,
 };
 /// HOG blocks of 16 px at a stride of 8 px need windows of 16 + 8n pixels.
 const WINDOW_STEP_PX: u32 = 8;
+/// Smallest window side: one HOG block.
+const MIN_WINDOW_SIDE_PX: u32 = 16;
+/// Largest window side: beyond this a window's HOG descriptor makes training and detection
+/// slow for no gain in what a 640x480 frame can show.
+const MAX_WINDOW_SIDE_PX: u32 = 512;
+/// Bounds on an object's size in metres: from a 1 cm tag carrier to a 100 m structure.
+const MIN_OBJECT_SIDE_M: f64 = 0.01;
+const MAX_OBJECT_SIDE_M: f64 = 100.0;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -122,9 +130,11 @@ fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
         ("window.width", window.width),
         ("window.height", window.height),
     ] {
-        if !(16..=512).contains(&value) || value % WINDOW_STEP_PX != 0 {
+        if !(MIN_WINDOW_SIDE_PX..=MAX_WINDOW_SIDE_PX).contains(&value)
+            || value % WINDOW_STEP_PX != 0
+        {
             return Err(ApiError::invalid(format!(
-                "{field} must be a multiple of {WINDOW_STEP_PX} between 16 and 512 pixels, got {value}"
+                "{field} must be a multiple of {WINDOW_STEP_PX} between {MIN_WINDOW_SIDE_PX} and {MAX_WINDOW_SIDE_PX} pixels, got {value}"
             )));
         }
     }
@@ -132,14 +142,6 @@ fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
         width: window.width,
         height: window.height,
     })
-}
-
-pub async fn existing_object(state: &AppState, id: i64) -> ApiResult<Object> {
-    state
-        .store
-        .object(id)
-        .await?
-        .ok_or_else(|| ApiError::not_found("object", id))
 }
 
 #[utoipa::path(operation_id = "objects_create", post, path = "/api/v1/sites/{site}/objects", tag = "objects", params(("site" = i64, Path)),
@@ -153,7 +155,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateObject>,
 ) -> ApiResult<(StatusCode, Json<ObjectView>)> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     if body.tags.is_empty() {
         return Err(ApiError::invalid("tags must name at least one EPC"));
     }
@@ -175,8 +177,18 @@ pub async fn create(
     let object = NewObject {
         name: validate::name("name", &body.name)?,
         tags,
-        width_m: validate::in_range("width_m", body.width_m, 0.01, 100.0)?,
-        height_m: validate::in_range("height_m", body.height_m, 0.01, 100.0)?,
+        width_m: validate::in_range(
+            "width_m",
+            body.width_m,
+            MIN_OBJECT_SIDE_M,
+            MAX_OBJECT_SIDE_M,
+        )?,
+        height_m: validate::in_range(
+            "height_m",
+            body.height_m,
+            MIN_OBJECT_SIDE_M,
+            MAX_OBJECT_SIDE_M,
+        )?,
         window: check_window(body.window)?,
     };
     let object = state.store.create_object(site_id, &object).await?;
@@ -192,7 +204,7 @@ pub async fn list(
     Path(site_id): Path<i64>,
     Query(filter): Query<NameFilter>,
 ) -> ApiResult<Json<Vec<ObjectView>>> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let objects = state
         .store
         .list_objects(site_id, filter.name.as_deref())
@@ -212,7 +224,7 @@ pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<ObjectView>> {
-    let object = existing_object(&state, id).await?;
+    let object = lookup::existing_object(&state, id).await?;
     Ok(Json(object_view(&state, object)))
 }
 
@@ -220,7 +232,7 @@ pub async fn get(
     responses((status = 204, description = "Deleted"),
               (status = 404, description = "No such object", body = Problem)))]
 pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
-    let object = existing_object(&state, id).await?;
+    let object = lookup::existing_object(&state, id).await?;
     state.store.delete_object(id).await?;
     state.tracker.forget_object(object.site_id, id);
     Ok(StatusCode::NO_CONTENT)
@@ -235,7 +247,7 @@ pub async fn location(
     Path(id): Path<i64>,
     Query(from): Query<FromWhere>,
 ) -> ApiResult<Json<LocationView>> {
-    let object = existing_object(&state, id).await?;
+    let object = lookup::existing_object(&state, id).await?;
     let (fix, origin) = state.tracker.location(id).ok_or_else(|| {
         ApiError::NotFound(format!(
             "object {id} ({}) has not been located yet",

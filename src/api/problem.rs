@@ -1,10 +1,15 @@
 //! The API's error type, written as RFC 9457 problem+json.
 
+use axum::extract::multipart::{MultipartError, MultipartRejection};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use crate::fusion::decode::DecodeError;
+use crate::geometry::GeometryError;
+use crate::rfid::LocateError;
+use crate::service::ServiceError;
 use crate::store::StoreError;
 
 /// What went wrong with a request, mapped to one HTTP status each.
@@ -73,6 +78,80 @@ impl From<StoreError> for ApiError {
             StoreError::Conflict(message) => Self::Conflict(message.to_owned()),
             other => Self::internal(other),
         }
+    }
+}
+
+impl From<ServiceError> for ApiError {
+    fn from(error: ServiceError) -> Self {
+        match error {
+            ServiceError::NotFound(message) => Self::NotFound(message),
+            ServiceError::Invalid(message) => Self::Unprocessable(message),
+            ServiceError::Busy {
+                detail,
+                retry_after_s,
+            } => Self::Unavailable {
+                detail,
+                retry_after_s,
+            },
+            ServiceError::Store(error) => error.into(),
+            ServiceError::Decode(error) => error.into(),
+            training @ ServiceError::Training(_) => Self::Unprocessable(training.to_string()),
+            ServiceError::Internal(cause) => Self::Internal(cause),
+        }
+    }
+}
+
+/// An uploaded image that is not PNG or JPEG is the wrong media type; any other problem with
+/// it (size, depth format, truncation) is an invalid upload.
+impl From<DecodeError> for ApiError {
+    fn from(error: DecodeError) -> Self {
+        match error {
+            DecodeError::UnsupportedFormat { .. } => Self::UnsupportedMediaType(error.to_string()),
+            other => Self::invalid(other.to_string()),
+        }
+    }
+}
+
+/// The core's refusal to locate, in words the caller can act on.
+impl From<LocateError> for ApiError {
+    fn from(error: LocateError) -> Self {
+        match error {
+            LocateError::EmptySurvey => {
+                Self::invalid("the site has no fingerprints yet: survey it first")
+            }
+            other => Self::invalid(format!("location unknown: {other}")),
+        }
+    }
+}
+
+/// A calibration the geometry layer refuses: the request's intrinsics or pose are invalid.
+impl From<GeometryError> for ApiError {
+    fn from(error: GeometryError) -> Self {
+        Self::invalid(error.to_string())
+    }
+}
+
+/// A blocking task that panicked or was cancelled.
+impl From<tokio::task::JoinError> for ApiError {
+    fn from(error: tokio::task::JoinError) -> Self {
+        Self::internal(error)
+    }
+}
+
+/// A body that is not multipart/form-data.
+impl From<MultipartRejection> for ApiError {
+    fn from(rejection: MultipartRejection) -> Self {
+        Self::UnsupportedMediaType(format!(
+            "send multipart/form-data: {}",
+            rejection.body_text()
+        ))
+    }
+}
+
+/// A multipart body that breaks off or does not parse.
+impl From<MultipartError> for ApiError {
+    fn from(error: MultipartError) -> Self {
+        Self::BadRequest(format!("malformed multipart body: {}", error.body_text()))
     }
 }
 

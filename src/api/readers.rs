@@ -7,9 +7,9 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
 use super::validate;
-use crate::app::AppState;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{NewReader, Reader};
 
 #[derive(Debug, Deserialize, ToSchema)]
@@ -32,7 +32,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateReader>,
 ) -> ApiResult<(StatusCode, Json<Reader>)> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let reader = NewReader {
         name: validate::name("name", &body.name)?,
         x: validate::finite("x", body.x)?,
@@ -51,7 +51,7 @@ pub async fn list(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
 ) -> ApiResult<Json<Vec<Reader>>> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     Ok(Json(state.store.list_readers(site_id).await?))
 }
 
@@ -63,7 +63,7 @@ pub async fn delete(
     State(state): State<AppState>,
     Path((site_id, reader_id)): Path<(i64, i64)>,
 ) -> ApiResult<StatusCode> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     if !state.store.delete_reader(site_id, reader_id).await? {
         return Err(ApiError::not_found("reader", reader_id));
     }

@@ -9,7 +9,8 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::tracking::{IngestSummary, Reading, SiteRuntime};
 
 /// Most readings in one request; a reader doing 130 reads/s fills this in over a minute.
@@ -98,7 +99,7 @@ pub async fn post(
     Path(site_id): Path<i64>,
     Json(body): Json<ReadingsBatch>,
 ) -> ApiResult<(StatusCode, Json<ReadingsAccepted>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let readings = check_readings(&runtime, &body.readings)?;
     let summary = state.tracker.ingest(&runtime, &readings).await?;
     state.metrics.readings(summary.accepted as u64);

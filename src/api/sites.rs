@@ -7,12 +7,31 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::settings::{MAX_K, MIN_K, WEIGHTINGS};
 use super::validate;
-use crate::app::AppState;
+use crate::service::{lookup, sites};
+use crate::state::AppState;
 use crate::store::{NewSite, Site, SitePatch};
 
-pub const WEIGHTINGS: &[&str] = &["idw", "uniform", "paper"];
 pub const MISSING_MODES: &[&str] = &["penalty", "fill"];
+/// Shortest side of a site: a floor under 10 cm across cannot hold a reader and a tag apart.
+const MIN_SIDE_M: f64 = 0.1;
+/// Longest side of a site, and largest fixed delta: 10 km is beyond any indoor floor, so a
+/// larger value is a unit mistake (millimetres for metres).
+const MAX_SIDE_M: f64 = 10_000.0;
+/// Smallest fixed RoS half-width: 1 cm is finer than any fix, vision's included.
+const MIN_DELTA_M: f64 = 0.01;
+/// Shortest reading window: a window must span some time to average anything.
+const MIN_WINDOW_MS: i64 = 1;
+/// Longest reading window: 10 minutes. Readings are averaged over the window, so a longer one
+/// would place a tag where it was minutes ago.
+const MAX_WINDOW_MS: i64 = 600_000;
+/// The RSSI standing for "not heard" in `fill` mode unless given: the paper's -90 dBm.
+const DEFAULT_RSSI_DBM: f64 = -90.0;
+/// Neighbours averaged unless given: the paper's k = 4.
+const DEFAULT_K: i64 = 4;
+/// Reading window unless given: the paper holds each reading window for 1 s.
+const DEFAULT_WINDOW_MS: i64 = 1000;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -55,8 +74,8 @@ pub struct UpdateSite {
 pub struct SiteView {
     #[serde(flatten)]
     pub site: Site,
-    /// Leave-one-out p90 error of the survey, clamped (DESIGN section 4); null until the survey
-    /// has two positions.
+    /// Leave-one-out p90 error of the survey, clamped to between the survey's grid cell and half
+    /// the floor's diagonal; null until the survey has two positions.
     pub derived_delta_m: Option<f64>,
     /// `delta_m` if fixed, else the derived value, else the paper's 1.04 m.
     pub effective_delta_m: f64,
@@ -64,45 +83,26 @@ pub struct SiteView {
 
 fn check_site(site: &Site) -> ApiResult<()> {
     validate::name("name", &site.name)?;
-    validate::in_range("width_m", site.width_m, 0.1, 10_000.0)?;
-    validate::in_range("length_m", site.length_m, 0.1, 10_000.0)?;
+    validate::in_range("width_m", site.width_m, MIN_SIDE_M, MAX_SIDE_M)?;
+    validate::in_range("length_m", site.length_m, MIN_SIDE_M, MAX_SIDE_M)?;
     validate::rssi("default_rssi_dbm", site.default_rssi_dbm)?;
-    validate::int_in_range("k", site.k, 1, 100)?;
+    validate::int_in_range("k", site.k, MIN_K, MAX_K)?;
     validate::one_of("weighting", &site.weighting, WEIGHTINGS)?;
     validate::one_of("missing", &site.missing, MISSING_MODES)?;
-    validate::int_in_range("window_ms", site.window_ms, 1, 600_000)?;
+    validate::int_in_range("window_ms", site.window_ms, MIN_WINDOW_MS, MAX_WINDOW_MS)?;
     if let Some(delta) = site.delta_m {
-        validate::in_range("delta_m", delta, 0.01, 10_000.0)?;
+        validate::in_range("delta_m", delta, MIN_DELTA_M, MAX_SIDE_M)?;
     }
     Ok(())
 }
 
-pub async fn site_view(state: &AppState, site: Site) -> ApiResult<SiteView> {
-    let runtime = state.runtime(site.id).await?;
-    let derived_delta_m = match runtime.cached_derived_delta_m() {
-        Some(derived) => derived,
-        None => tokio::task::spawn_blocking(move || runtime.derived_delta_m())
-            .await
-            .map_err(ApiError::internal)?,
-    };
-    let effective_delta_m = site
-        .delta_m
-        .or(derived_delta_m)
-        .unwrap_or(crate::tracking::PAPER_DELTA_M);
+async fn site_view(state: &AppState, site: Site) -> ApiResult<SiteView> {
+    let delta = sites::site_delta(state, site.id).await?;
     Ok(SiteView {
         site,
-        derived_delta_m,
-        effective_delta_m,
+        derived_delta_m: delta.derived_m,
+        effective_delta_m: delta.effective_m,
     })
-}
-
-/// Loads a site or answers 404.
-pub async fn existing_site(state: &AppState, id: i64) -> ApiResult<Site> {
-    state
-        .store
-        .site(id)
-        .await?
-        .ok_or_else(|| ApiError::not_found("site", id))
 }
 
 #[utoipa::path(operation_id = "sites_create", post, path = "/api/v1/sites", tag = "sites", request_body = CreateSite,
@@ -117,11 +117,11 @@ pub async fn create(
         name: validate::name("name", &body.name)?,
         width_m: body.width_m,
         length_m: body.length_m,
-        default_rssi_dbm: body.default_rssi_dbm.unwrap_or(-90.0),
-        k: body.k.unwrap_or(4),
+        default_rssi_dbm: body.default_rssi_dbm.unwrap_or(DEFAULT_RSSI_DBM),
+        k: body.k.unwrap_or(DEFAULT_K),
         weighting: body.weighting.unwrap_or_else(|| "idw".to_owned()),
         missing: body.missing.unwrap_or_else(|| "penalty".to_owned()),
-        window_ms: body.window_ms.unwrap_or(1000),
+        window_ms: body.window_ms.unwrap_or(DEFAULT_WINDOW_MS),
         delta_m: body.delta_m,
     };
     let candidate = Site {
@@ -156,7 +156,7 @@ pub async fn list(State(state): State<AppState>) -> ApiResult<Json<Vec<SiteView>
     responses((status = 200, description = "The site", body = SiteView),
               (status = 404, description = "No such site", body = Problem)))]
 pub async fn get(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<SiteView>> {
-    let site = existing_site(&state, id).await?;
+    let site = lookup::existing_site(&state, id).await?;
     Ok(Json(site_view(&state, site).await?))
 }
 
@@ -170,7 +170,7 @@ pub async fn update(
     Path(id): Path<i64>,
     Json(body): Json<UpdateSite>,
 ) -> ApiResult<Json<SiteView>> {
-    let mut site = existing_site(&state, id).await?;
+    let mut site = lookup::existing_site(&state, id).await?;
     let patch = SitePatch {
         name: body.name.map(|n| n.trim().to_owned()),
         width_m: body.width_m,
@@ -205,17 +205,4 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
     }
     state.tracker.forget_site(id, &objects);
     Ok(StatusCode::NO_CONTENT)
-}
-
-/// The site's delta in force, computing the derived one off the async threads when needed.
-pub async fn effective_delta_m(
-    runtime: &std::sync::Arc<crate::tracking::SiteRuntime>,
-) -> ApiResult<f64> {
-    if runtime.site.delta_m.is_none() && runtime.cached_derived_delta_m().is_none() {
-        let runtime = runtime.clone();
-        tokio::task::spawn_blocking(move || runtime.derived_delta_m())
-            .await
-            .map_err(ApiError::internal)?;
-    }
-    Ok(runtime.delta_m_or_default())
 }

@@ -17,9 +17,9 @@ use tokio::sync::broadcast::error::RecvError;
 
 use super::extract::Path;
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
-use crate::app::AppState;
 use crate::events::SiteEvent;
+use crate::service::lookup;
+use crate::state::AppState;
 
 /// What a client may send: `{"subscribe": [object ids]}`; an empty list means everything.
 #[derive(Debug, Deserialize)]
@@ -36,7 +36,7 @@ pub async fn stream(
     Path(site_id): Path<i64>,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> ApiResult<Response> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let upgrade = upgrade.map_err(|rejection| {
         ApiError::BadRequest(format!(
             "a WebSocket upgrade is needed: {}",

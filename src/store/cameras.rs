@@ -1,11 +1,13 @@
 //! Cameras: an RGB-D sensor's intrinsics and its pose in the site.
 
 use chrono::{DateTime, Utc};
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use sqlx::Row;
 use utoipa::ToSchema;
 
 use super::{Store, StoreError, StoreResult};
+use crate::geometry::{self, GeometryError, Intrinsics, Pose};
 
 /// Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -49,6 +51,48 @@ pub struct NewCamera {
     pub intrinsics: CameraIntrinsics,
     pub world_to_camera: WorldToCamera,
     pub depth_scale_m: f64,
+}
+
+/// The geometry layer's camera for a calibration, validated: the model must never see an
+/// invalid rotation.
+fn camera_model(
+    width: u32,
+    height: u32,
+    intrinsics: &CameraIntrinsics,
+    world_to_camera: &WorldToCamera,
+) -> Result<geometry::Camera, GeometryError> {
+    let i = intrinsics;
+    let intrinsics = Intrinsics::new(i.fx, i.fy, i.cx, i.cy, i.distortion.unwrap_or([0.0; 5]))?;
+    let r = world_to_camera.rotation;
+    let rotation = Matrix3::new(
+        r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
+    );
+    let pose = Pose::new(rotation, Vector3::from(world_to_camera.translation))?;
+    geometry::Camera::new(width, height, intrinsics, pose)
+}
+
+impl NewCamera {
+    /// The camera model, or what is wrong with the calibration given.
+    pub fn model(&self) -> Result<geometry::Camera, GeometryError> {
+        camera_model(
+            self.width,
+            self.height,
+            &self.intrinsics,
+            &self.world_to_camera,
+        )
+    }
+}
+
+impl Camera {
+    /// The camera model (validated again: stored data is trusted, but checked all the same).
+    pub fn model(&self) -> Result<geometry::Camera, GeometryError> {
+        camera_model(
+            self.width,
+            self.height,
+            &self.intrinsics,
+            &self.world_to_camera,
+        )
+    }
 }
 
 const CAMERA_COLUMNS: &str =

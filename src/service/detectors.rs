@@ -1,0 +1,231 @@
+//! Detector use cases: each object's newest detector (cached), training samples, and training
+//! in the worker pool into a new stored version.
+
+use std::sync::Arc;
+
+use bytes::Bytes;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::{ServiceError, ServiceResult, TrainingError};
+use crate::fusion::decode;
+use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
+use crate::state::AppState;
+use crate::store::Object;
+use crate::vision::{DetectorTrainOptions, HogParams, ImageRef, TrainedDetector, train_detector};
+
+/// Thinner samples carry no shape to learn from, whatever they are resized to.
+const MIN_SAMPLE_SIDE_PX: u32 = 4;
+/// Seconds to wait before retrying a training the full worker queue refused: a training takes
+/// seconds, so a frame's one-second retry would only be refused again.
+pub const TRAINING_RETRY_AFTER_S: u32 = 5;
+pub const LABELS: &[&str] = &["frontal", "side", "negative"];
+
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SampleCounts {
+    pub frontal: i64,
+    pub side: i64,
+    pub negative: i64,
+}
+
+/// How one view's SVM (frontal or side) was trained.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+#[schema(as = ViewSummary)]
+pub struct DetectorViewSummary {
+    pub positives: usize,
+    pub negatives: usize,
+    pub hard_negatives: usize,
+    pub c: f64,
+    pub train_accuracy: f64,
+    pub cv_accuracy: Option<f64>,
+}
+
+/// The training summaries of a detector's two views.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+#[schema(as = Views)]
+pub struct DetectorViews {
+    pub frontal: DetectorViewSummary,
+    pub side: DetectorViewSummary,
+}
+
+/// A trained detector as shown, and as stored beside its model.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct DetectorSummary {
+    pub object_id: i64,
+    pub version: i64,
+    pub window: [usize; 2],
+    pub views: DetectorViews,
+    pub trained_at: chrono::DateTime<chrono::Utc>,
+}
+
+impl From<&TrainedDetector> for DetectorViewSummary {
+    fn from(trained: &TrainedDetector) -> Self {
+        Self {
+            positives: trained.positives,
+            negatives: trained.negatives,
+            hard_negatives: trained.hard_negatives,
+            c: trained.c,
+            train_accuracy: trained.train_accuracy,
+            cv_accuracy: trained.cv_accuracy,
+        }
+    }
+}
+
+/// The object's newest detector, from the cache or the store; `None` until one is trained.
+pub async fn detector(
+    state: &AppState,
+    object_id: i64,
+) -> ServiceResult<Option<Arc<ObjectDetector>>> {
+    if let Some(cached) = state.vision.cached_detector(object_id) {
+        return Ok(cached);
+    }
+    let detector = match state.store.latest_detector(object_id).await? {
+        Some(stored) => Some(Arc::new(
+            serde_json::from_str::<ObjectDetector>(&stored.model_json)
+                .map_err(ServiceError::internal)?,
+        )),
+        None => None,
+    };
+    state.vision.cache_detector(object_id, detector.clone());
+    Ok(detector)
+}
+
+/// Checks every image (a PNG or JPEG at least `MIN_SAMPLE_SIDE_PX` a side that decodes), then
+/// stores them all under `label`; returns the object's sample counts.
+pub async fn add_samples(
+    state: &AppState,
+    object_id: i64,
+    label: String,
+    images: Vec<Bytes>,
+) -> ServiceResult<SampleCounts> {
+    let checked = tokio::task::spawn_blocking(move || {
+        images
+            .into_iter()
+            .enumerate()
+            .map(|(i, bytes)| {
+                let info = decode::probe("image", &bytes)?;
+                if info.width < MIN_SAMPLE_SIDE_PX || info.height < MIN_SAMPLE_SIDE_PX {
+                    return Err(ServiceError::invalid(format!(
+                        "image {i}: {}x{} is smaller than {MIN_SAMPLE_SIDE_PX}x{MIN_SAMPLE_SIDE_PX}",
+                        info.width, info.height
+                    )));
+                }
+                decode::decode_rgb(&bytes, (info.width, info.height))
+                    .map_err(|e| ServiceError::invalid(format!("image {i}: {e}")))?;
+                Ok((label.clone(), info.width, info.height, bytes.to_vec()))
+            })
+            .collect::<ServiceResult<Vec<_>>>()
+    })
+    .await??;
+    state.store.add_samples(object_id, &checked).await?;
+    let (frontal, side, negative) = state.store.sample_counts(object_id).await?;
+    Ok(SampleCounts {
+        frontal,
+        side,
+        negative,
+    })
+}
+
+/// Trains the object's frontal and side detectors on its samples in the worker pool, stores
+/// them as its newest version and caches it. `c` fixes the SVM cost instead of choosing it by
+/// cross-validation.
+pub async fn train(
+    state: &AppState,
+    object: &Object,
+    c: Option<f64>,
+) -> ServiceResult<DetectorSummary> {
+    let object_id = object.id;
+    let mut options = DetectorTrainOptions::default();
+    if let Some(c) = c {
+        options.svm.c_grid = vec![c];
+    }
+    let samples = state.store.samples(object_id).await?;
+    let count = |label: &str| samples.iter().filter(|s| s.label == label).count();
+    for label in LABELS {
+        if count(label) == 0 {
+            return Err(ServiceError::invalid(format!(
+                "no {label} samples yet: upload some to POST /api/v1/objects/{object_id}/samples"
+            )));
+        }
+    }
+    let params =
+        HogParams::with_window(object.window.width as usize, object.window.height as usize);
+    let work = move || -> Result<(ObjectDetector, DetectorViews), TrainingError> {
+        let decoded: Vec<(String, image::RgbImage)> = samples
+            .iter()
+            .map(|s| {
+                let info = decode::probe("image", &s.image)?;
+                let rgb = decode::decode_rgb(&s.image, (info.width, info.height))?;
+                Ok((s.label.clone(), rgb))
+            })
+            .collect::<Result<_, TrainingError>>()?;
+        let views = |label: &str| -> Result<Vec<ImageRef<'_>>, TrainingError> {
+            decoded
+                .iter()
+                .filter(|(l, _)| l == label)
+                .map(|(_, rgb)| {
+                    Ok(ImageRef::new(
+                        rgb.width() as usize,
+                        rgb.height() as usize,
+                        3,
+                        rgb.as_raw(),
+                    )?)
+                })
+                .collect()
+        };
+        let negatives = views("negative")?;
+        let frontal = train_detector(&views("frontal")?, &negatives, &params, &options)?;
+        let side = train_detector(&views("side")?, &negatives, &params, &options)?;
+        let summary = DetectorViews {
+            frontal: (&frontal).into(),
+            side: (&side).into(),
+        };
+        let detector = ObjectDetector {
+            params,
+            frontal: frontal.svm,
+            side: side.svm,
+            options: default_detect_options(),
+        };
+        Ok((detector, summary))
+    };
+    let finished = state
+        .vision
+        .submit(work)
+        .map_err(|full| ServiceError::Busy {
+            detail: format!("{full}; retry in a few seconds"),
+            retry_after_s: TRAINING_RETRY_AFTER_S,
+        })?;
+    let (detector, views) = finished.await.map_err(ServiceError::internal)??;
+    let model_json = serde_json::to_string(&detector).expect("a detector serialises");
+    let mut summary = DetectorSummary {
+        object_id,
+        version: 0,
+        window: [params.window.0, params.window.1],
+        views,
+        trained_at: chrono::Utc::now(),
+    };
+    let summary_json = serde_json::to_string(&summary).expect("a summary serialises");
+    summary.version = state
+        .store
+        .save_detector(object_id, &model_json, &summary_json)
+        .await?;
+    state
+        .vision
+        .cache_detector(object_id, Some(Arc::new(detector)));
+    Ok(summary)
+}
+
+/// The summary of the object's newest detector.
+pub async fn summary(state: &AppState, object_id: i64) -> ServiceResult<DetectorSummary> {
+    let stored = state
+        .store
+        .latest_detector(object_id)
+        .await?
+        .ok_or_else(|| {
+            ServiceError::NotFound(format!("object {object_id} has no trained detector yet"))
+        })?;
+    let mut summary: DetectorSummary =
+        serde_json::from_str(&stored.summary_json).map_err(ServiceError::internal)?;
+    summary.version = stored.version;
+    Ok(summary)
+}

@@ -1,0 +1,387 @@
+//! Frame use cases: an upload checked, queued for the workers and recorded; its result stored,
+//! its vision fixes offered to the tracker and published on the stream.
+
+use std::sync::Arc;
+
+use bytes::Bytes;
+use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
+use tokio::sync::oneshot;
+use utoipa::ToSchema;
+
+use super::{ServiceError, ServiceResult, detectors, lookup, sites};
+use crate::fusion::decode;
+use crate::fusion::pipeline::Mode;
+use crate::fusion::{FixSource, LocationFix};
+use crate::geometry::PixelRect;
+use crate::state::AppState;
+use crate::store::Camera;
+use crate::tracking::vision::{FrameComputed, FrameError, FrameJob, FrameTicket, OwnedTarget};
+use crate::tracking::{FixOrigin, SiteRuntime};
+use crate::vision::depth::ObjectSize;
+
+/// Seconds a client should wait after a full queue refused its frame before sending the next.
+pub const FRAME_RETRY_AFTER_S: u32 = 1;
+
+#[derive(Debug, Clone, Copy, Serialize, ToSchema)]
+pub struct RectView {
+    pub x: i32,
+    pub y: i32,
+    pub w: i32,
+    pub h: i32,
+}
+
+impl From<PixelRect> for RectView {
+    fn from(r: PixelRect) -> Self {
+        Self {
+            x: r.x,
+            y: r.y,
+            w: r.w,
+            h: r.h,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct DetectionView {
+    pub object_id: i64,
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    pub error_m: f64,
+    /// `depth` or `rgb`.
+    pub source: String,
+    pub score: f32,
+    pub bbox: RectView,
+    pub ros1: RectView,
+    pub ros2: Option<RectView>,
+}
+
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, ToSchema)]
+pub struct TimingsMs {
+    pub decode: f64,
+    pub rfid: f64,
+    pub depth: f64,
+    pub hog: f64,
+    pub total: f64,
+}
+
+/// A frame's result as answered and as stored.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct FrameResult {
+    pub frame_id: i64,
+    pub camera_id: i64,
+    /// `queued`, `done` or `failed`.
+    pub status: String,
+    pub mode: String,
+    pub captured_at: DateTime<Utc>,
+    pub timings_ms: TimingsMs,
+    pub detections: Vec<DetectionView>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl FrameResult {
+    /// A result without detections or timings, in `status`.
+    fn empty(
+        frame_id: i64,
+        camera_id: i64,
+        status: &str,
+        mode: &str,
+        captured_at: DateTime<Utc>,
+    ) -> Self {
+        Self {
+            frame_id,
+            camera_id,
+            status: status.to_owned(),
+            mode: mode.to_owned(),
+            captured_at,
+            timings_ms: TimingsMs::default(),
+            detections: Vec::new(),
+            error: None,
+        }
+    }
+
+    /// The result of a frame that could not be processed, saying why.
+    pub fn failed(
+        frame_id: i64,
+        camera_id: i64,
+        mode: Mode,
+        captured_at: DateTime<Utc>,
+        error: impl std::fmt::Display,
+    ) -> Self {
+        Self {
+            error: Some(error.to_string()),
+            ..Self::empty(frame_id, camera_id, "failed", mode.as_str(), captured_at)
+        }
+    }
+
+    fn done(
+        frame_id: i64,
+        camera_id: i64,
+        mode: Mode,
+        captured_at: DateTime<Utc>,
+        computed: &FrameComputed,
+    ) -> Self {
+        let t = computed.outcome.timings;
+        Self {
+            timings_ms: TimingsMs {
+                decode: computed.decode_ms,
+                rfid: t.rfid,
+                depth: t.depth,
+                hog: t.hog,
+                total: computed.total_ms,
+            },
+            detections: computed
+                .outcome
+                .found
+                .iter()
+                .map(|f| DetectionView {
+                    object_id: f.object_id,
+                    x: f.x,
+                    y: f.y,
+                    z: f.z,
+                    error_m: f.error_m,
+                    source: f.source.as_str().into(),
+                    score: f.score,
+                    bbox: f.bbox.into(),
+                    ros1: f.ros1.into(),
+                    ros2: f.ros2.map(Into::into),
+                })
+                .collect(),
+            ..Self::empty(frame_id, camera_id, "done", mode.as_str(), captured_at)
+        }
+    }
+}
+
+/// The `frame` event on the stream.
+#[derive(Serialize)]
+struct FrameEvent<'a> {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    camera_id: i64,
+    frame_id: i64,
+    detections: &'a [DetectionView],
+    timings_ms: TimingsMs,
+}
+
+/// An uploaded frame, still encoded.
+pub struct FrameUpload {
+    pub rgb: Bytes,
+    pub depth: Option<Bytes>,
+    pub captured_at: DateTime<Utc>,
+}
+
+/// A frame accepted by the workers, whose result is still to come.
+pub struct PendingFrame {
+    state: AppState,
+    camera: Camera,
+    runtime: Arc<SiteRuntime>,
+    frame_id: i64,
+    mode: Mode,
+    captured_at: DateTime<Utc>,
+    done: oneshot::Receiver<Result<FrameComputed, FrameError>>,
+}
+
+/// What is stored of a frame.
+pub enum StoredResult {
+    /// The finished result, as the JSON document it was stored as.
+    Finished(String),
+    /// Not processed yet.
+    Pending(FrameResult),
+}
+
+/// Every object of the site with what the pipeline needs to look for it.
+async fn targets(state: &AppState, runtime: &Arc<SiteRuntime>) -> ServiceResult<Vec<OwnedTarget>> {
+    let delta_m = sites::effective_delta_m(runtime).await?;
+    let mut targets = Vec::with_capacity(runtime.objects.len());
+    for (&object_id, object) in &runtime.objects {
+        targets.push(OwnedTarget {
+            object_id,
+            size: ObjectSize {
+                width_m: object.width_m,
+                height_m: object.height_m,
+            },
+            rfid: state.tracker.latest_rfid_fix(object_id).map(|f| (f.x, f.y)),
+            delta_m,
+            detector: detectors::detector(state, object_id).await?,
+        });
+    }
+    Ok(targets)
+}
+
+/// Checks the upload's headers against the camera (so a wrong upload costs no decode), queues
+/// it for the workers and records it; returns once its images have decoded. A frame whose
+/// images do not decode is recorded as failed and refused.
+pub async fn submit(
+    state: &AppState,
+    camera: Camera,
+    mode: Mode,
+    upload: FrameUpload,
+) -> ServiceResult<PendingFrame> {
+    let size = (camera.width, camera.height);
+    let info = decode::probe("rgb", &upload.rgb)?;
+    if (info.width, info.height) != size {
+        return Err(ServiceError::invalid(format!(
+            "rgb: the image is {}x{}, the camera's is {}x{}",
+            info.width, info.height, size.0, size.1
+        )));
+    }
+    if let Some(depth) = &upload.depth {
+        decode::check_depth(depth, size)?;
+    }
+    let runtime = lookup::site_runtime(state, camera.site_id).await?;
+    let job = FrameJob {
+        camera: camera.model().map_err(ServiceError::internal)?,
+        depth_scale_m: camera.depth_scale_m,
+        rgb: upload.rgb.clone(),
+        depth: upload.depth,
+        mode,
+        targets: if mode == Mode::Rfid {
+            Vec::new()
+        } else {
+            targets(state, &runtime).await?
+        },
+    };
+    let FrameTicket { decoded, done } =
+        state
+            .vision
+            .submit_frame(job)
+            .map_err(|full| ServiceError::Busy {
+                detail: format!("{full}; retry in {FRAME_RETRY_AFTER_S} s"),
+                retry_after_s: FRAME_RETRY_AFTER_S,
+            })?;
+    let frame_id = state
+        .store
+        .create_frame(camera.id, mode.as_str(), upload.captured_at)
+        .await?;
+    if let Ok(Err(error)) = decoded.await {
+        let failed = FrameResult::failed(frame_id, camera.id, mode, upload.captured_at, &error);
+        let json = serde_json::to_string(&failed).expect("a frame result serialises");
+        state.store.finish_frame(frame_id, "failed", &json).await?;
+        return Err(error.into());
+    }
+    state.vision.keep_image(camera.id, frame_id, upload.rgb);
+    Ok(PendingFrame {
+        state: state.clone(),
+        camera,
+        runtime,
+        frame_id,
+        mode,
+        captured_at: upload.captured_at,
+        done,
+    })
+}
+
+impl PendingFrame {
+    pub fn frame_id(&self) -> i64 {
+        self.frame_id
+    }
+
+    /// Waits for the workers, then records the result: stored, vision fixes offered to the
+    /// tracker, event published.
+    pub async fn finish(self) -> ServiceResult<FrameResult> {
+        let computed = self.done.await.unwrap_or(Err(FrameError::WorkerGone));
+        let (state, camera, frame_id) = (&self.state, &self.camera, self.frame_id);
+        let result = match computed {
+            Ok(computed) => {
+                FrameResult::done(frame_id, camera.id, self.mode, self.captured_at, &computed)
+            }
+            Err(error) => {
+                FrameResult::failed(frame_id, camera.id, self.mode, self.captured_at, error)
+            }
+        };
+        let json = serde_json::to_string(&result).expect("a frame result serialises");
+        state
+            .store
+            .finish_frame(frame_id, &result.status, &json)
+            .await?;
+        for found in &result.detections {
+            let source = if found.source == "depth" {
+                FixSource::Depth
+            } else {
+                FixSource::Rgb
+            };
+            let fix = LocationFix {
+                x: found.x,
+                y: found.y,
+                z: found.z,
+                error_m: found.error_m,
+                source,
+                timestamp_ms: self.captured_at.timestamp_millis(),
+            };
+            let origin = FixOrigin {
+                frame_id: Some(frame_id),
+                camera_id: Some(camera.id),
+            };
+            state
+                .tracker
+                .offer(&self.runtime, found.object_id, fix, origin)
+                .await?;
+        }
+        let event = FrameEvent {
+            kind: "frame",
+            camera_id: camera.id,
+            frame_id,
+            detections: &result.detections,
+            timings_ms: result.timings_ms,
+        };
+        state
+            .tracker
+            .events()
+            .publish(camera.site_id, Vec::new(), &event);
+        Ok(result)
+    }
+
+    /// Records the result when it comes, without anyone waiting for it; a failure to record
+    /// is logged.
+    pub fn finish_in_background(self) {
+        let frame_id = self.frame_id;
+        tokio::spawn(async move {
+            if let Err(error) = self.finish().await {
+                tracing::error!(frame = frame_id, error = %error, "frame result could not be recorded");
+            }
+        });
+    }
+}
+
+/// A frame's stored result, or its placeholder while it is queued.
+pub async fn stored_result(
+    state: &AppState,
+    camera_id: i64,
+    frame_id: i64,
+) -> ServiceResult<StoredResult> {
+    let frame = state
+        .store
+        .frame(camera_id, frame_id)
+        .await?
+        .ok_or_else(|| ServiceError::not_found("frame", frame_id))?;
+    Ok(match frame.result_json {
+        Some(json) => StoredResult::Finished(json),
+        None => StoredResult::Pending(FrameResult::empty(
+            frame_id,
+            camera_id,
+            &frame.status,
+            &frame.mode,
+            frame.captured_at,
+        )),
+    })
+}
+
+/// The uploaded image of one of the camera's latest frames, with its content type.
+pub fn kept_image(
+    state: &AppState,
+    camera_id: i64,
+    frame_id: i64,
+) -> ServiceResult<(Bytes, &'static str)> {
+    let image = state.vision.image(camera_id, frame_id).ok_or_else(|| {
+        ServiceError::NotFound(format!(
+            "frame {frame_id} of camera {camera_id} is not kept (only the latest are)"
+        ))
+    })?;
+    let content_type = match decode::probe("rgb", &image) {
+        Ok(info) if info.format == image::ImageFormat::Jpeg => "image/jpeg",
+        _ => "image/png",
+    };
+    Ok((image, content_type))
+}

@@ -1,0 +1,13 @@
+//! The use cases of the HTTP shell, between the handlers and the core: plain async functions
+//! over [`AppState`](crate::state::AppState) that return [`ServiceError`], never HTTP types.
+//!
+//! A handler extracts and validates its request, calls one function here and maps the result;
+//! what a use case does to the store, the tracker, the workers and the event bus lives here.
+
+pub mod detectors;
+mod error;
+pub mod frames;
+pub mod lookup;
+pub mod sites;
+
+pub use error::{ServiceError, ServiceResult, TrainingError};
