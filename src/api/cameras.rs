@@ -1,7 +1,9 @@
 //! /api/v1/sites/{site}/cameras and /api/v1/cameras/{camera}: calibrated RGB-D cameras.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use serde::Deserialize;
 use utoipa::ToSchema;
 
@@ -28,6 +30,16 @@ pub struct CreateCamera {
     pub intrinsics: CameraIntrinsics,
     pub world_to_camera: WorldToCamera,
     pub depth_scale_m: Option<f64>,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/cameras",
+            routing::post(create).get(list),
+        )
+        .route("/api/v1/cameras/{camera}", routing::get(get).delete(delete))
 }
 
 #[utoipa::path(operation_id = "cameras_create", post, path = "/api/v1/sites/{site}/cameras", tag = "cameras", params(("site" = i64, Path)),

@@ -1,7 +1,9 @@
 //! /api/v1/sites/{site}/captures: survey a reference point from live readings.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -33,6 +35,13 @@ pub struct CaptureView {
     #[serde(flatten)]
     pub capture: Capture,
     pub fingerprint: Option<Fingerprint>,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/api/v1/sites/{site}/captures", routing::post(create))
+        .route("/api/v1/sites/{site}/captures/{capture}", routing::get(get))
 }
 
 #[utoipa::path(operation_id = "captures_create", post, path = "/api/v1/sites/{site}/captures", tag = "captures", params(("site" = i64, Path)),

@@ -1,8 +1,10 @@
 //! Detector training: sample upload, training in the worker pool, versioned models.
 
-use axum::extract::State;
+use axum::Router;
 use axum::extract::multipart::{Multipart, MultipartRejection};
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::StatusCode;
+use axum::routing;
 use serde::Deserialize;
 use utoipa::ToSchema;
 
@@ -14,7 +16,7 @@ use crate::service::lookup;
 use crate::state::AppState;
 
 /// Upload bodies of many training images; 330 positives and 600 scenes as PNG fit well.
-pub const SAMPLES_BODY_LIMIT: usize = 256 * 1024 * 1024;
+const SAMPLES_BODY_LIMIT: usize = 256 * 1024 * 1024;
 /// The SVM costs a request may fix: beyond these the solver either ignores the data or cannot
 /// converge.
 const MIN_C: f64 = 1e-6;
@@ -25,6 +27,20 @@ const MAX_C: f64 = 1e6;
 pub struct TrainRequest {
     /// SVM cost; absent = chosen by 5-fold cross-validation.
     pub c: Option<f64>,
+}
+
+/// This resource's routes; its upload route carries its own body limit.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/objects/{object}/samples",
+            routing::post(add_samples).layer(DefaultBodyLimit::max(SAMPLES_BODY_LIMIT)),
+        )
+        .route(
+            "/api/v1/objects/{object}/detector/train",
+            routing::post(train),
+        )
+        .route("/api/v1/objects/{object}/detector", routing::get(get))
 }
 
 #[utoipa::path(operation_id = "detectors_add_samples", post, path = "/api/v1/objects/{object}/samples", tag = "detectors", params(("object" = i64, Path)),

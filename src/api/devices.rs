@@ -2,8 +2,10 @@
 
 use std::collections::BTreeMap;
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -69,6 +71,16 @@ pub fn device_view(state: &AppState, device: Device) -> DeviceView {
         created_at: device.created_at,
         status,
     }
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/devices",
+            routing::post(create).get(list),
+        )
+        .route("/api/v1/devices/{device}", routing::get(get).delete(delete))
 }
 
 #[utoipa::path(operation_id = "devices_create", post, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),

@@ -2,9 +2,11 @@
 
 use std::collections::BTreeMap;
 
+use axum::Router;
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{HeaderMap, StatusCode, header};
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
@@ -19,7 +21,7 @@ use crate::store::{Fingerprint, NewFingerprint};
 use crate::tracking::SiteRuntime;
 
 /// Largest import accepted: 20k points x 520 readers as CSV is about 40 MiB.
-pub const IMPORT_BODY_LIMIT: usize = 64 * 1024 * 1024;
+const IMPORT_BODY_LIMIT: usize = 64 * 1024 * 1024;
 const DEFAULT_SURVEY: &str = "default";
 
 #[derive(Debug, Clone, Deserialize, ToSchema)]
@@ -185,6 +187,27 @@ fn parse_csv(body: &[u8]) -> ApiResult<Vec<FingerprintInput>> {
         });
     }
     Ok(inputs)
+}
+
+/// This resource's routes; its upload route carries its own body limit.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/fingerprints",
+            routing::post(create).get(list),
+        )
+        .route(
+            "/api/v1/sites/{site}/fingerprints/import",
+            routing::post(import).layer(DefaultBodyLimit::max(IMPORT_BODY_LIMIT)),
+        )
+        .route(
+            "/api/v1/sites/{site}/fingerprints/evaluation",
+            routing::get(evaluation),
+        )
+        .route(
+            "/api/v1/sites/{site}/fingerprints/{fingerprint}",
+            routing::delete(delete),
+        )
 }
 
 #[utoipa::path(operation_id = "fingerprints_create", post, path = "/api/v1/sites/{site}/fingerprints", tag = "fingerprints", params(("site" = i64, Path)),

@@ -1,9 +1,11 @@
 //! Frames: RGB-D uploads through the fused pipeline, and their results.
 
-use axum::extract::State;
+use axum::Router;
 use axum::extract::multipart::{Multipart, MultipartError, MultipartRejection};
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -17,7 +19,7 @@ use crate::service::lookup;
 use crate::state::AppState;
 
 /// A 640x480 RGB PNG is about 1 MB and its 16-bit depth about 0.6 MB; 1920x1080 pairs fit too.
-pub const FRAME_BODY_LIMIT: usize = 32 * 1024 * 1024;
+const FRAME_BODY_LIMIT: usize = 32 * 1024 * 1024;
 
 #[derive(Debug, Deserialize, IntoParams)]
 pub struct FrameQuery {
@@ -87,6 +89,20 @@ async fn read_upload(mut multipart: Multipart) -> ApiResult<FrameUpload> {
             None => Utc::now(),
         },
     })
+}
+
+/// This resource's routes; its upload route carries its own body limit.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/cameras/{camera}/frames",
+            routing::post(upload).layer(DefaultBodyLimit::max(FRAME_BODY_LIMIT)),
+        )
+        .route("/api/v1/cameras/{camera}/frames/{frame}", routing::get(get))
+        .route(
+            "/api/v1/cameras/{camera}/frames/{frame}/rgb",
+            routing::get(rgb),
+        )
 }
 
 #[utoipa::path(operation_id = "frames_upload", post, path = "/api/v1/cameras/{camera}/frames", tag = "frames",

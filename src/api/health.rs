@@ -1,8 +1,10 @@
 //! Liveness and metrics.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::header;
 use axum::response::IntoResponse;
+use axum::routing;
 use serde::Serialize;
 use utoipa::ToSchema;
 
@@ -13,6 +15,13 @@ use crate::state::AppState;
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
     pub status: &'static str,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/healthz", routing::get(healthz))
+        .route("/metrics", routing::get(metrics))
 }
 
 #[utoipa::path(operation_id = "health_healthz", get, path = "/healthz", tag = "health",

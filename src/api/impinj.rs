@@ -2,9 +2,11 @@
 
 use std::collections::HashMap;
 
+use axum::Router;
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::Utc;
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -18,7 +20,7 @@ use crate::state::AppState;
 use crate::tracking::Reading;
 
 /// An R700 posting a few seconds of 130 reads/s stays far below this.
-pub const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
+const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ImpinjAccepted {
@@ -34,6 +36,14 @@ pub struct ImpinjAccepted {
 struct DeviceCounts {
     reads: u64,
     unknown_epc: u64,
+}
+
+/// This resource's routes; its upload route carries its own body limit.
+pub fn router() -> Router<AppState> {
+    Router::new().route(
+        "/api/v1/sites/{site}/readings/impinj",
+        routing::post(post).layer(DefaultBodyLimit::max(IMPINJ_BODY_LIMIT)),
+    )
 }
 
 #[utoipa::path(operation_id = "impinj_post", post, path = "/api/v1/sites/{site}/readings/impinj", tag = "readings", params(("site" = i64, Path)),

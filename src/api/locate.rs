@@ -2,7 +2,9 @@
 
 use std::collections::BTreeMap;
 
+use axum::Router;
 use axum::extract::State;
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -40,6 +42,11 @@ pub struct LocateResponse {
     /// Weighted spatial spread of the neighbours, metres.
     pub error_m: f64,
     pub neighbors: Vec<NeighborView>,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/api/v1/sites/{site}/locate", routing::post(locate))
 }
 
 #[utoipa::path(operation_id = "locate_locate", post, path = "/api/v1/sites/{site}/locate", tag = "locate", params(("site" = i64, Path)),

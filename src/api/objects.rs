@@ -2,8 +2,10 @@
 
 use std::collections::BTreeSet;
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
@@ -142,6 +144,17 @@ fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
         width: window.width,
         height: window.height,
     })
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/objects",
+            routing::post(create).get(list),
+        )
+        .route("/api/v1/objects/{object}", routing::get(get).delete(delete))
+        .route("/api/v1/objects/{object}/location", routing::get(location))
 }
 
 #[utoipa::path(operation_id = "objects_create", post, path = "/api/v1/sites/{site}/objects", tag = "objects", params(("site" = i64, Path)),

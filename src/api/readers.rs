@@ -1,7 +1,9 @@
 //! /api/v1/sites/{site}/readers: the antennas of a site.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use serde::Deserialize;
 use utoipa::ToSchema;
 
@@ -20,6 +22,19 @@ pub struct CreateReader {
     pub x: f64,
     pub y: f64,
     pub z: f64,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/readers",
+            routing::post(create).get(list),
+        )
+        .route(
+            "/api/v1/sites/{site}/readers/{reader}",
+            routing::delete(delete),
+        )
 }
 
 #[utoipa::path(operation_id = "readers_create", post, path = "/api/v1/sites/{site}/readers", tag = "readers", params(("site" = i64, Path)), request_body = CreateReader,

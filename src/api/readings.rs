@@ -1,7 +1,9 @@
 //! POST /api/v1/sites/{site}/readings: RSSI readings in tagsight's own JSON.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -85,6 +87,11 @@ pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResu
             })
         })
         .collect()
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/api/v1/sites/{site}/readings", routing::post(post))
 }
 
 #[utoipa::path(operation_id = "readings_post", post, path = "/api/v1/sites/{site}/readings", tag = "readings", params(("site" = i64, Path)),

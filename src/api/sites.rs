@@ -1,7 +1,9 @@
 //! /api/v1/sites: create, list, read, patch and delete sites.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -103,6 +105,16 @@ async fn site_view(state: &AppState, site: Site) -> ApiResult<SiteView> {
         derived_delta_m: delta.derived_m,
         effective_delta_m: delta.effective_m,
     })
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/api/v1/sites", routing::post(create).get(list))
+        .route(
+            "/api/v1/sites/{site}",
+            routing::get(get).patch(update).delete(delete),
+        )
 }
 
 #[utoipa::path(operation_id = "sites_create", post, path = "/api/v1/sites", tag = "sites", request_body = CreateSite,

@@ -6,10 +6,12 @@
 use std::collections::HashSet;
 use std::sync::Arc;
 
+use axum::Router;
 use axum::extract::State;
 use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade, close_code};
 use axum::response::Response;
+use axum::routing;
 use futures_util::SinkExt;
 use futures_util::stream::StreamExt;
 use serde::Deserialize;
@@ -25,6 +27,11 @@ use crate::state::AppState;
 #[derive(Debug, Deserialize)]
 struct ClientMessage {
     subscribe: Vec<i64>,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/api/v1/sites/{site}/stream", routing::get(stream))
 }
 
 #[utoipa::path(operation_id = "stream_stream", get, path = "/api/v1/sites/{site}/stream", tag = "stream", params(("site" = i64, Path)),
