@@ -77,9 +77,9 @@ paths:
         description: '`fused` (default), `rgb` (whole image, no RFID) or `rfid` (no vision).'
         required: false
         schema:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/FrameMode'
       requestBody:
         description: 'multipart/form-data: `rgb` (PNG or JPEG, the camera''s size), `depth` (optional 16-bit PNG), `timestamp` (optional RFC 3339)'
         content:
@@ -894,9 +894,9 @@ paths:
         description: '`idw`, `uniform` or `paper`; defaults to the site''s.'
         required: false
         schema:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Weighting'
       responses:
         '200':
           description: Leave-one-out errors
@@ -1683,17 +1683,17 @@ components:
           type: number
           format: double
         missing:
-          type:
-          - string
-          - 'null'
-          description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/MissingMode'
+            description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
         name:
           type: string
         weighting:
-          type:
-          - string
-          - 'null'
-          description: '`idw` (default), `uniform` or `paper`.'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Weighting'
+            description: '`idw` (default), `uniform` or `paper`.'
         width_m:
           type: number
           format: double
@@ -1734,8 +1734,8 @@ components:
           type: number
           format: float
         source:
-          type: string
-          description: '`depth` or `rgb`.'
+          $ref: '#/components/schemas/FixSource'
+          description: '`depth` or `rgb`: a frame''s fixes are never `rfid`.'
         x:
           type: number
           format: double
@@ -1992,6 +1992,12 @@ components:
           - 'null'
           format: double
       additionalProperties: false
+    FixSource:
+      type: string
+      enum:
+      - rfid
+      - depth
+      - rgb
     FrameAccepted:
       type: object
       required:
@@ -2000,6 +2006,12 @@ components:
         frame_id:
           type: integer
           format: int64
+    FrameMode:
+      type: string
+      enum:
+      - fused
+      - rgb
+      - rfid
     FrameResult:
       type: object
       description: A frame's result as answered and as stored.
@@ -2030,12 +2042,17 @@ components:
           type: integer
           format: int64
         mode:
-          type: string
+          $ref: '#/components/schemas/FrameMode'
         status:
-          type: string
-          description: '`queued`, `done` or `failed`.'
+          $ref: '#/components/schemas/FrameStatus'
         timings_ms:
           $ref: '#/components/schemas/TimingsMs'
+    FrameStatus:
+      type: string
+      enum:
+      - queued
+      - done
+      - failed
     Health:
       type: object
       required:
@@ -2090,9 +2107,9 @@ components:
           propertyNames:
             type: string
         weighting:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Weighting'
       additionalProperties: false
     LocateResponse:
       type: object
@@ -2164,8 +2181,7 @@ components:
           - string
           - 'null'
         source:
-          type: string
-          description: '`rfid`, `depth` or `rgb`.'
+          $ref: '#/components/schemas/FixSource'
         timestamp:
           type: string
           format: date-time
@@ -2178,6 +2194,11 @@ components:
         z:
           type: number
           format: double
+    MissingMode:
+      type: string
+      enum:
+      - penalty
+      - fill
     NeighborView:
       type: object
       required:
@@ -2359,6 +2380,7 @@ components:
           format: int32
     SampleCounts:
       type: object
+      description: Sample counts of an object per label.
       required:
       - frontal
       - side
@@ -2409,13 +2431,13 @@ components:
           type: number
           format: double
         missing:
-          type: string
-          description: 'How readers heard on one side only are compared: `penalty` or `fill`.'
+          $ref: '#/components/schemas/MissingMode'
+          description: How readers heard on one side only are compared.
         name:
           type: string
         weighting:
-          type: string
-          description: '`idw`, `uniform` or `paper`.'
+          $ref: '#/components/schemas/Weighting'
+          description: How the k nearest reference points are averaged.
         width_m:
           type: number
           format: double
@@ -2501,17 +2523,17 @@ components:
           - 'null'
           format: double
         missing:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/MissingMode'
         name:
           type:
           - string
           - 'null'
         weighting:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Weighting'
         width_m:
           type:
           - number
@@ -2564,6 +2586,12 @@ components:
           $ref: '#/components/schemas/ViewSummary'
         side:
           $ref: '#/components/schemas/ViewSummary'
+    Weighting:
+      type: string
+      enum:
+      - idw
+      - uniform
+      - paper
     WindowInput:
       type: object
       required:

@@ -11,9 +11,10 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::service::detectors::{self, DetectorSummary, LABELS, SampleCounts};
+use crate::service::detectors::{self, DetectorSummary};
 use crate::service::lookup;
 use crate::state::AppState;
+use crate::store::{SampleCounts, SampleLabel, TextEnum};
 
 /// Upload bodies of many training images; 330 positives and 600 scenes as PNG fit well.
 const SAMPLES_BODY_LIMIT: usize = 256 * 1024 * 1024;
@@ -58,7 +59,7 @@ pub async fn add_samples(
 ) -> ApiResult<(StatusCode, Json<SampleCounts>)> {
     lookup::existing_object(&state, object_id).await?;
     let mut multipart = multipart?;
-    let mut label: Option<String> = None;
+    let mut label = None;
     let mut images = Vec::new();
     while let Some(field) = multipart.next_field().await? {
         let name = field.name().unwrap_or("").to_owned();
@@ -66,7 +67,7 @@ pub async fn add_samples(
         match name.as_str() {
             "label" => {
                 let text = String::from_utf8_lossy(&bytes).trim().to_owned();
-                label = Some(validate::one_of("label", &text, LABELS)?.to_owned());
+                label = Some(SampleLabel::parse_field("label", &text)?);
             }
             "image" => images.push(bytes),
             other => {

@@ -14,7 +14,7 @@ use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::settings::overridden_params;
 use super::validate;
-use crate::rfid;
+use crate::rfid::{self, Weighting};
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::{Fingerprint, NewFingerprint};
@@ -54,6 +54,7 @@ pub struct EvaluationParams {
     /// Neighbours; defaults to the site's k.
     pub k: Option<usize>,
     /// `idw`, `uniform` or `paper`; defaults to the site's.
+    #[param(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
 }
 

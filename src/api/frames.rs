@@ -17,6 +17,7 @@ use crate::fusion::pipeline::Mode;
 use crate::service::frames::{self, FrameResult, FrameUpload, StoredResult};
 use crate::service::lookup;
 use crate::state::AppState;
+use crate::store::TextEnum;
 
 /// A 640x480 RGB PNG is about 1 MB and its 16-bit depth about 0.6 MB; 1920x1080 pairs fit too.
 const FRAME_BODY_LIMIT: usize = 32 * 1024 * 1024;
@@ -26,23 +27,13 @@ pub struct FrameQuery {
     /// Answer with the result (200) instead of 202 at once.
     pub wait: Option<bool>,
     /// `fused` (default), `rgb` (whole image, no RFID) or `rfid` (no vision).
+    #[param(value_type = Option<Mode>)]
     pub mode: Option<String>,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct FrameAccepted {
     pub frame_id: i64,
-}
-
-fn parse_mode(mode: Option<&str>) -> ApiResult<Mode> {
-    match mode.unwrap_or("fused") {
-        "fused" => Ok(Mode::Fused),
-        "rgb" => Ok(Mode::Rgb),
-        "rfid" => Ok(Mode::Rfid),
-        other => Err(ApiError::invalid(format!(
-            "mode must be fused, rgb or rfid, got {other:?}"
-        ))),
-    }
 }
 
 /// A multipart body cut off at the limit is too large; any other failure is malformed.
@@ -124,7 +115,10 @@ pub async fn upload(
     multipart: Result<Multipart, MultipartRejection>,
 ) -> ApiResult<Response> {
     let camera = lookup::existing_camera(&state, camera_id).await?;
-    let mode = parse_mode(query.mode.as_deref())?;
+    let mode = match &query.mode {
+        Some(mode) => Mode::parse_field("mode", mode)?,
+        None => Mode::default(),
+    };
     let upload = read_upload(multipart?).await?;
     let pending = frames::submit(&state, camera, mode, upload).await?;
     if query.wait.unwrap_or(false) {

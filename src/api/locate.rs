@@ -12,7 +12,7 @@ use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::settings::overridden_params;
 use super::validate;
-use crate::rfid;
+use crate::rfid::{self, Weighting};
 use crate::service::lookup;
 use crate::state::AppState;
 
@@ -22,6 +22,7 @@ pub struct LocateRequest {
     /// Mean RSSI in dBm per reader name; null or absent = not heard.
     pub rssi: BTreeMap<String, Option<f64>>,
     pub k: Option<usize>,
+    #[schema(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
 }
 

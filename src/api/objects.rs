@@ -13,8 +13,8 @@ use utoipa::{IntoParams, ToSchema};
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::fusion::LocationFix;
 use crate::fusion::guidance;
+use crate::fusion::{FixSource, LocationFix};
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::{NewObject, Object, Window};
@@ -60,8 +60,7 @@ pub struct LocationView {
     pub y: f64,
     pub z: f64,
     pub error_m: f64,
-    /// `rfid`, `depth` or `rgb`.
-    pub source: String,
+    pub source: FixSource,
     pub timestamp: DateTime<Utc>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame_id: Option<i64>,
@@ -105,7 +104,7 @@ fn location_view(fix: &LocationFix, origin: FixOrigin) -> LocationView {
         y: fix.y,
         z: fix.z,
         error_m: fix.error_m,
-        source: fix.source.as_str().to_owned(),
+        source: fix.source,
         timestamp: millis_to_datetime(fix.timestamp_ms),
         frame_id: origin.frame_id,
         camera_id: origin.camera_id,

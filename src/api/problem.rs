@@ -10,7 +10,7 @@ use crate::fusion::decode::DecodeError;
 use crate::geometry::GeometryError;
 use crate::rfid::LocateError;
 use crate::service::ServiceError;
-use crate::store::StoreError;
+use crate::store::{StoreError, UnknownText};
 
 /// What went wrong with a request, mapped to one HTTP status each.
 #[derive(Debug, thiserror::Error)]
@@ -127,6 +127,13 @@ impl From<LocateError> for ApiError {
 /// A calibration the geometry layer refuses: the request's intrinsics or pose are invalid.
 impl From<GeometryError> for ApiError {
     fn from(error: GeometryError) -> Self {
+        Self::invalid(error.to_string())
+    }
+}
+
+/// A request field naming a value the field does not take.
+impl From<UnknownText> for ApiError {
+    fn from(error: UnknownText) -> Self {
         Self::invalid(error.to_string())
     }
 }

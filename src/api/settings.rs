@@ -1,9 +1,10 @@
 //! Localisation settings as requests give them: bounds shared by the site handlers and the
 //! per-request overrides of locate and leave-one-out evaluation.
 
-use super::problem::{ApiError, ApiResult};
+use super::problem::ApiResult;
 use super::validate;
 use crate::rfid::{LocateParams, Weighting};
+use crate::store::TextEnum;
 use crate::tracking::SiteRuntime;
 
 /// Fewest neighbours WKNN may average: one is plain nearest-neighbour.
@@ -12,7 +13,10 @@ pub const MIN_K: i64 = 1;
 /// know of, and each query costs a sort of that many candidates.
 pub const MAX_K: i64 = 100;
 
-pub const WEIGHTINGS: &[&str] = &["idw", "uniform", "paper"];
+/// Parses an optional request field naming one of `T`'s values.
+pub fn parse_choice<T: TextEnum>(field: &str, text: Option<&str>) -> ApiResult<Option<T>> {
+    Ok(text.map(|t| T::parse_field(field, t)).transpose()?)
+}
 
 /// The site's parameters with the request's overrides, validated.
 pub fn overridden_params(
@@ -26,10 +30,7 @@ pub fn overridden_params(
         params.k = k;
     }
     if let Some(weighting) = weighting {
-        validate::one_of("weighting", weighting, WEIGHTINGS)?;
-        params.weighting = weighting
-            .parse::<Weighting>()
-            .map_err(|_| ApiError::invalid("weighting"))?;
+        params.weighting = Weighting::parse_field("weighting", weighting)?;
     }
     Ok(params)
 }

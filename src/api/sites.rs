@@ -9,13 +9,13 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::settings::{MAX_K, MIN_K, WEIGHTINGS};
+use super::settings::{MAX_K, MIN_K, parse_choice};
 use super::validate;
+use crate::rfid::Weighting;
 use crate::service::{lookup, sites};
 use crate::state::AppState;
-use crate::store::{NewSite, Site, SitePatch};
+use crate::store::{MissingMode, NewSite, Site, SitePatch};
 
-pub const MISSING_MODES: &[&str] = &["penalty", "fill"];
 /// Shortest side of a site: a floor under 10 cm across cannot hold a reader and a tag apart.
 const MIN_SIDE_M: f64 = 0.1;
 /// Longest side of a site, and largest fixed delta: 10 km is beyond any indoor floor, so a
@@ -46,8 +46,10 @@ pub struct CreateSite {
     /// Neighbours averaged by WKNN.
     pub k: Option<i64>,
     /// `idw` (default), `uniform` or `paper`.
+    #[schema(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
     /// `penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.
+    #[schema(value_type = Option<MissingMode>)]
     pub missing: Option<String>,
     pub window_ms: Option<i64>,
     /// Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
@@ -62,7 +64,9 @@ pub struct UpdateSite {
     pub length_m: Option<f64>,
     pub default_rssi_dbm: Option<f64>,
     pub k: Option<i64>,
+    #[schema(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
+    #[schema(value_type = Option<MissingMode>)]
     pub missing: Option<String>,
     pub window_ms: Option<i64>,
     /// A number fixes delta; `null` returns to the derived value.
@@ -89,8 +93,6 @@ fn check_site(site: &Site) -> ApiResult<()> {
     validate::in_range("length_m", site.length_m, MIN_SIDE_M, MAX_SIDE_M)?;
     validate::rssi("default_rssi_dbm", site.default_rssi_dbm)?;
     validate::int_in_range("k", site.k, MIN_K, MAX_K)?;
-    validate::one_of("weighting", &site.weighting, WEIGHTINGS)?;
-    validate::one_of("missing", &site.missing, MISSING_MODES)?;
     validate::int_in_range("window_ms", site.window_ms, MIN_WINDOW_MS, MAX_WINDOW_MS)?;
     if let Some(delta) = site.delta_m {
         validate::in_range("delta_m", delta, MIN_DELTA_M, MAX_SIDE_M)?;
@@ -131,8 +133,8 @@ pub async fn create(
         length_m: body.length_m,
         default_rssi_dbm: body.default_rssi_dbm.unwrap_or(DEFAULT_RSSI_DBM),
         k: body.k.unwrap_or(DEFAULT_K),
-        weighting: body.weighting.unwrap_or_else(|| "idw".to_owned()),
-        missing: body.missing.unwrap_or_else(|| "penalty".to_owned()),
+        weighting: parse_choice("weighting", body.weighting.as_deref())?.unwrap_or_default(),
+        missing: parse_choice("missing", body.missing.as_deref())?.unwrap_or_default(),
         window_ms: body.window_ms.unwrap_or(DEFAULT_WINDOW_MS),
         delta_m: body.delta_m,
     };
@@ -143,8 +145,8 @@ pub async fn create(
         length_m: new.length_m,
         default_rssi_dbm: new.default_rssi_dbm,
         k: new.k,
-        weighting: new.weighting.clone(),
-        missing: new.missing.clone(),
+        weighting: new.weighting,
+        missing: new.missing,
         window_ms: new.window_ms,
         delta_m: new.delta_m,
         created_at: chrono::Utc::now(),
@@ -189,8 +191,8 @@ pub async fn update(
         length_m: body.length_m,
         default_rssi_dbm: body.default_rssi_dbm,
         k: body.k,
-        weighting: body.weighting,
-        missing: body.missing,
+        weighting: parse_choice("weighting", body.weighting.as_deref())?,
+        missing: parse_choice("missing", body.missing.as_deref())?,
         window_ms: body.window_ms,
         delta_m: body.delta_m,
     };

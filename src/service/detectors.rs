@@ -11,7 +11,7 @@ use super::{ServiceError, ServiceResult, TrainingError};
 use crate::fusion::decode;
 use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
 use crate::state::AppState;
-use crate::store::Object;
+use crate::store::{Object, SampleCounts, SampleLabel, TextEnum};
 use crate::vision::{DetectorTrainOptions, HogParams, ImageRef, TrainedDetector, train_detector};
 
 /// Thinner samples carry no shape to learn from, whatever they are resized to.
@@ -19,14 +19,6 @@ const MIN_SAMPLE_SIDE_PX: u32 = 4;
 /// Seconds to wait before retrying a training the full worker queue refused: a training takes
 /// seconds, so a frame's one-second retry would only be refused again.
 pub const TRAINING_RETRY_AFTER_S: u32 = 5;
-pub const LABELS: &[&str] = &["frontal", "side", "negative"];
-
-#[derive(Debug, Serialize, ToSchema)]
-pub struct SampleCounts {
-    pub frontal: i64,
-    pub side: i64,
-    pub negative: i64,
-}
 
 /// How one view's SVM (frontal or side) was trained.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
@@ -95,7 +87,7 @@ pub async fn detector(
 pub async fn add_samples(
     state: &AppState,
     object_id: i64,
-    label: String,
+    label: SampleLabel,
     images: Vec<Bytes>,
 ) -> ServiceResult<SampleCounts> {
     let checked = tokio::task::spawn_blocking(move || {
@@ -112,18 +104,13 @@ pub async fn add_samples(
                 }
                 decode::decode_rgb(&bytes, (info.width, info.height))
                     .map_err(|e| ServiceError::invalid(format!("image {i}: {e}")))?;
-                Ok((label.clone(), info.width, info.height, bytes.to_vec()))
+                Ok((label, info.width, info.height, bytes.to_vec()))
             })
             .collect::<ServiceResult<Vec<_>>>()
     })
     .await??;
     state.store.add_samples(object_id, &checked).await?;
-    let (frontal, side, negative) = state.store.sample_counts(object_id).await?;
-    Ok(SampleCounts {
-        frontal,
-        side,
-        negative,
-    })
+    Ok(state.store.sample_counts(object_id).await?)
 }
 
 /// Trains the object's frontal and side detectors on its samples in the worker pool, stores
@@ -140,29 +127,29 @@ pub async fn train(
         options.svm.c_grid = vec![c];
     }
     let samples = state.store.samples(object_id).await?;
-    let count = |label: &str| samples.iter().filter(|s| s.label == label).count();
-    for label in LABELS {
-        if count(label) == 0 {
+    for &label in SampleLabel::ALL {
+        if !samples.iter().any(|s| s.label == label) {
             return Err(ServiceError::invalid(format!(
-                "no {label} samples yet: upload some to POST /api/v1/objects/{object_id}/samples"
+                "no {} samples yet: upload some to POST /api/v1/objects/{object_id}/samples",
+                label.as_str()
             )));
         }
     }
     let params =
         HogParams::with_window(object.window.width as usize, object.window.height as usize);
     let work = move || -> Result<(ObjectDetector, DetectorViews), TrainingError> {
-        let decoded: Vec<(String, image::RgbImage)> = samples
+        let decoded: Vec<(SampleLabel, image::RgbImage)> = samples
             .iter()
             .map(|s| {
                 let info = decode::probe("image", &s.image)?;
                 let rgb = decode::decode_rgb(&s.image, (info.width, info.height))?;
-                Ok((s.label.clone(), rgb))
+                Ok((s.label, rgb))
             })
             .collect::<Result<_, TrainingError>>()?;
-        let views = |label: &str| -> Result<Vec<ImageRef<'_>>, TrainingError> {
+        let views = |label: SampleLabel| -> Result<Vec<ImageRef<'_>>, TrainingError> {
             decoded
                 .iter()
-                .filter(|(l, _)| l == label)
+                .filter(|(l, _)| *l == label)
                 .map(|(_, rgb)| {
                     Ok(ImageRef::new(
                         rgb.width() as usize,
@@ -173,9 +160,9 @@ pub async fn train(
                 })
                 .collect()
         };
-        let negatives = views("negative")?;
-        let frontal = train_detector(&views("frontal")?, &negatives, &params, &options)?;
-        let side = train_detector(&views("side")?, &negatives, &params, &options)?;
+        let negatives = views(SampleLabel::Negative)?;
+        let frontal = train_detector(&views(SampleLabel::Frontal)?, &negatives, &params, &options)?;
+        let side = train_detector(&views(SampleLabel::Side)?, &negatives, &params, &options)?;
         let summary = DetectorViews {
             frontal: (&frontal).into(),
             side: (&side).into(),

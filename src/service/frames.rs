@@ -15,7 +15,7 @@ use crate::fusion::pipeline::Mode;
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
 use crate::state::AppState;
-use crate::store::Camera;
+use crate::store::{Camera, FrameStatus};
 use crate::tracking::vision::{FrameComputed, FrameError, FrameJob, FrameTicket, OwnedTarget};
 use crate::tracking::{FixOrigin, SiteRuntime};
 use crate::vision::depth::ObjectSize;
@@ -49,8 +49,8 @@ pub struct DetectionView {
     pub y: f64,
     pub z: f64,
     pub error_m: f64,
-    /// `depth` or `rgb`.
-    pub source: String,
+    /// `depth` or `rgb`: a frame's fixes are never `rfid`.
+    pub source: FixSource,
     pub score: f32,
     pub bbox: RectView,
     pub ros1: RectView,
@@ -71,9 +71,8 @@ pub struct TimingsMs {
 pub struct FrameResult {
     pub frame_id: i64,
     pub camera_id: i64,
-    /// `queued`, `done` or `failed`.
-    pub status: String,
-    pub mode: String,
+    pub status: FrameStatus,
+    pub mode: Mode,
     pub captured_at: DateTime<Utc>,
     pub timings_ms: TimingsMs,
     pub detections: Vec<DetectionView>,
@@ -86,15 +85,15 @@ impl FrameResult {
     fn empty(
         frame_id: i64,
         camera_id: i64,
-        status: &str,
-        mode: &str,
+        status: FrameStatus,
+        mode: Mode,
         captured_at: DateTime<Utc>,
     ) -> Self {
         Self {
             frame_id,
             camera_id,
-            status: status.to_owned(),
-            mode: mode.to_owned(),
+            status,
+            mode,
             captured_at,
             timings_ms: TimingsMs::default(),
             detections: Vec::new(),
@@ -112,7 +111,7 @@ impl FrameResult {
     ) -> Self {
         Self {
             error: Some(error.to_string()),
-            ..Self::empty(frame_id, camera_id, "failed", mode.as_str(), captured_at)
+            ..Self::empty(frame_id, camera_id, FrameStatus::Failed, mode, captured_at)
         }
     }
 
@@ -142,14 +141,14 @@ impl FrameResult {
                     y: f.y,
                     z: f.z,
                     error_m: f.error_m,
-                    source: f.source.as_str().into(),
+                    source: f.source,
                     score: f.score,
                     bbox: f.bbox.into(),
                     ros1: f.ros1.into(),
                     ros2: f.ros2.map(Into::into),
                 })
                 .collect(),
-            ..Self::empty(frame_id, camera_id, "done", mode.as_str(), captured_at)
+            ..Self::empty(frame_id, camera_id, FrameStatus::Done, mode, captured_at)
         }
     }
 }
@@ -253,12 +252,15 @@ pub async fn submit(
             })?;
     let frame_id = state
         .store
-        .create_frame(camera.id, mode.as_str(), upload.captured_at)
+        .create_frame(camera.id, mode, upload.captured_at)
         .await?;
     if let Ok(Err(error)) = decoded.await {
         let failed = FrameResult::failed(frame_id, camera.id, mode, upload.captured_at, &error);
         let json = serde_json::to_string(&failed).expect("a frame result serialises");
-        state.store.finish_frame(frame_id, "failed", &json).await?;
+        state
+            .store
+            .finish_frame(frame_id, FrameStatus::Failed, &json)
+            .await?;
         return Err(error.into());
     }
     state.vision.keep_image(camera.id, frame_id, upload.rgb);
@@ -294,20 +296,15 @@ impl PendingFrame {
         let json = serde_json::to_string(&result).expect("a frame result serialises");
         state
             .store
-            .finish_frame(frame_id, &result.status, &json)
+            .finish_frame(frame_id, result.status, &json)
             .await?;
         for found in &result.detections {
-            let source = if found.source == "depth" {
-                FixSource::Depth
-            } else {
-                FixSource::Rgb
-            };
             let fix = LocationFix {
                 x: found.x,
                 y: found.y,
                 z: found.z,
                 error_m: found.error_m,
-                source,
+                source: found.source,
                 timestamp_ms: self.captured_at.timestamp_millis(),
             };
             let origin = FixOrigin {
@@ -361,8 +358,8 @@ pub async fn stored_result(
         None => StoredResult::Pending(FrameResult::empty(
             frame_id,
             camera_id,
-            &frame.status,
-            &frame.mode,
+            frame.status,
+            frame.mode,
             frame.captured_at,
         )),
     })

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 use sqlx::Row;
 use utoipa::ToSchema;
 
-use super::{Store, StoreError, StoreResult};
+use super::error::corrupt_json;
+use super::{Store, StoreResult};
 use crate::geometry::{self, GeometryError, Intrinsics, Pose};
 
 /// Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
@@ -99,15 +100,16 @@ const CAMERA_COLUMNS: &str =
     "id, site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at";
 
 fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Camera> {
-    let corrupt = |e: serde_json::Error| StoreError::Corrupt(format!("camera: {e}"));
     Ok(Camera {
         id: row.try_get("id")?,
         site_id: row.try_get("site_id")?,
         name: row.try_get("name")?,
         width: row.try_get::<i64, _>("width")? as u32,
         height: row.try_get::<i64, _>("height")? as u32,
-        intrinsics: serde_json::from_str(row.try_get("intrinsics_json")?).map_err(corrupt)?,
-        world_to_camera: serde_json::from_str(row.try_get("pose_json")?).map_err(corrupt)?,
+        intrinsics: serde_json::from_str(row.try_get("intrinsics_json")?)
+            .map_err(corrupt_json("cameras", "intrinsics_json"))?,
+        world_to_camera: serde_json::from_str(row.try_get("pose_json")?)
+            .map_err(corrupt_json("cameras", "pose_json"))?,
         depth_scale_m: row.try_get("depth_scale_m")?,
         created_at: row.try_get("created_at")?,
     })

@@ -4,9 +4,10 @@ use chrono::{DateTime, Utc};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::text::decode_text;
 use super::{Store, StoreResult};
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum CaptureStatus {
     Recording,
@@ -15,7 +16,7 @@ pub enum CaptureStatus {
 }
 
 impl CaptureStatus {
-    fn as_str(self) -> &'static str {
+    pub fn as_str(self) -> &'static str {
         match self {
             Self::Recording => "recording",
             Self::Done => "done",
@@ -69,14 +70,11 @@ struct CaptureRow {
     started_at: DateTime<Utc>,
 }
 
-impl From<CaptureRow> for Capture {
-    fn from(row: CaptureRow) -> Self {
-        let status = match row.status.as_str() {
-            "done" => CaptureStatus::Done,
-            "failed" => CaptureStatus::Failed,
-            _ => CaptureStatus::Recording,
-        };
-        Capture {
+impl TryFrom<CaptureRow> for Capture {
+    type Error = super::StoreError;
+
+    fn try_from(row: CaptureRow) -> StoreResult<Self> {
+        Ok(Capture {
             id: row.id,
             site_id: row.site_id,
             epc: row.epc,
@@ -85,12 +83,12 @@ impl From<CaptureRow> for Capture {
             z: row.z,
             survey: row.survey,
             duration_ms: row.duration_ms,
-            status,
+            status: decode_text("captures", "status", row.status)?,
             reads: row.reads,
             fingerprint_id: row.fingerprint_id,
             error: row.error,
             started_at: row.started_at,
-        }
+        })
     }
 }
 
@@ -100,7 +98,7 @@ impl Store {
     pub async fn create_capture(&self, site_id: i64, capture: &NewCapture) -> StoreResult<Capture> {
         let row = sqlx::query_as::<_, CaptureRow>(&format!(
             "INSERT INTO captures (site_id, epc, x, y, z, survey, duration_ms, status, started_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, 'recording', $8) RETURNING {CAPTURE_COLUMNS}"
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING {CAPTURE_COLUMNS}"
         ))
         .bind(site_id)
         .bind(&capture.epc)
@@ -109,21 +107,23 @@ impl Store {
         .bind(capture.z)
         .bind(&capture.survey)
         .bind(capture.duration_ms)
+        .bind(CaptureStatus::Recording)
         .bind(Utc::now())
         .fetch_one(&self.pool)
         .await?;
-        Ok(row.into())
+        row.try_into()
     }
 
     pub async fn capture(&self, site_id: i64, id: i64) -> StoreResult<Option<Capture>> {
-        Ok(sqlx::query_as::<_, CaptureRow>(&format!(
+        sqlx::query_as::<_, CaptureRow>(&format!(
             "SELECT {CAPTURE_COLUMNS} FROM captures WHERE site_id = $1 AND id = $2"
         ))
         .bind(site_id)
         .bind(id)
         .fetch_optional(&self.pool)
         .await?
-        .map(Capture::from))
+        .map(Capture::try_from)
+        .transpose()
     }
 
     /// Records how a capture ended.
@@ -137,7 +137,7 @@ impl Store {
     ) -> StoreResult<()> {
         sqlx::query("UPDATE captures SET status = $2, reads = $3, fingerprint_id = $4, error = $5 WHERE id = $1")
             .bind(id)
-            .bind(status.as_str())
+            .bind(status)
             .bind(reads)
             .bind(fingerprint_id)
             .bind(error)
@@ -149,9 +149,11 @@ impl Store {
     /// Captures left recording by a previous run can never finish: mark them failed at start.
     pub async fn fail_interrupted_captures(&self) -> StoreResult<u64> {
         let result = sqlx::query(
-            "UPDATE captures SET status = 'failed', error = 'the server restarted during the capture'
-             WHERE status = 'recording'",
+            "UPDATE captures SET status = $1, error = 'the server restarted during the capture'
+             WHERE status = $2",
         )
+        .bind(CaptureStatus::Failed)
+        .bind(CaptureStatus::Recording)
         .execute(&self.pool)
         .await?;
         Ok(result.rows_affected())

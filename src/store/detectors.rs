@@ -1,25 +1,54 @@
 //! Detector training samples and trained models, versioned per object.
 
-use chrono::{DateTime, Utc};
+use chrono::Utc;
+use serde::{Deserialize, Serialize};
 use sqlx::Row;
+use utoipa::ToSchema;
 
+use super::text::decode_text;
 use super::{Store, StoreResult};
+
+/// What a training image shows: the object from the front or the side, or not the object.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SampleLabel {
+    Frontal,
+    Side,
+    Negative,
+}
+
+impl SampleLabel {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Frontal => "frontal",
+            Self::Side => "side",
+            Self::Negative => "negative",
+        }
+    }
+}
 
 /// One uploaded training image.
 #[derive(Debug, Clone)]
 pub struct Sample {
-    pub label: String,
+    pub label: SampleLabel,
     pub image: Vec<u8>,
 }
 
-/// A trained model as stored: the model and its summary are JSON documents of the vision layer.
+/// Sample counts of an object per label.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, ToSchema)]
+pub struct SampleCounts {
+    pub frontal: i64,
+    pub side: i64,
+    pub negative: i64,
+}
+
+/// A trained detector version as stored: the model and its summary are JSON documents of the
+/// detector service.
 #[derive(Debug, Clone)]
 pub struct StoredDetector {
-    pub object_id: i64,
     pub version: i64,
     pub model_json: String,
     pub summary_json: String,
-    pub created_at: DateTime<Utc>,
 }
 
 impl Store {
@@ -27,7 +56,7 @@ impl Store {
     pub async fn add_samples(
         &self,
         object_id: i64,
-        samples: &[(String, u32, u32, Vec<u8>)],
+        samples: &[(SampleLabel, u32, u32, Vec<u8>)],
     ) -> StoreResult<()> {
         let mut tx = self.pool.begin().await?;
         let now = Utc::now();
@@ -37,7 +66,7 @@ impl Store {
                  VALUES ($1, $2, $3, $4, $5, $6)",
             )
             .bind(object_id)
-            .bind(label)
+            .bind(*label)
             .bind(i64::from(*width))
             .bind(i64::from(*height))
             .bind(image)
@@ -49,21 +78,20 @@ impl Store {
         Ok(())
     }
 
-    /// Sample counts per label: (frontal, side, negative).
-    pub async fn sample_counts(&self, object_id: i64) -> StoreResult<(i64, i64, i64)> {
+    pub async fn sample_counts(&self, object_id: i64) -> StoreResult<SampleCounts> {
         let rows = sqlx::query(
             "SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label",
         )
         .bind(object_id)
         .fetch_all(&self.pool)
         .await?;
-        let mut counts = (0, 0, 0);
+        let mut counts = SampleCounts::default();
         for row in rows {
             let n: i64 = row.try_get("n")?;
-            match row.try_get::<&str, _>("label")? {
-                "frontal" => counts.0 = n,
-                "side" => counts.1 = n,
-                _ => counts.2 = n,
+            match decode_text("detector_samples", "label", row.try_get("label")?)? {
+                SampleLabel::Frontal => counts.frontal = n,
+                SampleLabel::Side => counts.side = n,
+                SampleLabel::Negative => counts.negative = n,
             }
         }
         Ok(counts)
@@ -79,7 +107,7 @@ impl Store {
         rows.iter()
             .map(|row| {
                 Ok(Sample {
-                    label: row.try_get("label")?,
+                    label: decode_text("detector_samples", "label", row.try_get("label")?)?,
                     image: row.try_get("image")?,
                 })
             })
@@ -110,7 +138,7 @@ impl Store {
     /// The newest detector of the object.
     pub async fn latest_detector(&self, object_id: i64) -> StoreResult<Option<StoredDetector>> {
         let row = sqlx::query(
-            "SELECT object_id, version, model_json, summary_json, created_at FROM detectors
+            "SELECT version, model_json, summary_json FROM detectors
              WHERE object_id = $1 ORDER BY version DESC LIMIT 1",
         )
         .bind(object_id)
@@ -118,11 +146,9 @@ impl Store {
         .await?;
         row.map(|row| {
             Ok(StoredDetector {
-                object_id: row.try_get("object_id")?,
                 version: row.try_get("version")?,
                 model_json: row.try_get("model_json")?,
                 summary_json: row.try_get("summary_json")?,
-                created_at: row.try_get("created_at")?,
             })
         })
         .transpose()

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use chrono::{DateTime, Utc};
 use sqlx::Row;
 
-use super::{Store, StoreError, StoreResult};
+use super::error::corrupt_json;
+use super::{Store, StoreResult};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Device {
@@ -44,7 +45,7 @@ fn device_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Device> {
         host: row.try_get("host")?,
         port: row.try_get::<i64, _>("port")? as u16,
         antennas: serde_json::from_str(row.try_get("antennas_json")?)
-            .map_err(|e| StoreError::Corrupt(format!("device antennas: {e}")))?,
+            .map_err(corrupt_json("devices", "antennas_json"))?,
         enabled: row.try_get("enabled")?,
         created_at: row.try_get("created_at")?,
     })

@@ -6,12 +6,37 @@ pub enum StoreError {
     /// A uniqueness rule that users can trip, named for the message.
     #[error("{0}")]
     Conflict(&'static str),
-    #[error("stored data is corrupt: {0}")]
-    Corrupt(String),
+    /// A stored value that names nothing: an enumeration's column holding an unknown spelling.
+    #[error("stored data is corrupt: {table}.{column} holds {value:?}")]
+    Corrupt {
+        table: &'static str,
+        column: &'static str,
+        value: String,
+    },
+    /// A JSON column that does not parse as what it stores.
+    #[error("stored data is corrupt: {table}.{column} is not valid JSON")]
+    CorruptJson {
+        table: &'static str,
+        column: &'static str,
+        #[source]
+        source: serde_json::Error,
+    },
     #[error("database error")]
     Database(#[source] sqlx::Error),
     #[error("migration failed")]
     Migrate(#[from] sqlx::migrate::MigrateError),
+}
+
+/// The error for a JSON column of `table` that does not parse.
+pub(super) fn corrupt_json(
+    table: &'static str,
+    column: &'static str,
+) -> impl Fn(serde_json::Error) -> StoreError {
+    move |source| StoreError::CorruptJson {
+        table,
+        column,
+        source,
+    }
 }
 
 /// Unique constraints that users can violate, by the columns SQLite names in its message.

@@ -7,7 +7,8 @@ use serde::Serialize;
 use sqlx::Row;
 use utoipa::ToSchema;
 
-use super::{Store, StoreError, StoreResult};
+use super::error::corrupt_json;
+use super::{Store, StoreResult};
 
 /// RSSI per reader name in dBm; `None` = the reader did not hear the tag.
 pub type RssiByReader = BTreeMap<String, Option<f64>>;
@@ -51,9 +52,8 @@ fn to_json(map: &RssiByReader) -> String {
 }
 
 fn from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Fingerprint> {
-    let parse = |text: &str| {
-        serde_json::from_str::<RssiByReader>(text)
-            .map_err(|e| StoreError::Corrupt(format!("fingerprint rssi: {e}")))
+    let parse = |column: &'static str, text: &str| {
+        serde_json::from_str::<RssiByReader>(text).map_err(corrupt_json("fingerprints", column))
     };
     let rssi_std: Option<String> = row.try_get("rssi_std_json")?;
     Ok(Fingerprint {
@@ -63,8 +63,11 @@ fn from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Fingerprint> {
         y: row.try_get("y")?,
         z: row.try_get("z")?,
         survey: row.try_get("survey")?,
-        rssi: parse(row.try_get::<&str, _>("rssi_json")?)?,
-        rssi_std: rssi_std.as_deref().map(parse).transpose()?,
+        rssi: parse("rssi_json", row.try_get("rssi_json")?)?,
+        rssi_std: rssi_std
+            .as_deref()
+            .map(|text| parse("rssi_std_json", text))
+            .transpose()?,
         samples: row.try_get("samples")?,
         created_at: row.try_get("created_at")?,
     })

@@ -1,19 +1,42 @@
 //! Processed frames: the pipeline's result per uploaded frame, kept for GET.
 
 use chrono::{DateTime, Utc};
+use serde::{Deserialize, Serialize};
 use sqlx::Row;
 
+use super::text::decode_text;
 use super::{Store, StoreResult};
+use crate::fusion::pipeline::Mode;
 
 /// Results kept per camera; older frames are pruned as new ones arrive.
 pub const FRAMES_KEPT_PER_CAMERA: i64 = 1000;
+/// Pruning runs once every this many frames, not on every insert.
+const PRUNE_EVERY_FRAMES: i64 = 100;
 
+/// Where a frame is in the pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FrameStatus {
+    Queued,
+    Done,
+    Failed,
+}
+
+impl FrameStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Queued => "queued",
+            Self::Done => "done",
+            Self::Failed => "failed",
+        }
+    }
+}
+
+/// An accepted frame as stored: its result once processed.
 #[derive(Debug, Clone)]
 pub struct StoredFrame {
-    pub id: i64,
-    pub camera_id: i64,
-    pub mode: String,
-    pub status: String,
+    pub mode: Mode,
+    pub status: FrameStatus,
     pub captured_at: DateTime<Utc>,
     pub result_json: Option<String>,
 }
@@ -23,18 +46,19 @@ impl Store {
     pub async fn create_frame(
         &self,
         camera_id: i64,
-        mode: &str,
+        mode: Mode,
         captured_at: DateTime<Utc>,
     ) -> StoreResult<i64> {
         let id: i64 = sqlx::query_scalar(
-            "INSERT INTO frames (camera_id, mode, status, captured_at) VALUES ($1, $2, 'queued', $3) RETURNING id",
+            "INSERT INTO frames (camera_id, mode, status, captured_at) VALUES ($1, $2, $3, $4) RETURNING id",
         )
         .bind(camera_id)
         .bind(mode)
+        .bind(FrameStatus::Queued)
         .bind(captured_at)
         .fetch_one(&self.pool)
         .await?;
-        if id % 100 == 0 {
+        if id % PRUNE_EVERY_FRAMES == 0 {
             sqlx::query("DELETE FROM frames WHERE camera_id = $1 AND id <= $2")
                 .bind(camera_id)
                 .bind(id - FRAMES_KEPT_PER_CAMERA)
@@ -44,7 +68,12 @@ impl Store {
         Ok(id)
     }
 
-    pub async fn finish_frame(&self, id: i64, status: &str, result_json: &str) -> StoreResult<()> {
+    pub async fn finish_frame(
+        &self,
+        id: i64,
+        status: FrameStatus,
+        result_json: &str,
+    ) -> StoreResult<()> {
         sqlx::query("UPDATE frames SET status = $2, result_json = $3 WHERE id = $1")
             .bind(id)
             .bind(status)
@@ -56,7 +85,7 @@ impl Store {
 
     pub async fn frame(&self, camera_id: i64, id: i64) -> StoreResult<Option<StoredFrame>> {
         let row = sqlx::query(
-            "SELECT id, camera_id, mode, status, captured_at, result_json FROM frames WHERE camera_id = $1 AND id = $2",
+            "SELECT mode, status, captured_at, result_json FROM frames WHERE camera_id = $1 AND id = $2",
         )
         .bind(camera_id)
         .bind(id)
@@ -64,10 +93,8 @@ impl Store {
         .await?;
         row.map(|row| {
             Ok(StoredFrame {
-                id: row.try_get("id")?,
-                camera_id: row.try_get("camera_id")?,
-                mode: row.try_get("mode")?,
-                status: row.try_get("status")?,
+                mode: decode_text("frames", "mode", row.try_get("mode")?)?,
+                status: decode_text("frames", "status", row.try_get("status")?)?,
                 captured_at: row.try_get("captured_at")?,
                 result_json: row.try_get("result_json")?,
             })

@@ -1,24 +1,55 @@
 //! The latest location of every object, so a restart still answers "where is my X".
 
 use chrono::{DateTime, Utc};
-use serde::Serialize;
-use utoipa::ToSchema;
 
+use super::text::decode_text;
 use super::{Store, StoreResult};
+use crate::fusion::FixSource;
 
 /// An object's location in world coordinates (metres), with where it came from.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StoredLocation {
     pub object_id: i64,
     pub x: f64,
     pub y: f64,
     pub z: f64,
     pub error_m: f64,
-    /// `rfid`, `depth` or `rgb`.
-    pub source: String,
+    pub source: FixSource,
     pub timestamp: DateTime<Utc>,
     pub frame_id: Option<i64>,
     pub camera_id: Option<i64>,
+}
+
+/// A location as stored, its source still text.
+#[derive(sqlx::FromRow)]
+struct LocationRow {
+    object_id: i64,
+    x: f64,
+    y: f64,
+    z: f64,
+    error_m: f64,
+    source: String,
+    timestamp: DateTime<Utc>,
+    frame_id: Option<i64>,
+    camera_id: Option<i64>,
+}
+
+impl TryFrom<LocationRow> for StoredLocation {
+    type Error = super::StoreError;
+
+    fn try_from(row: LocationRow) -> StoreResult<Self> {
+        Ok(Self {
+            object_id: row.object_id,
+            x: row.x,
+            y: row.y,
+            z: row.z,
+            error_m: row.error_m,
+            source: decode_text("object_locations", "source", row.source)?,
+            timestamp: row.timestamp,
+            frame_id: row.frame_id,
+            camera_id: row.camera_id,
+        })
+    }
 }
 
 const LOCATION_COLUMNS: &str =
@@ -38,7 +69,7 @@ impl Store {
         .bind(location.y)
         .bind(location.z)
         .bind(location.error_m)
-        .bind(&location.source)
+        .bind(location.source)
         .bind(location.timestamp)
         .bind(location.frame_id)
         .bind(location.camera_id)
@@ -47,22 +78,16 @@ impl Store {
         Ok(())
     }
 
-    pub async fn location(&self, object_id: i64) -> StoreResult<Option<StoredLocation>> {
-        Ok(sqlx::query_as::<_, StoredLocation>(&format!(
-            "SELECT {LOCATION_COLUMNS} FROM object_locations WHERE object_id = $1"
-        ))
-        .bind(object_id)
-        .fetch_optional(&self.pool)
-        .await?)
-    }
-
     pub async fn site_locations(&self, site_id: i64) -> StoreResult<Vec<StoredLocation>> {
-        Ok(sqlx::query_as::<_, StoredLocation>(&format!(
+        sqlx::query_as::<_, LocationRow>(&format!(
             "SELECT {LOCATION_COLUMNS} FROM object_locations
              WHERE object_id IN (SELECT id FROM objects WHERE site_id = $1)"
         ))
         .bind(site_id)
         .fetch_all(&self.pool)
-        .await?)
+        .await?
+        .into_iter()
+        .map(StoredLocation::try_from)
+        .collect()
     }
 }

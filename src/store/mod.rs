@@ -14,6 +14,7 @@ mod locations;
 mod objects;
 mod readers;
 mod sites;
+mod text;
 
 use std::path::Path;
 use std::str::FromStr;
@@ -24,15 +25,16 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 
 pub use cameras::{Camera, CameraIntrinsics, NewCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
-pub use detectors::{Sample, StoredDetector};
+pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
 pub use devices::{Device, NewDevice};
 pub use error::StoreError;
 pub use fingerprints::{Fingerprint, NewFingerprint};
-pub use frames::{FRAMES_KEPT_PER_CAMERA, StoredFrame};
+pub use frames::{FRAMES_KEPT_PER_CAMERA, FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
 pub use readers::{NewReader, Reader};
-pub use sites::{NewSite, Site, SitePatch};
+pub use sites::{MissingMode, NewSite, Site, SitePatch};
+pub use text::{TextEnum, UnknownText};
 
 pub type StoreResult<T> = Result<T, StoreError>;
 

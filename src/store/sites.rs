@@ -1,13 +1,35 @@
 //! Sites: a floor with its localisation settings.
 
 use chrono::{DateTime, Utc};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::text::decode_text;
 use super::{Store, StoreResult};
+use crate::rfid::Weighting;
+
+/// How a reader heard on one side of a comparison only (the query or the fingerprint) counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MissingMode {
+    /// Compare the readers both sides heard, and penalise each one-sided reader.
+    #[default]
+    Penalty,
+    /// Stand the site's `default_rssi_dbm` in for "not heard" on both sides (the paper's rule).
+    Fill,
+}
+
+impl MissingMode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Penalty => "penalty",
+            Self::Fill => "fill",
+        }
+    }
+}
 
 /// A surveyed floor. `delta_m` is the fixed RoS half-width, or null when derived from the survey.
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema, sqlx::FromRow)]
+#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct Site {
     pub id: i64,
     pub name: String,
@@ -15,13 +37,49 @@ pub struct Site {
     pub length_m: f64,
     pub default_rssi_dbm: f64,
     pub k: i64,
-    /// `idw`, `uniform` or `paper`.
-    pub weighting: String,
-    /// How readers heard on one side only are compared: `penalty` or `fill`.
-    pub missing: String,
+    /// How the k nearest reference points are averaged.
+    pub weighting: Weighting,
+    /// How readers heard on one side only are compared.
+    pub missing: MissingMode,
     pub window_ms: i64,
     pub delta_m: Option<f64>,
     pub created_at: DateTime<Utc>,
+}
+
+/// A site as stored, its enumerations still text.
+#[derive(sqlx::FromRow)]
+struct SiteRow {
+    id: i64,
+    name: String,
+    width_m: f64,
+    length_m: f64,
+    default_rssi_dbm: f64,
+    k: i64,
+    weighting: String,
+    missing: String,
+    window_ms: i64,
+    delta_m: Option<f64>,
+    created_at: DateTime<Utc>,
+}
+
+impl TryFrom<SiteRow> for Site {
+    type Error = super::StoreError;
+
+    fn try_from(row: SiteRow) -> StoreResult<Self> {
+        Ok(Site {
+            id: row.id,
+            name: row.name,
+            width_m: row.width_m,
+            length_m: row.length_m,
+            default_rssi_dbm: row.default_rssi_dbm,
+            k: row.k,
+            weighting: decode_text("sites", "weighting", row.weighting)?,
+            missing: decode_text("sites", "missing", row.missing)?,
+            window_ms: row.window_ms,
+            delta_m: row.delta_m,
+            created_at: row.created_at,
+        })
+    }
 }
 
 /// A validated new site.
@@ -32,8 +90,8 @@ pub struct NewSite {
     pub length_m: f64,
     pub default_rssi_dbm: f64,
     pub k: i64,
-    pub weighting: String,
-    pub missing: String,
+    pub weighting: Weighting,
+    pub missing: MissingMode,
     pub window_ms: i64,
     pub delta_m: Option<f64>,
 }
@@ -46,8 +104,8 @@ pub struct SitePatch {
     pub length_m: Option<f64>,
     pub default_rssi_dbm: Option<f64>,
     pub k: Option<i64>,
-    pub weighting: Option<String>,
-    pub missing: Option<String>,
+    pub weighting: Option<Weighting>,
+    pub missing: Option<MissingMode>,
     pub window_ms: Option<i64>,
     pub delta_m: Option<Option<f64>>,
 }
@@ -99,7 +157,7 @@ const SITE_COLUMNS: &str = "id, name, width_m, length_m, default_rssi_dbm, k, we
 
 impl Store {
     pub async fn create_site(&self, site: &NewSite) -> StoreResult<Site> {
-        let row = sqlx::query_as::<_, Site>(&format!(
+        let row = sqlx::query_as::<_, SiteRow>(&format!(
             "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING {SITE_COLUMNS}"
         ))
@@ -108,36 +166,37 @@ impl Store {
         .bind(site.length_m)
         .bind(site.default_rssi_dbm)
         .bind(site.k)
-        .bind(&site.weighting)
-        .bind(&site.missing)
+        .bind(site.weighting)
+        .bind(site.missing)
         .bind(site.window_ms)
         .bind(site.delta_m)
         .bind(Utc::now())
         .fetch_one(&self.pool)
         .await?;
-        Ok(row)
+        row.try_into()
     }
 
     pub async fn list_sites(&self) -> StoreResult<Vec<Site>> {
-        Ok(
-            sqlx::query_as::<_, Site>(&format!("SELECT {SITE_COLUMNS} FROM sites ORDER BY id"))
-                .fetch_all(&self.pool)
-                .await?,
-        )
+        sqlx::query_as::<_, SiteRow>(&format!("SELECT {SITE_COLUMNS} FROM sites ORDER BY id"))
+            .fetch_all(&self.pool)
+            .await?
+            .into_iter()
+            .map(Site::try_from)
+            .collect()
     }
 
     pub async fn site(&self, id: i64) -> StoreResult<Option<Site>> {
-        Ok(
-            sqlx::query_as::<_, Site>(&format!("SELECT {SITE_COLUMNS} FROM sites WHERE id = $1"))
-                .bind(id)
-                .fetch_optional(&self.pool)
-                .await?,
-        )
+        sqlx::query_as::<_, SiteRow>(&format!("SELECT {SITE_COLUMNS} FROM sites WHERE id = $1"))
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?
+            .map(Site::try_from)
+            .transpose()
     }
 
     /// Writes every field of `site` (the caller has applied and validated a patch).
     pub async fn update_site(&self, site: &Site) -> StoreResult<Site> {
-        let row = sqlx::query_as::<_, Site>(&format!(
+        let row = sqlx::query_as::<_, SiteRow>(&format!(
             "UPDATE sites SET name = $2, width_m = $3, length_m = $4, default_rssi_dbm = $5, k = $6,
                  weighting = $7, missing = $8, window_ms = $9, delta_m = $10
              WHERE id = $1 RETURNING {SITE_COLUMNS}"
@@ -148,13 +207,13 @@ impl Store {
         .bind(site.length_m)
         .bind(site.default_rssi_dbm)
         .bind(site.k)
-        .bind(&site.weighting)
-        .bind(&site.missing)
+        .bind(site.weighting)
+        .bind(site.missing)
         .bind(site.window_ms)
         .bind(site.delta_m)
         .fetch_one(&self.pool)
         .await?;
-        Ok(row)
+        row.try_into()
     }
 
     /// Deletes the site and, by cascade, everything in it. Returns whether it existed.

@@ -629,8 +629,8 @@ mod tests {
                 length_m: 3.0,
                 default_rssi_dbm: -90.0,
                 k: 1,
-                weighting: "idw".into(),
-                missing: "penalty".into(),
+                weighting: crate::rfid::Weighting::Idw,
+                missing: crate::store::MissingMode::Penalty,
                 window_ms: 1000,
                 delta_m: None,
             })

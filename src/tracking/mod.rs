@@ -23,7 +23,7 @@ use crate::rfid::{self, ReadingWindows};
 use crate::store::{Store, StoreError, StoredLocation};
 
 pub use capture::CaptureOutcome;
-pub use runtime::{PAPER_DELTA_M, SiteRuntime, TrackedObject, build_survey, site_params};
+pub use runtime::{PAPER_DELTA_M, SiteRuntime, TrackedObject};
 
 use capture::ActiveCapture;
 
@@ -57,7 +57,7 @@ pub struct IngestSummary {
     pub dropped: usize,
 }
 
-/// A `location` event on the stream (DESIGN section 3).
+/// A `location` event on the stream: an object's location changed.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocationEvent<'a> {
     #[serde(rename = "type")]
@@ -123,9 +123,6 @@ impl Tracker {
         let now_ms = Utc::now().timestamp_millis();
         for site in store.list_sites().await? {
             for stored in store.site_locations(site.id).await? {
-                let Some(source) = FixSource::parse(&stored.source) else {
-                    continue;
-                };
                 if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
                     // Saved before future dates were refused: it would outrank every real fix.
                     tracing::warn!(
@@ -140,7 +137,7 @@ impl Tracker {
                     y: stored.y,
                     z: stored.z,
                     error_m: stored.error_m,
-                    source,
+                    source: stored.source,
                     timestamp_ms: stored.timestamp.timestamp_millis(),
                 };
                 let origin = FixOrigin {
@@ -321,7 +318,7 @@ impl Tracker {
                 y: fix.y,
                 z: fix.z,
                 error_m: fix.error_m,
-                source: fix.source.as_str().to_owned(),
+                source: fix.source,
                 timestamp,
                 frame_id: origin.frame_id,
                 camera_id: origin.camera_id,

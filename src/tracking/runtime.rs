@@ -3,11 +3,11 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
-use crate::rfid::{self, LocateParams, MissingReaders, ReferencePoint, Survey, Weighting};
-use crate::store::{Fingerprint, Reader, Site, Store, StoreError};
+use crate::rfid::{self, LocateParams, MissingReaders, ReferencePoint, Survey};
+use crate::store::{Fingerprint, MissingMode, Reader, Site, Store, StoreError};
 
 /// The RoS half-width used until a survey is large enough to derive one: the paper's
-/// measured RFID error (DESIGN section 1.3).
+/// measured RFID error.
 pub const PAPER_DELTA_M: f64 = 1.04;
 
 /// An object as the tracker needs it.
@@ -32,24 +32,31 @@ pub struct SiteRuntime {
     derived_delta_m: OnceLock<Option<f64>>,
 }
 
-/// The locate parameters a site's settings stand for.
-pub fn site_params(site: &Site) -> LocateParams {
-    let missing = if site.missing == "fill" {
-        MissingReaders::Fill {
+/// The locate parameters a site's settings stand for; a stored k below one is corrupt data.
+fn site_params(site: &Site) -> Result<LocateParams, StoreError> {
+    let missing = match site.missing {
+        MissingMode::Fill => MissingReaders::Fill {
             rssi_dbm: site.default_rssi_dbm,
-        }
-    } else {
-        MissingReaders::default()
+        },
+        MissingMode::Penalty => MissingReaders::default(),
     };
-    LocateParams {
-        k: usize::try_from(site.k).unwrap_or(1).max(1),
-        weighting: site.weighting.parse().unwrap_or(Weighting::Idw),
+    let k = usize::try_from(site.k)
+        .ok()
+        .filter(|&k| k >= 1)
+        .ok_or_else(|| StoreError::Corrupt {
+            table: "sites",
+            column: "k",
+            value: site.k.to_string(),
+        })?;
+    Ok(LocateParams {
+        k,
+        weighting: site.weighting,
         missing,
-    }
+    })
 }
 
 /// The survey of `fingerprints` over `readers`; a reader a fingerprint does not name was not heard.
-pub fn build_survey(readers: &[Reader], fingerprints: &[Fingerprint]) -> Survey {
+fn build_survey(readers: &[Reader], fingerprints: &[Fingerprint]) -> Survey {
     let mut survey = Survey::new(readers.iter().map(|r| r.name.clone()).collect());
     for fp in fingerprints {
         let rssi_dbm = readers
@@ -101,7 +108,7 @@ impl SiteRuntime {
             })
             .collect();
         Ok(Some(Self {
-            params: site_params(&site),
+            params: site_params(&site)?,
             reader_index: readers
                 .iter()
                 .enumerate()
@@ -124,7 +131,9 @@ impl SiteRuntime {
         self.tag_owner.get(epc).copied()
     }
 
-    /// The leave-one-out delta of DESIGN section 4, or `None` with fewer than two positions.
+    /// The RoS half-width derived from the survey: the leave-one-out p90 error, clamped to
+    /// between the survey's grid cell and half the floor's diagonal; `None` with fewer than two
+    /// positions.
     /// Costs a full leave-one-out the first time: call it off the async threads.
     pub fn derived_delta_m(&self) -> Option<f64> {
         *self.derived_delta_m.get_or_init(|| {

@@ -103,7 +103,7 @@ async fn a_future_dated_stored_location_does_not_freeze_the_object() {
             y: 2.0,
             z: 0.0,
             error_m: 1.0,
-            source: "rfid".into(),
+            source: tagsight::fusion::FixSource::Rfid,
             timestamp: "9999-01-01T00:00:00Z".parse().unwrap(),
             frame_id: None,
             camera_id: None,
