@@ -1368,6 +1368,7 @@ components:
   schemas:
     Camera:
       type: object
+      description: A calibrated RGB-D camera of a site.
       required:
       - id
       - site_id

@@ -12,7 +12,7 @@ use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::store::{Camera, CameraIntrinsics, NewCamera, WorldToCamera};
+use crate::store::{CameraIntrinsics, NewCamera, StoredCamera, WorldToCamera};
 
 /// Metres per depth unit unless given: the Kinect SDK reports depth in millimetres.
 pub const DEFAULT_DEPTH_SCALE_M: f64 = 0.001;
@@ -44,7 +44,7 @@ pub fn router() -> Router<AppState> {
 
 #[utoipa::path(operation_id = "cameras_create", post, path = "/api/v1/sites/{site}/cameras", tag = "cameras", params(("site" = i64, Path)),
     request_body = CreateCamera,
-    responses((status = 201, description = "Camera created", body = Camera),
+    responses((status = 201, description = "Camera created", body = StoredCamera),
               (status = 404, description = "No such site", body = Problem),
               (status = 409, description = "Name taken in the site", body = Problem),
               (status = 422, description = "Invalid intrinsics, rotation or size", body = Problem)))]
@@ -52,7 +52,7 @@ pub async fn create(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
     Json(body): Json<CreateCamera>,
-) -> ApiResult<(StatusCode, Json<Camera>)> {
+) -> ApiResult<(StatusCode, Json<StoredCamera>)> {
     lookup::existing_site(&state, site_id).await?;
     for (field, value) in [("width", body.width), ("height", body.height)] {
         validate::int_in_range(
@@ -81,20 +81,23 @@ pub async fn create(
 }
 
 #[utoipa::path(operation_id = "cameras_list", get, path = "/api/v1/sites/{site}/cameras", tag = "cameras", params(("site" = i64, Path)),
-    responses((status = 200, description = "The site's cameras", body = [Camera]),
+    responses((status = 200, description = "The site's cameras", body = [StoredCamera]),
               (status = 404, description = "No such site", body = Problem)))]
 pub async fn list(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
-) -> ApiResult<Json<Vec<Camera>>> {
+) -> ApiResult<Json<Vec<StoredCamera>>> {
     lookup::existing_site(&state, site_id).await?;
     Ok(Json(state.store.list_cameras(site_id).await?))
 }
 
 #[utoipa::path(operation_id = "cameras_get", get, path = "/api/v1/cameras/{camera}", tag = "cameras", params(("camera" = i64, Path)),
-    responses((status = 200, description = "The camera", body = Camera),
+    responses((status = 200, description = "The camera", body = StoredCamera),
               (status = 404, description = "No such camera", body = Problem)))]
-pub async fn get(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<Json<Camera>> {
+pub async fn get(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<StoredCamera>> {
     Ok(Json(lookup::existing_camera(&state, id).await?))
 }
 

@@ -17,7 +17,7 @@ use super::validate;
 use crate::ingest::impinj;
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::tracking::Reading;
+use crate::tracking::LiveReading;
 
 /// An R700 posting a few seconds of 130 reads/s stays far below this.
 const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
@@ -81,7 +81,7 @@ pub async fn post(
             unknown += 1;
             continue;
         };
-        readings.push(Reading {
+        readings.push(LiveReading {
             epc: validate::epc(&format!("[{i}].epcHex"), &tag.epc)?,
             reader,
             rssi_dbm: validate::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm)?,

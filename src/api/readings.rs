@@ -13,7 +13,7 @@ use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::tracking::{IngestSummary, Reading, SiteRuntime};
+use crate::tracking::{IngestSummary, LiveReading, SiteRuntime};
 
 /// Most readings in one request; a reader doing 130 reads/s fills this in over a minute.
 pub const MAX_READINGS_PER_REQUEST: usize = 10_000;
@@ -56,7 +56,10 @@ impl From<IngestSummary> for ReadingsAccepted {
 }
 
 /// Checks every reading; one bad reading rejects the batch so that no partial batch lands.
-pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResult<Vec<Reading>> {
+pub fn check_readings(
+    runtime: &SiteRuntime,
+    inputs: &[ReadingInput],
+) -> ApiResult<Vec<LiveReading>> {
     if inputs.len() > MAX_READINGS_PER_REQUEST {
         return Err(ApiError::PayloadTooLarge(format!(
             "at most {MAX_READINGS_PER_REQUEST} readings per request, got {}",
@@ -75,7 +78,7 @@ pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResu
                 ))
             })?;
             let timestamp_ms = input.timestamp.map_or(now_ms, |t| t.timestamp_millis());
-            Ok(Reading {
+            Ok(LiveReading {
                 epc: validate::epc(&format!("readings[{i}].epc"), &input.epc)?,
                 reader,
                 rssi_dbm: validate::rssi(&format!("readings[{i}].rssi_dbm"), input.rssi_dbm)?,

@@ -15,8 +15,8 @@ use crate::fusion::pipeline::Mode;
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
 use crate::state::AppState;
-use crate::store::{Camera, FrameStatus};
-use crate::tracking::vision::{FrameComputed, FrameError, FrameJob, FrameTicket, OwnedTarget};
+use crate::store::{FrameStatus, StoredCamera};
+use crate::tracking::vision::{FrameComputed, FrameJob, FrameJobError, FrameTicket, OwnedTarget};
 use crate::tracking::{FixOrigin, SiteRuntime};
 use crate::vision::depth::ObjectSize;
 
@@ -174,12 +174,12 @@ pub struct FrameUpload {
 /// A frame accepted by the workers, whose result is still to come.
 pub struct PendingFrame {
     state: AppState,
-    camera: Camera,
+    camera: StoredCamera,
     runtime: Arc<SiteRuntime>,
     frame_id: i64,
     mode: Mode,
     captured_at: DateTime<Utc>,
-    done: oneshot::Receiver<Result<FrameComputed, FrameError>>,
+    done: oneshot::Receiver<Result<FrameComputed, FrameJobError>>,
 }
 
 /// What is stored of a frame.
@@ -214,7 +214,7 @@ async fn targets(state: &AppState, runtime: &Arc<SiteRuntime>) -> ServiceResult<
 /// images do not decode is recorded as failed and refused.
 pub async fn submit(
     state: &AppState,
-    camera: Camera,
+    camera: StoredCamera,
     mode: Mode,
     upload: FrameUpload,
 ) -> ServiceResult<PendingFrame> {
@@ -283,7 +283,7 @@ impl PendingFrame {
     /// Waits for the workers, then records the result: stored, vision fixes offered to the
     /// tracker, event published.
     pub async fn finish(self) -> ServiceResult<FrameResult> {
-        let computed = self.done.await.unwrap_or(Err(FrameError::WorkerGone));
+        let computed = self.done.await.unwrap_or(Err(FrameJobError::WorkerGone));
         let (state, camera, frame_id) = (&self.state, &self.camera, self.frame_id);
         let result = match computed {
             Ok(computed) => {

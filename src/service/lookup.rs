@@ -4,7 +4,7 @@ use std::sync::Arc;
 
 use super::{ServiceError, ServiceResult};
 use crate::state::AppState;
-use crate::store::{Camera, Device, Object, Site};
+use crate::store::{Device, Object, Site, StoredCamera};
 use crate::tracking::SiteRuntime;
 
 pub async fn existing_site(state: &AppState, id: i64) -> ServiceResult<Site> {
@@ -32,7 +32,7 @@ pub async fn existing_object(state: &AppState, id: i64) -> ServiceResult<Object>
         .ok_or_else(|| ServiceError::not_found("object", id))
 }
 
-pub async fn existing_camera(state: &AppState, id: i64) -> ServiceResult<Camera> {
+pub async fn existing_camera(state: &AppState, id: i64) -> ServiceResult<StoredCamera> {
     state
         .store
         .camera(id)

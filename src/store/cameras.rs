@@ -30,8 +30,11 @@ pub struct WorldToCamera {
     pub translation: [f64; 3],
 }
 
+// Stored as given; the geometry layer's `geometry::Camera` is built from it by `model`.
+/// A calibrated RGB-D camera of a site.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
-pub struct Camera {
+#[schema(as = Camera)]
+pub struct StoredCamera {
     pub id: i64,
     pub site_id: i64,
     pub name: String,
@@ -84,7 +87,7 @@ impl NewCamera {
     }
 }
 
-impl Camera {
+impl StoredCamera {
     /// The camera model (validated again: stored data is trusted, but checked all the same).
     pub fn model(&self) -> Result<geometry::Camera, GeometryError> {
         camera_model(
@@ -99,8 +102,8 @@ impl Camera {
 const CAMERA_COLUMNS: &str =
     "id, site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at";
 
-fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Camera> {
-    Ok(Camera {
+fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<StoredCamera> {
+    Ok(StoredCamera {
         id: row.try_get("id")?,
         site_id: row.try_get("site_id")?,
         name: row.try_get("name")?,
@@ -116,7 +119,11 @@ fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Camera> {
 }
 
 impl Store {
-    pub async fn create_camera(&self, site_id: i64, camera: &NewCamera) -> StoreResult<Camera> {
+    pub async fn create_camera(
+        &self,
+        site_id: i64,
+        camera: &NewCamera,
+    ) -> StoreResult<StoredCamera> {
         let row = sqlx::query(&format!(
             "INSERT INTO cameras (site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {CAMERA_COLUMNS}"
@@ -134,7 +141,7 @@ impl Store {
         camera_from_row(&row)
     }
 
-    pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<Camera>> {
+    pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<StoredCamera>> {
         let rows = sqlx::query(&format!(
             "SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id"
         ))
@@ -144,7 +151,7 @@ impl Store {
         rows.iter().map(camera_from_row).collect()
     }
 
-    pub async fn camera(&self, id: i64) -> StoreResult<Option<Camera>> {
+    pub async fn camera(&self, id: i64) -> StoreResult<Option<StoredCamera>> {
         let row = sqlx::query(&format!(
             "SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1"
         ))

@@ -23,7 +23,7 @@ use std::time::Duration;
 use sqlx::SqlitePool;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
 
-pub use cameras::{Camera, CameraIntrinsics, NewCamera, WorldToCamera};
+pub use cameras::{CameraIntrinsics, NewCamera, StoredCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
 pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
 pub use devices::{Device, NewDevice};

@@ -19,7 +19,7 @@ use tokio::task::JoinHandle;
 use tokio::time::{Instant, MissedTickBehavior, interval, timeout, timeout_at};
 
 use super::devices::{ConnectionState, DeviceRegistry};
-use super::{Reading, SiteRuntime, Tracker, lock};
+use super::{LiveReading, SiteRuntime, Tracker, lock};
 use crate::api::validate::{RSSI_MAX_DBM, RSSI_MIN_DBM};
 use crate::ingest::llrp::session::{self, DeviceRead, SessionConfig, SessionState, SessionStatus};
 use crate::metrics::Metrics;
@@ -454,7 +454,7 @@ struct Skipped {
 }
 
 /// The batch's reads of mapped antennas with a plausible RSSI, timestamped by the reader.
-fn to_readings(batch: &[DeviceRead], index: &BTreeMap<u16, usize>) -> (Vec<Reading>, Skipped) {
+fn to_readings(batch: &[DeviceRead], index: &BTreeMap<u16, usize>) -> (Vec<LiveReading>, Skipped) {
     let mut skipped = Skipped::default();
     let readings = batch
         .iter()
@@ -467,7 +467,7 @@ fn to_readings(batch: &[DeviceRead], index: &BTreeMap<u16, usize>) -> (Vec<Readi
                 skipped.invalid_rssi += 1;
                 return None;
             }
-            Some(Reading {
+            Some(LiveReading {
                 epc: read.epc_hex.clone(),
                 reader,
                 rssi_dbm: read.rssi_dbm,

@@ -37,9 +37,10 @@ pub fn is_future_dated(timestamp_ms: i64, now_ms: i64) -> bool {
     timestamp_ms > now_ms.saturating_add(MAX_CLOCK_AHEAD_MS)
 }
 
-/// One validated reading: the reader is an index into the runtime's readers.
+/// One validated live reading as it enters the tracker (from HTTP, LLRP or Impinj), before the
+/// rfid windows keep it: the reader is an index into the runtime's readers.
 #[derive(Debug, Clone)]
-pub struct Reading {
+pub struct LiveReading {
     pub epc: String,
     pub reader: usize,
     pub rssi_dbm: f64,
@@ -204,7 +205,7 @@ impl Tracker {
     pub async fn ingest(
         &self,
         runtime: &SiteRuntime,
-        readings: &[Reading],
+        readings: &[LiveReading],
     ) -> Result<IngestSummary, StoreError> {
         let mut summary = IngestSummary::default();
         let now_ms = Utc::now().timestamp_millis();

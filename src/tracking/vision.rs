@@ -51,8 +51,9 @@ pub struct FrameComputed {
     pub total_ms: f64,
 }
 
+/// Why a frame job gave no result.
 #[derive(Debug, thiserror::Error)]
-pub enum FrameError {
+pub enum FrameJobError {
     #[error(transparent)]
     Decode(#[from] DecodeError),
     #[error("the pipeline failed: {0}")]
@@ -66,7 +67,7 @@ pub enum FrameError {
 /// Two answers from a worker: once the images decoded (or not), then the result.
 pub struct FrameTicket {
     pub decoded: oneshot::Receiver<Result<(), DecodeError>>,
-    pub done: oneshot::Receiver<Result<FrameComputed, FrameError>>,
+    pub done: oneshot::Receiver<Result<FrameComputed, FrameJobError>>,
 }
 
 pub struct VisionWorkers {
@@ -142,7 +143,7 @@ fn run_frame(
     job: FrameJob,
     decoded: oneshot::Sender<Result<(), DecodeError>>,
     scratch: &mut Scratch,
-) -> Result<FrameComputed, FrameError> {
+) -> Result<FrameComputed, FrameJobError> {
     let started = Instant::now();
     let size = (job.camera.width, job.camera.height);
     let images = decode::decode_rgb(&job.rgb, size).and_then(|rgb| {
