@@ -1,5 +1,5 @@
 //! Frame ingestion over HTTP on loopback with 640x480 PNG RGB + 16-bit depth pairs rendered by
-//! the simulator (DESIGN section 7: >= 30 fps sustained on 2 cores, p99 upload-to-event
+//! the simulator (the service's targets: >= 30 fps sustained on 2 cores, p99 upload-to-event
 //! < 100 ms), and WebSocket fan-out of one event to many clients (p99 < 50 ms). The site is
 //! the demo's, with the guitar's detector trained and its readings streaming at 10 Hz, so each
 //! frame is searched as in service; the percentiles are printed from every measured event.
@@ -218,7 +218,7 @@ fn frames(c: &mut Criterion) {
                     let latency = started.elapsed();
                     latencies.record(latency);
                     total += latency;
-                    // At most 100 events per second (DESIGN section 7).
+                    // At most 100 events per second, the event rate the service is sized for.
                     tokio::time::sleep_until((started + EVENT_PERIOD).into()).await;
                 }
                 total

@@ -27,10 +27,7 @@ pub fn router() -> Router<AppState> {
 #[utoipa::path(operation_id = "health_healthz", get, path = "/healthz", tag = "health",
     responses((status = 200, description = "The server is up and its database answers", body = Health)))]
 pub async fn healthz(State(state): State<AppState>) -> ApiResult<Json<Health>> {
-    sqlx::query("SELECT 1")
-        .execute(state.store.pool())
-        .await
-        .map_err(crate::store::StoreError::from)?;
+    state.store.ping().await?;
     Ok(Json(Health { status: "ok" }))
 }
 

@@ -22,9 +22,9 @@ pub mod validate;
 
 use axum::Router;
 
-use crate::state::AppState;
+use problem::ApiError;
 
-pub use problem::{ApiError, ApiResult, Problem};
+use crate::state::AppState;
 
 /// Every API route; the caller adds state, static pages and middleware.
 pub fn routes() -> Router<AppState> {

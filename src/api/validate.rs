@@ -54,16 +54,6 @@ pub fn finite(field: &str, value: f64) -> Result<f64, ApiError> {
     }
 }
 
-pub fn positive(field: &str, value: f64) -> Result<f64, ApiError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(ApiError::invalid(format!(
-            "{field} must be a positive number, got {value}"
-        )))
-    }
-}
-
 pub fn in_range(field: &str, value: f64, min: f64, max: f64) -> Result<f64, ApiError> {
     if value.is_finite() && (min..=max).contains(&value) {
         Ok(value)

@@ -9,7 +9,7 @@ use super::{Store, StoreResult};
 use crate::fusion::pipeline::Mode;
 
 /// Results kept per camera; older frames are pruned as new ones arrive.
-pub const FRAMES_KEPT_PER_CAMERA: i64 = 1000;
+const FRAMES_KEPT_PER_CAMERA: i64 = 1000;
 /// Pruning runs once every this many frames, not on every insert.
 const PRUNE_EVERY_FRAMES: i64 = 100;
 

@@ -29,7 +29,7 @@ pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
 pub use devices::{Device, NewDevice};
 pub use error::StoreError;
 pub use fingerprints::{Fingerprint, NewFingerprint};
-pub use frames::{FRAMES_KEPT_PER_CAMERA, FrameStatus, StoredFrame};
+pub use frames::{FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
 pub use readers::{NewReader, Reader};
@@ -61,8 +61,10 @@ impl Store {
         Ok(Self { pool })
     }
 
-    pub fn pool(&self) -> &SqlitePool {
-        &self.pool
+    /// Whether the database answers a trivial query.
+    pub async fn ping(&self) -> StoreResult<()> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
     }
 
     pub async fn close(&self) {

@@ -23,7 +23,7 @@ use crate::rfid::{self, ReadingWindows};
 use crate::store::{Store, StoreError, StoredLocation};
 
 pub use capture::CaptureOutcome;
-pub use runtime::{PAPER_DELTA_M, SiteRuntime, TrackedObject};
+pub use runtime::{SiteRuntime, TrackedObject};
 
 use capture::ActiveCapture;
 
