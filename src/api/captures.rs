@@ -12,11 +12,14 @@ use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::store::{Capture, CaptureStatus, Fingerprint, NewCapture};
+use crate::store::{Capture, CaptureStatus, DEFAULT_SURVEY, Fingerprint, NewCapture};
 
 /// The paper holds the tag still for one second at each reference point.
-pub const DEFAULT_CAPTURE_MS: i64 = 1000;
-pub const MAX_CAPTURE_MS: i64 = 60_000;
+const DEFAULT_CAPTURE_MS: i64 = 1000;
+/// Shortest capture: a reader reporting every few milliseconds still needs some to average.
+const MIN_CAPTURE_MS: i64 = 10;
+/// Longest capture: nobody holds a tag still for more than a minute.
+const MAX_CAPTURE_MS: i64 = 60_000;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -65,11 +68,11 @@ pub async fn create(
         x: validate::in_range("x", body.x, 0.0, runtime.site.width_m)?,
         y: validate::in_range("y", body.y, 0.0, runtime.site.length_m)?,
         z: validate::finite("z", body.z.unwrap_or(0.0))?,
-        survey: validate::name("survey", body.survey.as_deref().unwrap_or("default"))?,
+        survey: validate::name("survey", body.survey.as_deref().unwrap_or(DEFAULT_SURVEY))?,
         duration_ms: validate::int_in_range(
             "duration_ms",
             body.duration_ms.unwrap_or(DEFAULT_CAPTURE_MS),
-            10,
+            MIN_CAPTURE_MS,
             MAX_CAPTURE_MS,
         )?,
     };

@@ -17,12 +17,14 @@ use super::validate;
 use crate::rfid::{self, Weighting};
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::store::{Fingerprint, NewFingerprint};
+use crate::store::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
 use crate::tracking::SiteRuntime;
 
 /// Largest import accepted: 20k points x 520 readers as CSV is about 40 MiB.
 const IMPORT_BODY_LIMIT: usize = 64 * 1024 * 1024;
-const DEFAULT_SURVEY: &str = "default";
+/// Largest standard deviation of a reader's RSSI at a point: the whole span of RSSI a reader
+/// reports (-120 to 0 dBm) is 120 dB.
+const MAX_RSSI_STD_DB: f64 = 120.0;
 
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -112,7 +114,7 @@ fn check_fingerprint(
                 if is_rssi {
                     validate::rssi(&field, *v)?;
                 } else {
-                    validate::in_range(&field, *v, 0.0, 120.0)?;
+                    validate::in_range(&field, *v, 0.0, MAX_RSSI_STD_DB)?;
                 }
             }
         }

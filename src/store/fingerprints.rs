@@ -10,6 +10,9 @@ use utoipa::ToSchema;
 use super::error::corrupt_json;
 use super::{Store, StoreResult};
 
+/// The survey a fingerprint belongs to unless it names one.
+pub const DEFAULT_SURVEY: &str = "default";
+
 /// RSSI per reader name in dBm; `None` = the reader did not hear the tag.
 pub type RssiByReader = BTreeMap<String, Option<f64>>;
 

@@ -28,7 +28,7 @@ pub use captures::{Capture, CaptureStatus, NewCapture};
 pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
 pub use devices::{Device, NewDevice};
 pub use error::StoreError;
-pub use fingerprints::{Fingerprint, NewFingerprint};
+pub use fingerprints::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
 pub use frames::{FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
