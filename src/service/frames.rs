@@ -190,6 +190,15 @@ pub enum StoredResult {
     Pending(FrameResult),
 }
 
+/// Stores a frame's result as the JSON document GET answers with.
+async fn record(state: &AppState, result: &FrameResult) -> ServiceResult<()> {
+    let json = serde_json::to_string(result).expect("a frame result serialises");
+    Ok(state
+        .store
+        .finish_frame(result.frame_id, result.status, &json)
+        .await?)
+}
+
 /// Every object of the site with what the pipeline needs to look for it.
 async fn targets(state: &AppState, runtime: &Arc<SiteRuntime>) -> ServiceResult<Vec<OwnedTarget>> {
     let delta_m = sites::effective_delta_m(runtime).await?;
@@ -256,11 +265,7 @@ pub async fn submit(
         .await?;
     if let Ok(Err(error)) = decoded.await {
         let failed = FrameResult::failed(frame_id, camera.id, mode, upload.captured_at, &error);
-        let json = serde_json::to_string(&failed).expect("a frame result serialises");
-        state
-            .store
-            .finish_frame(frame_id, FrameStatus::Failed, &json)
-            .await?;
+        record(state, &failed).await?;
         return Err(error.into());
     }
     state.vision.keep_image(camera.id, frame_id, upload.rgb);
@@ -293,11 +298,7 @@ impl PendingFrame {
                 FrameResult::failed(frame_id, camera.id, self.mode, self.captured_at, error)
             }
         };
-        let json = serde_json::to_string(&result).expect("a frame result serialises");
-        state
-            .store
-            .finish_frame(frame_id, result.status, &json)
-            .await?;
+        record(state, &result).await?;
         for found in &result.detections {
             let fix = LocationFix {
                 x: found.x,
