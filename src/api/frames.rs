@@ -14,7 +14,7 @@ use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::app::AppState;
-use crate::fusion::pipeline::Mode;
+use crate::fusion::pipeline::{Mode, RfidPrior};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
 use crate::store::Camera;
@@ -199,7 +199,10 @@ async fn targets(
                 width_m: object.width_m,
                 height_m: object.height_m,
             },
-            rfid: state.tracker.latest_rfid_fix(object_id).map(|f| (f.x, f.y)),
+            rfid: state
+                .tracker
+                .latest_rfid_fix(object_id)
+                .map(|f| RfidPrior::new(f.x, f.y, f.error_m)),
             delta_m,
             detector: super::detectors::detector(state, object_id).await?,
         });

@@ -11,7 +11,9 @@ use serde::Serialize;
 use super::localization::{Table2Setup, target_for, truth_of};
 use super::metrics::{DetectionCounts, FrameVerdict, Truth, verdict};
 use super::rfid_cases::{LiveReads, locate_query};
-use crate::fusion::pipeline::{FrameData, Mode, PipelineOptions, Scratch, process_frame};
+use crate::fusion::pipeline::{
+    FrameData, Mode, PipelineOptions, RfidPrior, Scratch, process_frame,
+};
 use crate::geometry::DepthView;
 use crate::sim::scene::{GuitarPlacement, Scene};
 use crate::vision::ImageRef;
@@ -95,7 +97,11 @@ pub fn calibrate_hit_threshold(
                 rgb: ImageRef::from(&frame.rgb),
                 depth: Some(depth),
             };
-            let target = target_for(fix.map(|f| (f.x, f.y)), setup.delta_m, &collecting);
+            let target = target_for(
+                fix.map(|f| RfidPrior::new(f.x, f.y, f.error_m)),
+                setup.delta_m,
+                &collecting,
+            );
             let outcome = process_frame(
                 &frame.camera,
                 &data,

@@ -15,8 +15,8 @@ use rayon::prelude::*;
 use super::metrics::{FrameVerdict, ObjectBoxes, Truth, verdict, with_aspect};
 use super::rfid_cases::{LiveReads, RssiQuery, fix_error_m, locate_query};
 use crate::fusion::pipeline::{
-    Found, FrameData, Mode, ObjectDetector, PipelineOptions, Scratch, StageTimings, Target,
-    process_frame,
+    Found, FrameData, Mode, ObjectDetector, PipelineOptions, RfidPrior, Scratch, StageTimings,
+    Target, process_frame,
 };
 use crate::geometry::{DepthView, FloorSquare, GeometryError, PixelRect, Ros1Rule};
 use crate::rfid::{LocateParams, Survey};
@@ -212,7 +212,11 @@ fn run_frame(
         rgb: ImageRef::from(&frame.rgb),
         depth: Some(depth),
     };
-    let target = target_for(rfid.map(|e| (e.x, e.y)), setup.delta_m, setup.detector);
+    let target = target_for(
+        rfid.map(|e| RfidPrior::new(e.x, e.y, e.error_m)),
+        setup.delta_m,
+        setup.detector,
+    );
     let truth = truth_of(&frame.truth, frame.camera.width, frame.camera.height);
     let mut run = |mode: Mode, rule: Ros1Rule, extra_ms: f64| -> Result<ModeRecord, FrameError> {
         let options = PipelineOptions { ros1_rule: rule };
@@ -267,11 +271,11 @@ fn miss_cause(
     setup: &Table2Setup<'_>,
     frame: &Frame,
     depth: &DepthView<'_>,
-    rfid: Option<(f64, f64)>,
+    rfid: Option<RfidPrior>,
     truth: PixelRect,
     segmenter: &mut DepthSegmenter,
 ) -> MissCause {
-    let Some((x, y)) = rfid else {
+    let Some(RfidPrior { x, y, .. }) = rfid else {
         return MissCause::NoRfidFix;
     };
     let camera = &frame.camera;
@@ -344,7 +348,7 @@ fn mode_record(
 }
 
 /// The guitar as the pipeline's target: its size, the RFID fix and delta, the detector.
-pub fn target_for(rfid: Option<(f64, f64)>, delta_m: f64, detector: &ObjectDetector) -> Target<'_> {
+pub fn target_for(rfid: Option<RfidPrior>, delta_m: f64, detector: &ObjectDetector) -> Target<'_> {
     let (width_m, height_m) = GUITAR_SIZE_M;
     Target {
         object_id: OBJECT_ID,

@@ -10,7 +10,8 @@ use tokio::sync::oneshot;
 
 use super::lock;
 use crate::fusion::pipeline::{
-    self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, Scratch, Target,
+    self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, RfidPrior, Scratch,
+    Target,
 };
 use crate::fusion::pool::{QueueFull, WorkerPool};
 use crate::geometry::{Camera, DepthView};
@@ -29,7 +30,7 @@ pub const IMAGES_KEPT_PER_CAMERA: usize = 8;
 pub struct OwnedTarget {
     pub object_id: i64,
     pub size: ObjectSize,
-    pub rfid: Option<(f64, f64)>,
+    pub rfid: Option<RfidPrior>,
     pub delta_m: f64,
     pub detector: Option<Arc<ObjectDetector>>,
 }
