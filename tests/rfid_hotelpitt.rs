@@ -9,11 +9,16 @@ use tagsight::rfid::{
 /// The radiomap's own "not heard" value (its `# NaN -110` header).
 const RADIOMAP_NOT_HEARD_DBM: f64 = -110.0;
 
-/// Parses the API-format CSV (x,y,z,survey,<reader>...; empty = not heard).
+/// Floor 0's survey.
 fn load_survey() -> Survey {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/fixtures/anyplace-hotelpitt/floor0-fingerprints.csv"
+    load_floor(0)
+}
+
+/// Parses the API-format CSV (x,y,z,survey,<reader>...; empty = not heard) of floor 0 or 1.
+fn load_floor(floor: u8) -> Survey {
+    let path = format!(
+        "{}/tests/fixtures/anyplace-hotelpitt/floor{floor}-fingerprints.csv",
+        env!("CARGO_MANIFEST_DIR")
     );
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -116,4 +121,65 @@ fn penalty_mode_beats_the_fill_on_the_real_survey() {
     // The paper's printed weights (farther = heavier) are worse than either.
     let paper = evaluate(&survey, 3, Weighting::Paper, MissingReaders::default());
     assert!(paper.mean_m > penalty.mean_m, "paper {:.3} m", paper.mean_m);
+}
+
+#[test]
+fn the_field_model_locates_every_point_of_the_real_survey() {
+    // On a WiFi walk the interpolated field trails WKNN (2.9 against 2.4 m at K=8 and K=3):
+    // corridors leave little to interpolate between. `tune` chooses the method per site; this
+    // holds the field to locating every point, within 1.5 times the WKNN error.
+    let survey = load_survey();
+    let wknn = evaluate(&survey, 3, Weighting::Idw, MissingReaders::default());
+    let field = tagsight::rfid::FieldModel::fit(&survey).unwrap();
+    for k in [1, 3, 5, 8] {
+        for missing in [
+            MissingReaders::default(),
+            MissingReaders::Fill {
+                rssi_dbm: RADIOMAP_NOT_HEARD_DBM,
+            },
+        ] {
+            let params = LocateParams {
+                k,
+                weighting: Weighting::Idw,
+                missing,
+            };
+            let eval = field.leave_one_out(&survey, &params);
+            println!(
+                "field K={k} {missing:?}: mean {:.3} m, median {:.3} m, skipped {}",
+                eval.mean_m, eval.p50_m, eval.skipped
+            );
+            assert_eq!(eval.skipped, 0);
+            if missing == MissingReaders::default() {
+                assert!(eval.mean_m < 1.5 * wknn.mean_m, "{:.3} m", eval.mean_m);
+            }
+        }
+    }
+}
+
+#[test]
+fn tune_matches_or_beats_both_references_on_both_floors() {
+    use tagsight::rfid::{LocateMethod, MatchSettings, tune};
+    // (floor, K=3 inverse distance at the radiomap's -110 dBm: the shared data's reference)
+    for (floor, fill_reference) in [(0u8, 3.61), (1, 3.62)] {
+        let survey = load_floor(floor);
+        let penalty = evaluate(&survey, 3, Weighting::Idw, MissingReaders::default());
+        let current = MatchSettings {
+            method: LocateMethod::Wknn,
+            params: LocateParams::default(),
+        };
+        let started = std::time::Instant::now();
+        let outcome = tune(std::slice::from_ref(&survey), &current).unwrap();
+        println!(
+            "floor {floor}: tuned {:?} mean {:.3} m (current {:.3} m, K=3 penalty {:.3} m) over {} candidates in {:.2} s",
+            outcome.best,
+            outcome.best_score.mean_m,
+            outcome.current_score.mean_m,
+            penalty.mean_m,
+            outcome.candidates,
+            started.elapsed().as_secs_f64()
+        );
+        assert_eq!(outcome.best_score.located, survey.len());
+        assert!(outcome.best_score.mean_m <= penalty.mean_m + 1e-9);
+        assert!(outcome.best_score.mean_m < fill_reference);
+    }
 }

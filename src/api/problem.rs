@@ -6,11 +6,11 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use crate::fusion::decode::DecodeError;
 use crate::geometry::GeometryError;
 use crate::rfid::LocateError;
 use crate::service::ServiceError;
 use crate::store::{StoreError, UnknownText};
+use crate::vision::codec::DecodeError;
 
 /// What went wrong with a request, mapped to one HTTP status each.
 #[derive(Debug, thiserror::Error)]

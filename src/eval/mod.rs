@@ -15,6 +15,7 @@ pub mod localization;
 pub mod metrics;
 pub mod paper;
 pub mod plots;
+pub mod records;
 pub mod report;
 pub mod rfid_cases;
 pub mod summary;
@@ -33,7 +34,8 @@ use crate::sim::samples::{self, SampleError, SamplePlan};
 use crate::sim::scene::SceneConfig;
 use crate::vision::{DetectorTrainOptions, HogParams, TrainOptions, TrainedDetector, VisionError};
 
-pub use localization::FrameRecord;
+pub use crate::seed::stream_seed;
+pub use records::FrameRecord;
 pub use rfid_cases::{CaseResult, VariantResult};
 pub use summary::{MethodResult, Ros1RuleResult, Table2};
 
@@ -219,7 +221,8 @@ impl From<&TrainedDetector> for ViewTraining {
     }
 }
 
-/// A DESIGN section 7 target read from this run.
+/// One of the project's targets (see `report`: fused accuracy and speed, RFID-only accuracy
+/// near the paper's) and this run's value for it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TargetCheck {
     pub what: String,
@@ -292,17 +295,6 @@ impl Report {
         r.stage_seconds = StageSeconds::default();
         r
     }
-}
-
-/// The seed of one random stream: splitmix64 of the run's seed, a purpose and an index.
-pub fn stream_seed(seed: u64, purpose: u64, index: u64) -> u64 {
-    let mix = |value: u64| {
-        let mut z = value.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    };
-    mix(mix(seed ^ mix(purpose)) ^ index)
 }
 
 /// Runs the evaluation and writes report.md, report.json and the figures into `out_dir`

@@ -3,9 +3,10 @@
 
 use serde::Serialize;
 
-use super::localization::{FrameRecord, MissCause, ModeRecord};
-use super::metrics::{DetectionCounts, ErrorStats, FrameVerdict, mean, median};
+use super::metrics::{DetectionCounts, ErrorStats, FrameVerdict};
+use super::records::{FrameRecord, MissCause, ModeRecord};
 use crate::fusion::pipeline::StageTimings;
+use crate::stats::{mean, median};
 
 /// One method's row.
 #[derive(Debug, Clone, PartialEq, Serialize)]

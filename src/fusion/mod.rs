@@ -1,9 +1,9 @@
 //! Fusing RFID and vision: which fix an object's location is, and the per-frame pipeline.
 
-pub mod decode;
 pub mod ground;
 pub mod guidance;
 pub mod location_state;
 pub mod pipeline;
+pub mod tracker;
 
 pub use location_state::{FixSource, LocationFix};

@@ -1,4 +1,4 @@
-//! Weighted k-nearest-neighbour matching of a live RSSI vector against the survey (DESIGN 1.2).
+//! Weighted k-nearest-neighbour matching of a live RSSI vector against the survey.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -8,6 +8,7 @@ use serde::Serialize;
 use super::distance::{Distance, Query};
 use super::survey::check_rssi;
 use super::{LocateError, LocateParams, Survey, Weighting};
+use crate::geometry::Position;
 
 /// Guards the inverse-distance division only: far below any RSSI resolution (readers report
 /// 0.5-1 dB steps), so weights differ from the textbook 1/d by eps/d relative, under 1e-9 for
@@ -19,7 +20,7 @@ pub(super) const FALLBACK_GRID_CELL_M: f64 = 0.4;
 
 /// RMS distance from a uniformly random floor point to the nearest node of a square grid of
 /// spacing s is s / sqrt(6): no fix from that grid is better than this on average.
-const GRID_QUANTISATION_RMS_PER_CELL: f64 = 0.408_248_290_463_863; // 1 / sqrt(6)
+pub(super) const GRID_QUANTISATION_RMS_PER_CELL: f64 = 0.408_248_290_463_863; // 1 / sqrt(6)
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Neighbor {
@@ -43,6 +44,12 @@ pub struct Fix {
     pub error_m: f64,
     /// Nearest first; ties in distance in survey order.
     pub neighbors: Vec<Neighbor>,
+}
+
+impl Fix {
+    pub fn position(&self) -> Position {
+        Position::new(self.x, self.y, self.z)
+    }
 }
 
 /// Locates one live RSSI vector (indexed like `survey.readers()`, NaN = not heard).
@@ -136,7 +143,7 @@ fn nearest(
 }
 
 /// Normalised weights of the neighbours (nearest first), per weighting mode.
-fn weights(distances: &[f64], weighting: Weighting) -> Vec<f64> {
+pub(super) fn weights(distances: &[f64], weighting: Weighting) -> Vec<f64> {
     let n = distances.len() as f64;
     let raw: Vec<f64> = match weighting {
         Weighting::Uniform => vec![1.0; distances.len()],

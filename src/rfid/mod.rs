@@ -1,5 +1,5 @@
 //! RFID fingerprint localization: a reference survey, WKNN matching with missing-reader handling,
-//! per-tag reading windows, and leave-one-out evaluation (DESIGN sections 1.1, 1.2 and 4).
+//! per-tag reading windows, leave-one-out evaluation and the plausible RSSI bounds.
 //!
 //! Plain synchronous Rust over plain data: the API and the store adapt it.
 
@@ -7,18 +7,27 @@ mod distance;
 mod epc;
 mod error;
 mod evaluation;
+mod field;
 mod locate;
 mod params;
+mod rssi;
 mod survey;
+mod tune;
 mod window;
 
 pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
 pub use error::LocateError;
 pub use evaluation::{Evaluation, PointError, derive_delta_m, leave_one_out};
+pub use field::FieldModel;
 pub use locate::{Fix, Neighbor, locate, mean_fix};
 pub use params::{
     DEFAULT_MIN_SHARED_READERS, DEFAULT_PENALTY_DB, LocateParams, MissingReaders,
     ParseWeightingError, Weighting,
 };
+pub use rssi::{RSSI_MAX_DBM, RSSI_MIN_DBM, is_plausible_rssi_dbm};
 pub use survey::{ReferencePoint, SAME_POSITION_TOLERANCE_M, Survey};
+pub use tune::{
+    CHANGE_DB_FLOOR, FILL_MARGIN_DB, LocateMethod, MatchSettings, TuneOutcome, TuneScore,
+    survey_change_db, survey_fill_dbm, tune,
+};
 pub use window::{CaptureSummary, Reading, ReadingWindows};

@@ -8,10 +8,10 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::{ServiceError, ServiceResult, TrainingError};
-use crate::fusion::decode;
 use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
 use crate::state::AppState;
 use crate::store::{Object, SampleCounts, SampleLabel, TextEnum};
+use crate::vision::codec;
 use crate::vision::{DetectorTrainOptions, HogParams, ImageRef, TrainedDetector, train_detector};
 
 /// Thinner samples carry no shape to learn from, whatever they are resized to.
@@ -95,14 +95,14 @@ pub async fn add_samples(
             .into_iter()
             .enumerate()
             .map(|(i, bytes)| {
-                let info = decode::probe("image", &bytes)?;
+                let info = codec::probe("image", &bytes)?;
                 if info.width < MIN_SAMPLE_SIDE_PX || info.height < MIN_SAMPLE_SIDE_PX {
                     return Err(ServiceError::invalid(format!(
                         "image {i}: {}x{} is smaller than {MIN_SAMPLE_SIDE_PX}x{MIN_SAMPLE_SIDE_PX}",
                         info.width, info.height
                     )));
                 }
-                decode::decode_rgb(&bytes, (info.width, info.height))
+                codec::decode_rgb(&bytes, (info.width, info.height))
                     .map_err(|e| ServiceError::invalid(format!("image {i}: {e}")))?;
                 Ok((label, info.width, info.height, bytes.to_vec()))
             })
@@ -141,8 +141,8 @@ pub async fn train(
         let decoded: Vec<(SampleLabel, image::RgbImage)> = samples
             .iter()
             .map(|s| {
-                let info = decode::probe("image", &s.image)?;
-                let rgb = decode::decode_rgb(&s.image, (info.width, info.height))?;
+                let info = codec::probe("image", &s.image)?;
+                let rgb = codec::decode_rgb(&s.image, (info.width, info.height))?;
                 Ok((s.label, rgb))
             })
             .collect::<Result<_, TrainingError>>()?;
@@ -172,6 +172,7 @@ pub async fn train(
             frontal: frontal.svm,
             side: side.svm,
             options: default_detect_options(),
+            calibration: None,
         };
         Ok((detector, summary))
     };

@@ -1,9 +1,9 @@
 //! The service layer's error: what went wrong with a use case, in terms the HTTP layer maps to a
 //! status without knowing which use case failed.
 
-use crate::fusion::decode::DecodeError;
 use crate::store::StoreError;
 use crate::vision::VisionError;
+use crate::vision::codec::DecodeError;
 
 /// A failed use case.
 #[derive(Debug, thiserror::Error)]

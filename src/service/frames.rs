@@ -10,14 +10,14 @@ use tokio::sync::oneshot;
 use utoipa::ToSchema;
 
 use super::{ServiceError, ServiceResult, detectors, lookup, sites};
-use crate::fusion::decode;
-use crate::fusion::pipeline::Mode;
+use crate::fusion::pipeline::{Mode, RfidPrior};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
 use crate::state::AppState;
 use crate::store::{FrameStatus, StoredCamera};
 use crate::tracking::vision::{FrameComputed, FrameJob, FrameJobError, FrameTicket, OwnedTarget};
 use crate::tracking::{FixOrigin, SiteRuntime};
+use crate::vision::codec;
 use crate::vision::depth::ObjectSize;
 
 /// Seconds a client should wait after a full queue refused its frame before sending the next.
@@ -210,7 +210,10 @@ async fn targets(state: &AppState, runtime: &Arc<SiteRuntime>) -> ServiceResult<
                 width_m: object.width_m,
                 height_m: object.height_m,
             },
-            rfid: state.tracker.latest_rfid_fix(object_id).map(|f| (f.x, f.y)),
+            rfid: state
+                .tracker
+                .latest_rfid_fix(object_id)
+                .map(|f| RfidPrior::new(f.x, f.y, f.error_m)),
             delta_m,
             detector: detectors::detector(state, object_id).await?,
         });
@@ -228,7 +231,7 @@ pub async fn submit(
     upload: FrameUpload,
 ) -> ServiceResult<PendingFrame> {
     let size = (camera.width, camera.height);
-    let info = decode::probe("rgb", &upload.rgb)?;
+    let info = codec::probe("rgb", &upload.rgb)?;
     if (info.width, info.height) != size {
         return Err(ServiceError::invalid(format!(
             "rgb: the image is {}x{}, the camera's is {}x{}",
@@ -236,7 +239,7 @@ pub async fn submit(
         )));
     }
     if let Some(depth) = &upload.depth {
-        decode::check_depth(depth, size)?;
+        codec::check_depth(depth, size)?;
     }
     let runtime = lookup::site_runtime(state, camera.site_id).await?;
     let job = FrameJob {
@@ -377,7 +380,7 @@ pub fn kept_image(
             "frame {frame_id} of camera {camera_id} is not kept (only the latest are)"
         ))
     })?;
-    let content_type = match decode::probe("rgb", &image) {
+    let content_type = match codec::probe("rgb", &image) {
         Ok(info) if info.format == image::ImageFormat::Jpeg => "image/jpeg",
         _ => "image/png",
     };

@@ -10,11 +10,12 @@ use tokio::sync::oneshot;
 
 use super::lock;
 use super::pool::{QueueFull, WorkerPool};
-use crate::fusion::decode::{self, DecodeError};
 use crate::fusion::pipeline::{
-    self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, Scratch, Target,
+    self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, RfidPrior, Scratch,
+    Target,
 };
 use crate::geometry::{Camera, DepthView};
+use crate::vision::codec::{self, DecodeError};
 use crate::vision::depth::ObjectSize;
 use crate::vision::{ImageRef, VisionError};
 
@@ -29,7 +30,7 @@ pub const IMAGES_KEPT_PER_CAMERA: usize = 8;
 pub struct OwnedTarget {
     pub object_id: i64,
     pub size: ObjectSize,
-    pub rfid: Option<(f64, f64)>,
+    pub rfid: Option<RfidPrior>,
     pub delta_m: f64,
     pub detector: Option<Arc<ObjectDetector>>,
 }
@@ -146,12 +147,12 @@ fn run_frame(
 ) -> Result<FrameComputed, FrameJobError> {
     let started = Instant::now();
     let size = (job.camera.width, job.camera.height);
-    let images = decode::decode_rgb(&job.rgb, size).and_then(|rgb| {
+    let images = codec::decode_rgb(&job.rgb, size).and_then(|rgb| {
         Ok((
             rgb,
             job.depth
                 .as_deref()
-                .map(|d| decode::decode_depth(d, size))
+                .map(|d| codec::decode_depth(d, size))
                 .transpose()?,
         ))
     });
