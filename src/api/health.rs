@@ -1,27 +1,33 @@
 //! Liveness and metrics.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::header;
 use axum::response::IntoResponse;
+use axum::routing;
 use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::extract::Json;
 use super::problem::ApiResult;
-use crate::app::AppState;
+use crate::state::AppState;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct Health {
     pub status: &'static str,
 }
 
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/healthz", routing::get(healthz))
+        .route("/metrics", routing::get(metrics))
+}
+
 #[utoipa::path(operation_id = "health_healthz", get, path = "/healthz", tag = "health",
     responses((status = 200, description = "The server is up and its database answers", body = Health)))]
 pub async fn healthz(State(state): State<AppState>) -> ApiResult<Json<Health>> {
-    sqlx::query("SELECT 1")
-        .execute(state.store.pool())
-        .await
-        .map_err(crate::store::StoreError::from)?;
+    state.store.ping().await?;
     Ok(Json(Health { status: "ok" }))
 }
 

@@ -2,16 +2,19 @@
 
 use std::collections::BTreeMap;
 
+use axum::Router;
 use axum::extract::State;
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
-use super::fingerprints::overridden_params;
 use super::problem::{ApiError, ApiResult, Problem};
+use super::settings::overridden_params;
 use super::validate;
-use crate::app::AppState;
-use crate::rfid::{self, LocateError};
+use crate::rfid::{self, Weighting};
+use crate::service::lookup;
+use crate::state::AppState;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -19,6 +22,7 @@ pub struct LocateRequest {
     /// Mean RSSI in dBm per reader name; null or absent = not heard.
     pub rssi: BTreeMap<String, Option<f64>>,
     pub k: Option<usize>,
+    #[schema(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
 }
 
@@ -41,14 +45,9 @@ pub struct LocateResponse {
     pub neighbors: Vec<NeighborView>,
 }
 
-/// Maps the core's refusal to an answer the caller can act on.
-pub fn locate_problem(error: LocateError) -> ApiError {
-    match error {
-        LocateError::EmptySurvey => {
-            ApiError::invalid("the site has no fingerprints yet: survey it first")
-        }
-        other => ApiError::invalid(format!("location unknown: {other}")),
-    }
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/api/v1/sites/{site}/locate", routing::post(locate))
 }
 
 #[utoipa::path(operation_id = "locate_locate", post, path = "/api/v1/sites/{site}/locate", tag = "locate", params(("site" = i64, Path)),
@@ -61,7 +60,7 @@ pub async fn locate(
     Path(site_id): Path<i64>,
     Json(body): Json<LocateRequest>,
 ) -> ApiResult<Json<LocateResponse>> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let params = overridden_params(&runtime, body.k, body.weighting.as_deref())?;
     let mut rssi = vec![f32::NAN; runtime.readers.len()];
     for (reader, value) in &body.rssi {
@@ -72,7 +71,7 @@ pub async fn locate(
             rssi[index] = validate::rssi(&format!("rssi.{reader}"), *v)? as f32;
         }
     }
-    let fix = rfid::locate(&runtime.survey, &rssi, &params).map_err(locate_problem)?;
+    let fix = rfid::locate(&runtime.survey, &rssi, &params)?;
     Ok(Json(LocateResponse {
         x: fix.x,
         y: fix.y,

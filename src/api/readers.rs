@@ -1,15 +1,17 @@
 //! /api/v1/sites/{site}/readers: the antennas of a site.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use serde::Deserialize;
 use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
 use super::validate;
-use crate::app::AppState;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{NewReader, Reader};
 
 #[derive(Debug, Deserialize, ToSchema)]
@@ -22,6 +24,19 @@ pub struct CreateReader {
     pub z: f64,
 }
 
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/readers",
+            routing::post(create).get(list),
+        )
+        .route(
+            "/api/v1/sites/{site}/readers/{reader}",
+            routing::delete(delete),
+        )
+}
+
 #[utoipa::path(operation_id = "readers_create", post, path = "/api/v1/sites/{site}/readers", tag = "readers", params(("site" = i64, Path)), request_body = CreateReader,
     responses((status = 201, description = "Reader created", body = Reader),
               (status = 404, description = "No such site", body = Problem),
@@ -32,7 +47,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateReader>,
 ) -> ApiResult<(StatusCode, Json<Reader>)> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let reader = NewReader {
         name: validate::name("name", &body.name)?,
         x: validate::finite("x", body.x)?,
@@ -51,7 +66,7 @@ pub async fn list(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
 ) -> ApiResult<Json<Vec<Reader>>> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     Ok(Json(state.store.list_readers(site_id).await?))
 }
 
@@ -63,7 +78,7 @@ pub async fn delete(
     State(state): State<AppState>,
     Path((site_id, reader_id)): Path<(i64, i64)>,
 ) -> ApiResult<StatusCode> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     if !state.store.delete_reader(site_id, reader_id).await? {
         return Err(ApiError::not_found("reader", reader_id));
     }

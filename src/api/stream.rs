@@ -6,10 +6,12 @@
 use std::collections::HashSet;
 use std::sync::Arc;
 
+use axum::Router;
 use axum::extract::State;
 use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade, close_code};
 use axum::response::Response;
+use axum::routing;
 use futures_util::SinkExt;
 use futures_util::stream::StreamExt;
 use serde::Deserialize;
@@ -17,14 +19,19 @@ use tokio::sync::broadcast::error::RecvError;
 
 use super::extract::Path;
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
-use crate::app::AppState;
 use crate::events::SiteEvent;
+use crate::service::lookup;
+use crate::state::AppState;
 
 /// What a client may send: `{"subscribe": [object ids]}`; an empty list means everything.
 #[derive(Debug, Deserialize)]
 struct ClientMessage {
     subscribe: Vec<i64>,
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/api/v1/sites/{site}/stream", routing::get(stream))
 }
 
 #[utoipa::path(operation_id = "stream_stream", get, path = "/api/v1/sites/{site}/stream", tag = "stream", params(("site" = i64, Path)),
@@ -36,7 +43,7 @@ pub async fn stream(
     Path(site_id): Path<i64>,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> ApiResult<Response> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let upgrade = upgrade.map_err(|rejection| {
         ApiError::BadRequest(format!(
             "a WebSocket upgrade is needed: {}",

@@ -14,6 +14,7 @@ mod locations;
 mod objects;
 mod readers;
 mod sites;
+mod text;
 
 use std::path::Path;
 use std::str::FromStr;
@@ -22,17 +23,18 @@ use std::time::Duration;
 use sqlx::SqlitePool;
 use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous};
 
-pub use cameras::{Camera, CameraIntrinsics, NewCamera, WorldToCamera};
+pub use cameras::{CameraIntrinsics, NewCamera, StoredCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
-pub use detectors::{Sample, StoredDetector};
+pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
 pub use devices::{Device, NewDevice};
 pub use error::StoreError;
-pub use fingerprints::{Fingerprint, NewFingerprint};
-pub use frames::{FRAMES_KEPT_PER_CAMERA, StoredFrame};
+pub use fingerprints::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
+pub use frames::{FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
 pub use readers::{NewReader, Reader};
-pub use sites::{NewSite, Site, SitePatch};
+pub use sites::{MissingMode, NewSite, Site, SitePatch};
+pub use text::{TextEnum, UnknownText};
 
 pub type StoreResult<T> = Result<T, StoreError>;
 
@@ -59,8 +61,10 @@ impl Store {
         Ok(Self { pool })
     }
 
-    pub fn pool(&self) -> &SqlitePool {
-        &self.pool
+    /// Whether the database answers a trivial query.
+    pub async fn ping(&self) -> StoreResult<()> {
+        sqlx::query("SELECT 1").execute(&self.pool).await?;
+        Ok(())
     }
 
     pub async fn close(&self) {

@@ -9,10 +9,11 @@ use bytes::Bytes;
 use tokio::sync::oneshot;
 
 use super::lock;
+use super::pool::{QueueFull, WorkerPool};
 use crate::fusion::pipeline::{
-    self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, Scratch, Target,
+    self, FrameData, FrameOutcome, Mode, ObjectDetector, PipelineOptions, RfidPrior, Scratch,
+    Target,
 };
-use crate::fusion::pool::{QueueFull, WorkerPool};
 use crate::geometry::{Camera, DepthView};
 use crate::vision::codec::{self, DecodeError};
 use crate::vision::depth::ObjectSize;
@@ -29,7 +30,7 @@ pub const IMAGES_KEPT_PER_CAMERA: usize = 8;
 pub struct OwnedTarget {
     pub object_id: i64,
     pub size: ObjectSize,
-    pub rfid: Option<(f64, f64)>,
+    pub rfid: Option<RfidPrior>,
     pub delta_m: f64,
     pub detector: Option<Arc<ObjectDetector>>,
 }
@@ -51,8 +52,9 @@ pub struct FrameComputed {
     pub total_ms: f64,
 }
 
+/// Why a frame job gave no result.
 #[derive(Debug, thiserror::Error)]
-pub enum FrameError {
+pub enum FrameJobError {
     #[error(transparent)]
     Decode(#[from] DecodeError),
     #[error("the pipeline failed: {0}")]
@@ -66,7 +68,7 @@ pub enum FrameError {
 /// Two answers from a worker: once the images decoded (or not), then the result.
 pub struct FrameTicket {
     pub decoded: oneshot::Receiver<Result<(), DecodeError>>,
-    pub done: oneshot::Receiver<Result<FrameComputed, FrameError>>,
+    pub done: oneshot::Receiver<Result<FrameComputed, FrameJobError>>,
 }
 
 pub struct VisionWorkers {
@@ -82,10 +84,6 @@ impl VisionWorkers {
             detectors: Mutex::default(),
             images: Mutex::default(),
         }
-    }
-
-    pub fn workers(&self) -> usize {
-        self.pool.workers()
     }
 
     /// Queues a frame, or refuses when the queue is full.
@@ -146,7 +144,7 @@ fn run_frame(
     job: FrameJob,
     decoded: oneshot::Sender<Result<(), DecodeError>>,
     scratch: &mut Scratch,
-) -> Result<FrameComputed, FrameError> {
+) -> Result<FrameComputed, FrameJobError> {
     let started = Instant::now();
     let size = (job.camera.width, job.camera.height);
     let images = codec::decode_rgb(&job.rgb, size).and_then(|rgb| {
