@@ -41,6 +41,13 @@ pub enum Command {
         /// Seeds the room, the samples and every query.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Many seeds, e.g. `1-30` or `11,12,20-25`: a report per seed in OUT/seed-N and the
+        /// aggregate in OUT/seeds.md, seeds.csv and seeds.json. Seeds 11-30 are held out.
+        #[arg(long, conflicts_with = "seed")]
+        seeds: Option<crate::eval::seeds::SeedList>,
+        /// A smoke run: a quarter of the samples, validation frames and Table II positions.
+        #[arg(long)]
+        quick: bool,
         /// Where the report is written (created if missing).
         #[arg(long, default_value = "eval-out")]
         out: PathBuf,

@@ -41,7 +41,18 @@ fn main() -> ExitCode {
             Command::Inspect(Inspect::Llrp { target, seconds }) => {
                 inspect_llrp(&target, seconds).await
             }
-            Command::Eval { seed, out } => evaluate(seed, &out),
+            Command::Eval {
+                seed,
+                seeds: None,
+                quick,
+                out,
+            } => evaluate(&eval_options(seed, quick), &out),
+            Command::Eval {
+                seeds: Some(seeds),
+                quick,
+                out,
+                ..
+            } => evaluate_seeds(&seeds.0, quick, &out),
         }
     });
     match result {
@@ -60,8 +71,31 @@ fn main() -> ExitCode {
     }
 }
 
-fn evaluate(seed: u64, out: &std::path::Path) -> Result<(), Box<dyn std::error::Error>> {
-    let report = tagsight::eval::run(&tagsight::eval::EvalOptions::paper(seed), out)?;
+fn eval_options(seed: u64, quick: bool) -> tagsight::eval::EvalOptions {
+    if quick {
+        tagsight::eval::EvalOptions::quick(seed)
+    } else {
+        tagsight::eval::EvalOptions::paper(seed)
+    }
+}
+
+fn evaluate_seeds(
+    seeds: &[u64],
+    quick: bool,
+    out: &std::path::Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let report = tagsight::eval::seeds::run_seeds(seeds, |seed| eval_options(seed, quick), out)?;
+    let markdown = tagsight::eval::seeds::markdown(&report);
+    print!("{markdown}");
+    println!("report in {}", out.join("seeds.md").display());
+    Ok(())
+}
+
+fn evaluate(
+    options: &tagsight::eval::EvalOptions,
+    out: &std::path::Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let report = tagsight::eval::run(options, out)?;
     for target in &report.targets {
         let value = target.value.map_or("-".into(), |v| format!("{v:.3}"));
         let verdict = if target.met { "met" } else { "NOT MET" };

@@ -90,3 +90,30 @@ fn empty_protocols_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     assert!(run(&options, dir.path()).is_err());
 }
+
+#[test]
+fn many_seeds_give_a_row_each_and_the_split_aggregates() {
+    use tagsight::eval::seeds::{Split, run_seeds};
+    let dir = tempfile::tempdir().unwrap();
+    let report = run_seeds(&[1, 12], tiny, dir.path()).expect("tiny multi-seed eval runs");
+    let seeds: Vec<u64> = report.rows.iter().map(|r| r.seed).collect();
+    assert_eq!(seeds, vec![1, 12]);
+    assert_eq!(report.rows[1].split, Split::HeldOut);
+    assert_eq!(report.held_out.as_ref().unwrap().seeds, vec![12]);
+    assert_eq!(report.development.as_ref().unwrap().seeds, vec![1]);
+    let all = report.all.as_ref().unwrap();
+    // Two frames per seed: RFID locates every one of them.
+    assert_eq!(all.rfid.counts.true_positives, 4);
+    for file in [
+        "seeds.md",
+        "seeds.csv",
+        "seeds.json",
+        "seed-1/report.md",
+        "seed-12/report.md",
+    ] {
+        assert!(dir.path().join(file).is_file(), "{file} missing");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("seeds.csv")).unwrap();
+    assert!(csv.lines().nth(2).unwrap().starts_with("12,held out,"));
+    assert!(run_seeds(&[], tiny, dir.path()).is_err());
+}

@@ -18,6 +18,7 @@ pub mod plots;
 pub mod records;
 pub mod report;
 pub mod rfid_cases;
+pub mod seeds;
 pub mod summary;
 
 use std::path::{Path, PathBuf};
@@ -51,6 +52,9 @@ pub const STREAM_CALIBRATION: u64 = 5;
 const CALIBRATION_X_RANGE_M: (f64, f64) = (1.2, 4.6);
 const CALIBRATION_Y_RANGE_M: (f64, f64) = (0.3, 2.1);
 
+/// [`EvalOptions::quick`] keeps one in this many samples, positions and validation frames.
+const QUICK_SHARE: usize = 4;
+
 /// Frames rendered at once before the pipeline runs over them: a few per core, so rendering
 /// keeps both cores busy while memory stays at a few dozen frames.
 const RENDER_BATCH: usize = 8;
@@ -77,6 +81,8 @@ pub enum EvalError {
     },
     #[error("encoding the report: {0}")]
     Json(#[from] serde_json::Error),
+    #[error("seed {seed}: {source}")]
+    Seed { seed: u64, source: Box<EvalError> },
 }
 
 /// What to run. `Default` is the paper's protocol with seed 1.
@@ -105,11 +111,11 @@ impl Default for EvalOptions {
 
 impl EvalOptions {
     /// The paper's protocol: its sample counts, 18 Table I positions (5 queries each), 20
-    /// Table II positions in 4 directions.
+    /// Table II positions in 4 directions, in the seed's room (the paper's for seed 1).
     pub fn paper(seed: u64) -> Self {
         Self {
             seed,
-            scene: SceneConfig::default(),
+            scene: SceneConfig::for_seed(seed),
             samples: SamplePlan::default(),
             training: eval_training_options(),
             locate: rfid_cases::eval_locate_params(),
@@ -118,6 +124,30 @@ impl EvalOptions {
             table2_positions: localization::table2_positions(),
             table2_orientations_deg: localization::table2_orientations_deg(),
             calibration_frames: 120,
+        }
+    }
+
+    /// A smoke run of the paper's protocol: a quarter of its samples, validation frames and
+    /// Table II positions (every direction), one query per Table I position. For trying a
+    /// change across many seeds quickly; its figures are not the paper protocol's.
+    pub fn quick(seed: u64) -> Self {
+        let paper = Self::paper(seed);
+        Self {
+            samples: SamplePlan {
+                frontal: paper.samples.frontal / QUICK_SHARE,
+                side: paper.samples.side / QUICK_SHARE,
+                negatives: paper.samples.negatives / QUICK_SHARE,
+                ..paper.samples.clone()
+            },
+            table1_windows: 1,
+            table2_positions: paper
+                .table2_positions
+                .iter()
+                .copied()
+                .step_by(QUICK_SHARE)
+                .collect(),
+            calibration_frames: paper.calibration_frames / QUICK_SHARE,
+            ..paper
         }
     }
 

@@ -4,7 +4,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::texture::Material;
+use super::texture::{GuitarFinish, Material};
 
 /// Guitar dimensions, metres: the paper's object is about 0.4 m wide and 1 m tall.
 pub const GUITAR_WIDTH_M: f64 = 0.4;
@@ -175,8 +175,14 @@ pub enum Solid {
         z1: f64,
         material: Material,
     },
-    /// The guitar standing at (x, y), its front facing the direction `yaw_rad`.
-    Guitar { x: f64, y: f64, yaw_rad: f64 },
+    /// The guitar standing at (x, y), its front facing the direction `yaw_rad`, in `finish`
+    /// (a case of the same outline when the finish says so).
+    Guitar {
+        x: f64,
+        y: f64,
+        yaw_rad: f64,
+        finish: GuitarFinish,
+    },
 }
 
 /// One part of the guitar in its local frame (out = towards the front, across, up).
@@ -314,7 +320,15 @@ impl Solid {
                 z1,
                 material,
             } => cylinder(origin, dir, x, y, radius, z0, z1, material),
-            Solid::Guitar { x, y, yaw_rad } => guitar(origin, dir, x, y, yaw_rad),
+            Solid::Guitar {
+                x,
+                y,
+                yaw_rad,
+                finish,
+            } => guitar(origin, dir, x, y, yaw_rad).map(|hit| Hit {
+                material: finish.skin(hit.material),
+                ..hit
+            }),
         }
     }
 }
@@ -464,6 +478,7 @@ mod tests {
             x: 0.0,
             y: 0.0,
             yaw_rad: 0.0,
+            finish: GuitarFinish::PAPER,
         };
         // Facing +x: a ray from x = 3 towards -x at height 0.2 meets the front at x = 0.05.
         let hit = g

@@ -450,11 +450,15 @@ fn negative(config: &SceneConfig, plan: &SamplePlan, whole: bool, seed: u64) -> 
 
 /// Pixel of the middle of a distractor's height above its floor position.
 fn distractor_centre(config: &SceneConfig, distractor: &Distractor) -> Option<(f64, f64)> {
+    use super::raycast::GUITAR_HEIGHT_M;
     let (x, y, mid_m) = match *distractor {
         Distractor::Box { x, y, size, .. } => (x, y, size[2] / 2.0),
         Distractor::Chair { x, y, .. } => (x, y, 0.45),
         Distractor::Speaker { x, y, height_m, .. } => (x, y, height_m / 2.0),
         Distractor::Lamp { x, y } => (x, y, 0.8),
+        Distractor::Cabinet { x, y, size, .. } => (x, y, size[2] / 2.0),
+        Distractor::StandingLamp { x, y, height_m, .. } => (x, y, height_m / 2.0),
+        Distractor::Case { x, y, .. } => (x, y, GUITAR_HEIGHT_M / 2.0),
     };
     let pixel = config
         .camera()

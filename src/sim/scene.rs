@@ -12,9 +12,10 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use super::raycast::{GUITAR_HEIGHT_M, GUITAR_WIDTH_M, Hit, Room, Solid};
-use super::texture::{Albedo, Material};
+use super::texture::{Albedo, GuitarFinish, Material};
 use crate::geometry::depth_view::{KINECT_V1_DEPTH_NOISE_PER_M, KINECT_V1_DEPTH_RANGE_M};
 use crate::geometry::{Camera, Intrinsics, KINECT_V1_RGB, NEAR_PLANE_M, PixelRect, Pose};
+use crate::seed::stream_seed;
 
 /// The paper's site (section IV.A): 4.8 m x 2.4 m; world x along the 4.8 m side.
 pub const PAPER_SITE_M: (f64, f64) = (4.8, 2.4);
@@ -47,6 +48,8 @@ pub struct SceneConfig {
     pub rgb_noise_levels: f64,
     /// How many distractors a random scene gets (inclusive range).
     pub distractors: (usize, usize),
+    /// The room's own furniture, surfaces, light and object; `None` is the paper's room.
+    pub style: Option<RoomStyle>,
 }
 
 impl Default for SceneConfig {
@@ -67,11 +70,130 @@ impl Default for SceneConfig {
             depth_dropout: 0.003,
             rgb_noise_levels: 2.0,
             distractors: (2, 5),
+            style: None,
         }
     }
 }
 
+/// The seed whose room is the paper's: [`SceneConfig::for_seed`] leaves it as it is.
+pub const PAPER_SEED: u64 = 1;
+
+/// Random stream purpose of a seed's room (see [`stream_seed`]); the eval's purposes are small
+/// integers, so this one cannot collide with them.
+const STREAM_ROOM_STYLE: u64 = 0x0052_4f4f_4d53;
+
+/// Realistic bounds of the Kinect's pose when a seed moves it: on a tripod or a shelf behind
+/// the site's short edge, near its axis, aimed at the middle of the floor.
+const CAMERA_HEIGHT_RANGE_M: (f64, f64) = (1.3, 1.8);
+const CAMERA_BEHIND_EDGE_RANGE_M: (f64, f64) = (0.4, 0.8);
+const CAMERA_OFF_AXIS_M: f64 = 0.45;
+const CAMERA_AIM_X_RANGE_M: (f64, f64) = (2.0, 2.8);
+const CAMERA_AIM_OFF_AXIS_M: f64 = 0.3;
+
+/// Furniture stands on or just beyond the site, at least this far from the camera.
+const FURNITURE_OUTSIDE_SITE_M: f64 = 0.4;
+const FURNITURE_CAMERA_CLEARANCE_M: f64 = 0.8;
+/// Gap kept between the guitar and furniture; a piece in the guitar's way is left out of
+/// that frame (someone moved it).
+const FURNITURE_GUITAR_CLEARANCE_M: f64 = 0.1;
+const FURNITURE_DRAWS: usize = 200;
+
+/// Jitter of a drawn colour, per channel, as a factor.
+const COLOUR_JITTER: f64 = 0.1;
+/// Frame-to-frame wander of the sun's azimuth around the room's window direction, radians.
+const SUN_AZIMUTH_JITTER_RAD: f64 = 0.3;
+
+/// Guitar tops: colour and whether the grain shows (clear finish) or not (paint).
+const GUITAR_TOPS: [(Albedo, bool); 6] = [
+    ([0.86, 0.66, 0.36], true), // natural spruce
+    ([0.62, 0.36, 0.14], true), // amber
+    ([0.5, 0.09, 0.07], false), // cherry red
+    ([0.09, 0.09, 0.1], false), // black (just above the Kinect's IR floor)
+    ([0.85, 0.84, 0.8], false), // white
+    ([0.14, 0.24, 0.5], false), // blue
+];
+const WOOD_SIDE: Albedo = [0.32, 0.16, 0.07];
+const BLACK_BACK: Albedo = [0.025, 0.025, 0.03];
+/// Instrument cases: black tolex, brown leather, grey fabric.
+const CASE_COLOURS: [Albedo; 3] = [[0.04, 0.04, 0.045], [0.3, 0.19, 0.11], [0.3, 0.3, 0.32]];
+
+/// One seed's room: what differs from the paper's. Drawn by [`SceneConfig::for_seed`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RoomStyle {
+    /// Pieces that stand in every frame (a cabinet, a standing lamp, a second instrument case),
+    /// each left out of a frame where the guitar stands in its place.
+    pub furniture: Vec<Distractor>,
+    pub floor: Material,
+    pub walls: Material,
+    pub light: LightStyle,
+    pub finish: GuitarFinish,
+}
+
+/// How a room's light differs from frame to frame's draw: gains on its terms, a colour cast
+/// and the direction its window faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightStyle {
+    pub ambient_gain: f64,
+    pub sun_gain: f64,
+    pub lamp_gain: f64,
+    pub exposure_gain: f64,
+    pub tint: [f64; 3],
+    pub sun_azimuth_rad: f64,
+}
+
 impl SceneConfig {
+    /// The room of an eval seed: the paper's for [`PAPER_SEED`]; for any other seed the camera's
+    /// pose, the furniture, the surfaces, the light and the guitar's finish drawn from the seed.
+    pub fn for_seed(seed: u64) -> Self {
+        let paper = Self::default();
+        if seed == PAPER_SEED {
+            return paper;
+        }
+        let mut rng = Pcg64Mcg::seed_from_u64(stream_seed(seed, STREAM_ROOM_STYLE, 0));
+        let (w, l) = (paper.site_width_m, paper.site_length_m);
+        let camera_eye = Point3::new(
+            -rng.gen_range(CAMERA_BEHIND_EDGE_RANGE_M.0..CAMERA_BEHIND_EDGE_RANGE_M.1),
+            l / 2.0 + rng.gen_range(-CAMERA_OFF_AXIS_M..CAMERA_OFF_AXIS_M),
+            rng.gen_range(CAMERA_HEIGHT_RANGE_M.0..CAMERA_HEIGHT_RANGE_M.1),
+        );
+        let camera_target = Point3::new(
+            rng.gen_range(CAMERA_AIM_X_RANGE_M.0..CAMERA_AIM_X_RANGE_M.1),
+            l / 2.0 + rng.gen_range(-CAMERA_AIM_OFF_AXIS_M..CAMERA_AIM_OFF_AXIS_M),
+            0.0,
+        );
+        let low = rng.gen_range(0..=2);
+        let distractors = (low, low + rng.gen_range(1..=3));
+        let furniture = draw_furniture(&mut rng, w, l, &camera_eye);
+        let floor = draw_floor(&mut rng);
+        let walls = Material::Plaster {
+            base: jitter(&mut rng, [0.78, 0.76, 0.7], 0.25),
+            skirting_m: rng.gen_range(0.05..0.15),
+        };
+        let warmth = rng.gen_range(-1.0..1.0);
+        let light = LightStyle {
+            ambient_gain: rng.gen_range(0.6..1.4),
+            sun_gain: rng.gen_range(0.2..1.5),
+            lamp_gain: rng.gen_range(0.3..1.5),
+            exposure_gain: rng.gen_range(0.8..1.2),
+            tint: [1.0 + 0.1 * warmth, 1.0, 1.0 - 0.1 * warmth],
+            sun_azimuth_rad: rng.gen_range(0.0..std::f64::consts::TAU),
+        };
+        let finish = draw_finish(&mut rng);
+        Self {
+            camera_eye,
+            camera_target,
+            distractors,
+            style: Some(RoomStyle {
+                furniture,
+                floor,
+                walls,
+                light,
+                finish,
+            }),
+            ..paper
+        }
+    }
+
     pub fn camera(&self) -> Camera {
         let pose = Pose::looking_at(self.camera_eye, self.camera_target, Vector3::z())
             .expect("the camera must not look straight up or down");
@@ -100,7 +222,102 @@ pub enum View {
     Back,
 }
 
-/// Clutter that stands on the floor.
+/// Each channel of `base` scaled by its own factor within 1 +- `spread`.
+fn jitter(rng: &mut Pcg64Mcg, base: Albedo, spread: f64) -> Albedo {
+    base.map(|c| (c * rng.gen_range(1.0 - spread..1.0 + spread)).clamp(0.0, 1.0))
+}
+
+/// Tiles, parquet or carpet, in the room's own colours.
+fn draw_floor(rng: &mut Pcg64Mcg) -> Material {
+    match rng.gen_range(0..3) {
+        0 => {
+            let tone = rng.gen_range(0.3..0.75);
+            Material::FloorTiles {
+                base: jitter(rng, [tone, tone * 0.95, tone * 0.88], 0.15),
+                tile_m: rng.gen_range(0.3..0.6),
+            }
+        }
+        1 => Material::Wood {
+            base: jitter(rng, [0.55, 0.38, 0.22], 0.3),
+        },
+        _ => Material::Plain {
+            base: jitter(rng, [0.35, 0.33, 0.32], 0.5),
+        },
+    }
+}
+
+/// The guitar's colour and finish: one of [`GUITAR_TOPS`], its sides and back to match.
+fn draw_finish(rng: &mut Pcg64Mcg) -> GuitarFinish {
+    let (top, grain) = GUITAR_TOPS[rng.gen_range(0..GUITAR_TOPS.len())];
+    let top = jitter(rng, top, COLOUR_JITTER);
+    let side = if grain {
+        jitter(rng, WOOD_SIDE, COLOUR_JITTER)
+    } else {
+        top
+    };
+    let back = if rng.gen_bool(0.5) { BLACK_BACK } else { side };
+    GuitarFinish {
+        top,
+        side,
+        back,
+        grain,
+        case: false,
+    }
+}
+
+/// A cabinet, a standing lamp and an instrument case of the guitar's size, placed apart on or
+/// beside the site and clear of the camera.
+fn draw_furniture(rng: &mut Pcg64Mcg, w: f64, l: f64, eye: &Point3<f64>) -> Vec<Distractor> {
+    let mut pieces: Vec<Distractor> = Vec::new();
+    for kind in 0..3 {
+        for _ in 0..FURNITURE_DRAWS {
+            let x = rng.gen_range(0.0..w + FURNITURE_OUTSIDE_SITE_M);
+            let y = rng.gen_range(-FURNITURE_OUTSIDE_SITE_M..l + FURNITURE_OUTSIDE_SITE_M);
+            let yaw_rad = rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI);
+            let piece = match kind {
+                0 => Distractor::Cabinet {
+                    x,
+                    y,
+                    yaw_rad,
+                    size: [
+                        rng.gen_range(0.3..0.5),
+                        rng.gen_range(0.35..0.6),
+                        rng.gen_range(0.8..1.3),
+                    ],
+                    wood: jitter(rng, [0.5, 0.34, 0.2], 0.35),
+                },
+                1 => Distractor::StandingLamp {
+                    x,
+                    y,
+                    height_m: rng.gen_range(1.2..1.8),
+                    shade_radius_m: rng.gen_range(0.12..0.25),
+                },
+                _ => {
+                    let colour = CASE_COLOURS[rng.gen_range(0..CASE_COLOURS.len())];
+                    Distractor::Case {
+                        x,
+                        y,
+                        yaw_rad,
+                        colour: jitter(rng, colour, COLOUR_JITTER),
+                    }
+                }
+            };
+            let r = piece.radius();
+            let clear_of_camera = (x - eye.x).hypot(y - eye.y) > r + FURNITURE_CAMERA_CLEARANCE_M;
+            let clear_of_others = pieces.iter().all(|d| {
+                let (dx, dy) = d.position();
+                (x - dx).hypot(y - dy) > r + d.radius() + FURNITURE_GUITAR_CLEARANCE_M
+            });
+            if clear_of_camera && clear_of_others {
+                pieces.push(piece);
+                break;
+            }
+        }
+    }
+    pieces
+}
+
+/// Clutter and furniture that stand on the floor.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Distractor {
     /// A cardboard box of `size` (x, y, z) metres.
@@ -126,6 +343,28 @@ pub enum Distractor {
     },
     /// A floor lamp: base, 1.6 m pole, shade.
     Lamp { x: f64, y: f64 },
+    /// A wooden cabinet of `size` (x, y, z) metres, about the guitar's height.
+    Cabinet {
+        x: f64,
+        y: f64,
+        yaw_rad: f64,
+        size: [f64; 3],
+        wood: Albedo,
+    },
+    /// A standing lamp of a room's own height and shade.
+    StandingLamp {
+        x: f64,
+        y: f64,
+        height_m: f64,
+        shade_radius_m: f64,
+    },
+    /// A second instrument case: the guitar's outline and size in one colour.
+    Case {
+        x: f64,
+        y: f64,
+        yaw_rad: f64,
+        colour: Albedo,
+    },
 }
 
 impl Distractor {
@@ -134,7 +373,10 @@ impl Distractor {
             Distractor::Box { x, y, .. }
             | Distractor::Chair { x, y, .. }
             | Distractor::Speaker { x, y, .. }
-            | Distractor::Lamp { x, y } => (x, y),
+            | Distractor::Lamp { x, y }
+            | Distractor::Cabinet { x, y, .. }
+            | Distractor::StandingLamp { x, y, .. }
+            | Distractor::Case { x, y, .. } => (x, y),
         }
     }
 
@@ -145,6 +387,9 @@ impl Distractor {
             Distractor::Chair { .. } => 0.33,
             Distractor::Speaker { .. } => 0.22,
             Distractor::Lamp { .. } => 0.2,
+            Distractor::Cabinet { size, .. } => size[0].hypot(size[1]) / 2.0,
+            Distractor::StandingLamp { shade_radius_m, .. } => shade_radius_m,
+            Distractor::Case { .. } => GUITAR_WIDTH_M / 2.0,
         }
     }
 
@@ -270,6 +515,76 @@ impl Distractor {
                     },
                 });
             }
+            Distractor::Cabinet {
+                x,
+                y,
+                yaw_rad,
+                size,
+                wood,
+            } => out.push(Solid::Block {
+                x,
+                y,
+                yaw_rad,
+                half_x: size[0] / 2.0,
+                half_y: size[1] / 2.0,
+                z0: 0.0,
+                z1: size[2],
+                material: Material::Wood { base: wood },
+            }),
+            Distractor::StandingLamp {
+                x,
+                y,
+                height_m,
+                shade_radius_m,
+            } => {
+                let metal = Material::Plain {
+                    base: [0.3, 0.3, 0.32],
+                };
+                let shade_z0 = height_m - LAMP_SHADE_HEIGHT_M;
+                out.push(Solid::Cylinder {
+                    x,
+                    y,
+                    radius: shade_radius_m * 0.8,
+                    z0: 0.0,
+                    z1: 0.03,
+                    material: metal,
+                });
+                out.push(Solid::Cylinder {
+                    x,
+                    y,
+                    radius: 0.015,
+                    z0: 0.03,
+                    z1: shade_z0,
+                    material: metal,
+                });
+                out.push(Solid::Cylinder {
+                    x,
+                    y,
+                    radius: shade_radius_m,
+                    z0: shade_z0,
+                    z1: height_m,
+                    material: Material::Plain {
+                        base: [0.92, 0.88, 0.78],
+                    },
+                });
+            }
+            Distractor::Case {
+                x,
+                y,
+                yaw_rad,
+                colour,
+            } => out.push(Solid::Guitar {
+                x,
+                y,
+                yaw_rad,
+                finish: GuitarFinish {
+                    top: colour,
+                    side: colour,
+                    back: colour,
+                    grain: false,
+                    case: true,
+                },
+            }),
         }
     }
 }
@@ -288,7 +603,31 @@ pub struct Lighting {
     pub exposure: f64,
 }
 
+/// Height of a standing lamp's shade, metres.
+const LAMP_SHADE_HEIGHT_M: f64 = 0.25;
+
 impl Lighting {
+    /// This frame's light in a room of `style`: gains and cast applied, the sun from the
+    /// room's window direction (give or take [`SUN_AZIMUTH_JITTER_RAD`]) at the drawn height.
+    fn styled(mut self, style: &LightStyle, rng: &mut Pcg64Mcg) -> Self {
+        self.ambient *= style.ambient_gain;
+        self.sun *= style.sun_gain;
+        self.lamp *= style.lamp_gain;
+        self.exposure *= style.exposure_gain;
+        for c in 0..3 {
+            self.tint[c] *= style.tint[c];
+        }
+        let elevation = self.sun_direction.z.clamp(-1.0, 1.0).asin();
+        let azimuth =
+            style.sun_azimuth_rad + rng.gen_range(-SUN_AZIMUTH_JITTER_RAD..SUN_AZIMUTH_JITTER_RAD);
+        self.sun_direction = Vector3::new(
+            elevation.cos() * azimuth.cos(),
+            elevation.cos() * azimuth.sin(),
+            elevation.sin(),
+        );
+        self
+    }
+
     fn random(rng: &mut Pcg64Mcg) -> Self {
         let elevation = rng.gen_range(0.5..1.3f64);
         let azimuth = rng.gen_range(0.0..std::f64::consts::TAU);
@@ -386,7 +725,22 @@ impl Scene {
         let camera = config.camera();
         let eye = config.camera_eye;
         let count = rng.gen_range(config.distractors.0..=config.distractors.1);
-        let mut distractors: Vec<Distractor> = Vec::with_capacity(count);
+        let style = config.style.as_ref();
+        // The room's furniture first, so the clutter keeps clear of it.
+        let mut distractors: Vec<Distractor> = style
+            .map(|s| {
+                s.furniture
+                    .iter()
+                    .filter(|d| {
+                        let (x, y) = d.position();
+                        (x - guitar.x).hypot(y - guitar.y)
+                            > d.radius() + GUITAR_WIDTH_M / 2.0 + FURNITURE_GUITAR_CLEARANCE_M
+                    })
+                    .copied()
+                    .collect()
+            })
+            .unwrap_or_default();
+        let count = count + distractors.len();
         let mut attempts = 0;
         while distractors.len() < count && attempts < 200 {
             attempts += 1;
@@ -430,23 +784,28 @@ impl Scene {
                 distractors.push(candidate);
             }
         }
-        let lighting = Lighting::random(&mut rng);
+        let mut lighting = Lighting::random(&mut rng);
         let tile_tone = rng.gen_range(0.35..0.65);
         let wall_tone = rng.gen_range(0.6..0.85);
+        if let Some(style) = style {
+            lighting = lighting.styled(&style.light, &mut rng);
+        }
+        let paper_floor = Material::FloorTiles {
+            base: [tile_tone, tile_tone * 0.95, tile_tone * 0.88],
+            tile_m: 0.4,
+        };
+        let paper_walls = Material::Plaster {
+            base: [wall_tone, wall_tone * 0.97, wall_tone * 0.9],
+            skirting_m: 0.1,
+        };
         let room = Room {
             x0: eye.x.min(0.0) - 1.0,
             x1: config.site_width_m + 1.2,
             y0: -1.0,
             y1: config.site_length_m + 1.0,
             height_m: 2.8,
-            floor: Material::FloorTiles {
-                base: [tile_tone, tile_tone * 0.95, tile_tone * 0.88],
-                tile_m: 0.4,
-            },
-            walls: Material::Plaster {
-                base: [wall_tone, wall_tone * 0.97, wall_tone * 0.9],
-                skirting_m: 0.1,
-            },
+            floor: style.map_or(paper_floor, |s| s.floor),
+            walls: style.map_or(paper_walls, |s| s.walls),
             ceiling: Material::Plain {
                 base: [0.9, 0.9, 0.88],
             },
@@ -455,6 +814,7 @@ impl Scene {
             x: guitar.x,
             y: guitar.y,
             yaw_rad: guitar.yaw_rad,
+            finish: style.map_or(GuitarFinish::PAPER, |s| s.finish),
         }];
         for d in &distractors {
             d.solids(&mut solids);
@@ -818,6 +1178,110 @@ mod tests {
         let random = Scene::random(&config, 3).render();
         let hashes = (frame_hash(&placed), frame_hash(&random));
         assert_eq!(hashes, (0x3f99_b4db_b577_ff53, 0xe4d5_1142_9f57_eb1a));
+    }
+
+    #[test]
+    fn seed_1_keeps_the_paper_room_and_other_seeds_draw_their_own() {
+        assert_eq!(SceneConfig::for_seed(PAPER_SEED), SceneConfig::default());
+        let paper = SceneConfig::default();
+        let mut eyes = Vec::new();
+        for seed in 2..40 {
+            let config = SceneConfig::for_seed(seed);
+            assert_eq!(
+                config,
+                SceneConfig::for_seed(seed),
+                "seed {seed}: deterministic"
+            );
+            let style = config.style.as_ref().expect("a varied room");
+            let eye = config.camera_eye;
+            assert!(
+                (CAMERA_HEIGHT_RANGE_M.0..CAMERA_HEIGHT_RANGE_M.1).contains(&eye.z),
+                "seed {seed}: height {}",
+                eye.z
+            );
+            assert!(eye.x < 0.0 && (eye.y - paper.site_length_m / 2.0).abs() < 0.5);
+            // The middle of the site stays in view.
+            let centre = Point3::new(paper.site_width_m / 2.0, paper.site_length_m / 2.0, 0.0);
+            let pixel = config.camera().project_world(&centre).expect("in front");
+            assert!(pixel.x > 0.0 && pixel.x < 640.0 && pixel.y > 0.0 && pixel.y < 480.0);
+            assert!(
+                style
+                    .furniture
+                    .iter()
+                    .any(|d| matches!(d, Distractor::Case { .. })),
+                "seed {seed}: a second instrument case"
+            );
+            assert_ne!(style.finish, GuitarFinish::PAPER);
+            eyes.push((eye.x, eye.y, eye.z));
+        }
+        eyes.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        eyes.dedup();
+        assert_eq!(eyes.len(), 38, "every seed its own camera pose");
+    }
+
+    #[test]
+    fn furniture_in_the_guitars_way_is_left_out_of_that_frame() {
+        for seed in 2..12 {
+            let config = SceneConfig::for_seed(seed);
+            let furniture = &config.style.as_ref().unwrap().furniture;
+            for (k, piece) in furniture.iter().enumerate() {
+                let (x, y) = piece.position();
+                let on_it = GuitarPlacement { x, y, yaw_rad: 0.0 };
+                let scene = Scene::with_guitar(&config, on_it, seed * 100 + k as u64);
+                assert!(!scene.distractors.contains(piece), "seed {seed}");
+                for d in &scene.distractors {
+                    let (dx, dy) = d.position();
+                    assert!((dx - x).hypot(dy - y) > d.radius() + GUITAR_WIDTH_M / 2.0);
+                }
+                // Elsewhere the piece stands.
+                let away = GuitarPlacement {
+                    x: x + 2.0 * (piece.radius() + GUITAR_WIDTH_M + 0.5),
+                    y,
+                    yaw_rad: 0.0,
+                };
+                let scene = Scene::with_guitar(&config, away, seed);
+                assert!(scene.distractors.contains(piece), "seed {seed}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_varied_room_renders_its_own_guitar_and_surfaces() {
+        let placement = GuitarPlacement {
+            x: 2.5,
+            y: 1.2,
+            yaw_rad: std::f64::consts::PI,
+        };
+        let paper = Scene::with_guitar(&SceneConfig::default(), placement, 11).render();
+        let config = SceneConfig::for_seed(5);
+        let varied = Scene::with_guitar(&config, placement, 11).render();
+        assert!(varied.truth.visible_pixels > 1000);
+        assert_ne!(paper.rgb, varied.rgb);
+        assert_ne!(paper.camera, varied.camera);
+        // The case is drawn with the guitar's outline and its own colour.
+        let case = config
+            .style
+            .as_ref()
+            .unwrap()
+            .furniture
+            .iter()
+            .find_map(|d| match *d {
+                Distractor::Case { colour, .. } => Some(colour),
+                _ => None,
+            })
+            .unwrap();
+        let mut solids = Vec::new();
+        Distractor::Case {
+            x: 0.0,
+            y: 0.0,
+            yaw_rad: 0.0,
+            colour: case,
+        }
+        .solids(&mut solids);
+        let hit = solids[0]
+            .intersect(&Point3::new(3.0, 0.0, 0.2), &-Vector3::x())
+            .expect("the case's front");
+        assert_eq!(hit.material, Material::Plain { base: case });
     }
 
     #[test]

@@ -27,7 +27,59 @@ pub enum Material {
     Fretboard,
     /// The guitar's back: black, returns no depth.
     GuitarBack,
+    /// A varied guitar's front: [`Material::GuitarTop`]'s details over its own colour; wood grain
+    /// shows through a clear finish and not through paint.
+    FinishedTop { base: Albedo, grain: bool },
+    /// A varied guitar's sides: its own colour, the binding near the front.
+    FinishedSide { base: Albedo },
 }
+
+/// A guitar's colour and finish. [`GuitarFinish::PAPER`] is the paper's natural spruce guitar
+/// with a black back; a case is one colour all over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuitarFinish {
+    pub top: Albedo,
+    pub side: Albedo,
+    pub back: Albedo,
+    /// Clear finish (grain visible) rather than paint.
+    pub grain: bool,
+    /// An instrument case of the guitar's outline: every face is `top`, no strings or hole.
+    pub case: bool,
+}
+
+impl GuitarFinish {
+    /// Natural top, dark sides, black back: the colours of [`Material::GuitarTop`] and friends.
+    pub const PAPER: GuitarFinish = GuitarFinish {
+        top: NATURAL_TOP,
+        side: DARK_SIDE,
+        back: BLACK_BACK,
+        grain: true,
+        case: false,
+    };
+
+    /// The material this finish gives to a guitar face drawn as `paper` on the paper's guitar.
+    pub fn skin(&self, paper: Material) -> Material {
+        if *self == GuitarFinish::PAPER {
+            return paper;
+        }
+        if self.case {
+            return Material::Plain { base: self.top };
+        }
+        match paper {
+            Material::GuitarTop => Material::FinishedTop {
+                base: self.top,
+                grain: self.grain,
+            },
+            Material::GuitarSide => Material::FinishedSide { base: self.side },
+            Material::GuitarBack => Material::Wood { base: self.back },
+            other => other,
+        }
+    }
+}
+
+const NATURAL_TOP: Albedo = [0.86, 0.66, 0.36];
+const DARK_SIDE: Albedo = [0.32, 0.16, 0.07];
+const BLACK_BACK: Albedo = [0.025, 0.025, 0.03];
 
 /// Albedo (mean of the channels) below which the Kinect's IR pattern is lost: no depth.
 pub const DEPTH_ALBEDO_MIN: f64 = 0.06;
@@ -63,15 +115,10 @@ impl Material {
             }
             Material::Wood { base } => scale(base, wood_grain(a, b, seed)),
             Material::Plain { base } => scale(base, 0.95 + 0.1 * fbm(a * 6.0, b * 6.0, seed, 2)),
-            Material::GuitarTop => guitar_top(a, b, seed),
-            Material::GuitarSide => {
-                // a: along the outline, b: across the thickness (0 at the front face).
-                if b < 0.006 {
-                    [0.85, 0.8, 0.68]
-                } else {
-                    scale([0.32, 0.16, 0.07], wood_grain(a * 3.0, b, seed))
-                }
-            }
+            Material::GuitarTop => guitar_top(a, b, seed, NATURAL_TOP, true),
+            Material::FinishedTop { base, grain } => guitar_top(a, b, seed, base, grain),
+            Material::GuitarSide => guitar_side(a, b, seed, DARK_SIDE),
+            Material::FinishedSide { base } => guitar_side(a, b, seed, base),
             Material::Fretboard => {
                 // b: height; frets every ~3 cm, strings lighter.
                 let fret = (b * 33.0).fract() < 0.08;
@@ -83,7 +130,7 @@ impl Material {
                     [0.12, 0.07, 0.05]
                 }
             }
-            Material::GuitarBack => [0.025, 0.025, 0.03],
+            Material::GuitarBack => BLACK_BACK,
         }
     }
 
@@ -95,7 +142,7 @@ impl Material {
 
 /// The guitar's front in body coordinates: `a` across (0 on the axis), `b` height above the
 /// floor. The sound hole, rosette and bridge positions match the body drawn by the scene.
-fn guitar_top(a: f64, b: f64, seed: u32) -> Albedo {
+fn guitar_top(a: f64, b: f64, seed: u32, base: Albedo, grain: bool) -> Albedo {
     let hole = a.hypot(b - GUITAR_SOUND_HOLE_Z_M);
     if hole < 0.045 {
         return [0.03, 0.02, 0.02];
@@ -113,7 +160,22 @@ fn guitar_top(a: f64, b: f64, seed: u32) -> Albedo {
     if a.abs() < 0.075 && (0.14..0.17).contains(&b) {
         return [0.15, 0.08, 0.04];
     }
-    scale([0.86, 0.66, 0.36], 0.9 + 0.1 * wood_grain(a * 0.5, b, seed))
+    if !grain {
+        return scale(base, PAINT_SHADE);
+    }
+    scale(base, 0.9 + 0.1 * wood_grain(a * 0.5, b, seed))
+}
+
+/// A painted top's shade: its mean under the clear finish's grain (0.9 + 0.1 x grain ~ 0.97).
+const PAINT_SHADE: f64 = 0.97;
+
+/// A guitar's side: `a` along the outline, `b` across the thickness (0 at the front face).
+fn guitar_side(a: f64, b: f64, seed: u32, base: Albedo) -> Albedo {
+    if b < 0.006 {
+        [0.85, 0.8, 0.68]
+    } else {
+        scale(base, wood_grain(a * 3.0, b, seed))
+    }
 }
 
 /// Height of the sound hole's centre on the guitar, metres.
@@ -209,6 +271,45 @@ mod tests {
         for x in [-2.5, -2.0, -0.1, 0.0, 0.3, 7.0, 7.9] {
             assert_eq!(floor_fast(x), f64::floor(x), "{x}");
         }
+    }
+
+    #[test]
+    fn finishes_skin_the_guitar_faces() {
+        for face in [
+            Material::GuitarTop,
+            Material::GuitarSide,
+            Material::GuitarBack,
+            Material::Fretboard,
+        ] {
+            assert_eq!(GuitarFinish::PAPER.skin(face), face);
+        }
+        let red = GuitarFinish {
+            top: [0.5, 0.1, 0.1],
+            side: [0.5, 0.1, 0.1],
+            back: [0.3, 0.16, 0.07],
+            grain: false,
+            case: false,
+        };
+        let top = red.skin(Material::GuitarTop);
+        assert_eq!(
+            top,
+            Material::FinishedTop {
+                base: red.top,
+                grain: false
+            }
+        );
+        // The sound hole stays; paint hides the grain.
+        assert!(!top.returns_depth(&top.albedo(0.0, GUITAR_SOUND_HOLE_Z_M, 1)));
+        assert_eq!(top.albedo(0.15, 0.25, 1), top.albedo(0.15, 0.3, 2));
+        // A wooden back returns depth; the fretboard is the paper's.
+        let back = red.skin(Material::GuitarBack);
+        assert!(back.returns_depth(&back.albedo(0.0, 0.5, 1)));
+        assert_eq!(red.skin(Material::Fretboard), Material::Fretboard);
+        let case = GuitarFinish { case: true, ..red };
+        assert_eq!(
+            case.skin(Material::Fretboard),
+            Material::Plain { base: red.top }
+        );
     }
 
     #[test]
