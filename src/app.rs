@@ -14,39 +14,55 @@ use tower_http::services::{ServeDir, ServeFile};
 use tower_http::trace::TraceLayer;
 
 use crate::api;
+use crate::api::access::Peer;
 use crate::events::EventBus;
+use crate::ingest::network::{Networks, is_loopback};
+use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
 use crate::metrics::Metrics;
 pub use crate::state::AppState;
+use crate::state::Guard;
 use crate::store::{Store, StoreError};
-use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::llrp::LlrpDevices;
 use crate::tracking::vision::{QUEUE_PER_WORKER, VisionWorkers};
+use crate::tracking::{EVICT_EVERY, Evictor, Tracker};
 
 /// Where the web pages live: static/ beside the crate, compiled in as a path.
 pub fn static_dir() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/static"))
 }
 
-/// The whole application: API, web pages and request tracing.
+/// The whole application: API, web pages, access control and request tracing.
 pub fn router(state: AppState) -> Router {
     let pages = static_dir();
     let static_files = ServeDir::new(pages).fallback(ServeFile::new(pages.join("index.html")));
-    Router::new()
+    let cors = api::access::cors(&state.guard.cors_origins);
+    let app = Router::new()
         .merge(api::routes())
         .route_service("/", ServeFile::new(pages.join("index.html")))
         .route_service("/survey", ServeFile::new(pages.join("survey.html")))
         .fallback_service(static_files)
+        // Inside the trace layer, so refusals are traced too; per route, so it sees the
+        // matched path its table is keyed by.
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            api::access::guard,
+        ))
         .layer(
             TraceLayer::new_for_http().make_span_with(|request: &Request| {
                 let route = request
                     .extensions()
                     .get::<MatchedPath>()
                     .map(MatchedPath::as_str);
-                tracing::info_span!("http", method = %request.method(), route, uri = %request.uri())
+                let uri = api::access::redacted_uri(request.uri());
+                tracing::info_span!("http", method = %request.method(), route, uri)
             }),
         )
-        .with_state(state)
+        .with_state(state);
+    match cors {
+        Some(cors) => app.layer(cors),
+        None => app,
+    }
 }
 
 /// A running server's handle for tests and the demo: its address and a way to stop it.
@@ -70,6 +86,12 @@ impl Server {
 /// Why the server could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum StartError {
+    #[error(
+        "refusing to serve {addr} without authentication: the database holds no token. Create \
+         one with `tagsight token create --database DB --role admin --name NAME`, or bind to \
+         127.0.0.1"
+    )]
+    NoTokens { addr: SocketAddr },
     #[error("cannot open the database")]
     Store(#[from] StoreError),
     #[error("cannot use the listening socket")]
@@ -77,13 +99,40 @@ pub enum StartError {
 }
 
 /// How the server runs, beyond where it listens and keeps its data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
     /// Frame and training worker threads.
     pub workers: usize,
     /// Frames that may wait per worker before uploads get 503.
     pub queue_per_worker: usize,
+    /// Host names clients use to reach the server, beyond loopback names and its addresses.
+    pub allowed_hosts: Vec<String>,
+    /// Origins whose pages may call the API (CORS); empty = none.
+    pub cors_origins: Vec<String>,
+    /// Where LLRP devices may be.
+    pub device_networks: Networks,
+    pub rate_per_address: RateLimit,
+    pub rate_per_token: RateLimit,
+    pub streams: StreamCaps,
 }
+
+/// Requests per second one address may sustain, and its burst: a page load is a few dozen
+/// requests, a reader posts a few batches a second; a flood is cut to this.
+pub const RATE_PER_ADDRESS: RateLimit = RateLimit {
+    per_second: 200.0,
+    burst: 400.0,
+};
+/// Requests per second one token may sustain, and its burst, whichever address it comes from.
+pub const RATE_PER_TOKEN: RateLimit = RateLimit {
+    per_second: 200.0,
+    burst: 400.0,
+};
+/// Open WebSocket clients: each costs a task and a share of every event's fan-out, so 1000
+/// clients once cut readings throughput fifty-fold (#13).
+pub const STREAM_CAPS: StreamCaps = StreamCaps {
+    global: 256,
+    per_address: 16,
+};
 
 impl Default for Settings {
     /// One worker per core, or `TAGSIGHT_WORKERS`: frames are CPU-bound, so more workers than
@@ -96,6 +145,12 @@ impl Default for Settings {
         Self {
             workers,
             queue_per_worker: QUEUE_PER_WORKER,
+            allowed_hosts: Vec::new(),
+            cors_origins: Vec::new(),
+            device_networks: Networks::default(),
+            rate_per_address: RATE_PER_ADDRESS,
+            rate_per_token: RATE_PER_TOKEN,
+            streams: STREAM_CAPS,
         }
     }
 }
@@ -117,6 +172,15 @@ pub async fn state_with(
         tracker.clone(),
         devices.clone(),
         metrics.clone(),
+        settings.device_networks.clone(),
+    ));
+    let guard = Arc::new(Guard::new(
+        settings.allowed_hosts,
+        settings.cors_origins,
+        settings.device_networks,
+        RateLimiter::new(settings.rate_per_address),
+        RateLimiter::new(settings.rate_per_token),
+        StreamSlots::new(settings.streams),
     ));
     let (stopping, shutdown) = watch::channel(false);
     Ok((
@@ -131,6 +195,7 @@ pub async fn state_with(
                 settings.queue_per_worker,
             )),
             shutdown,
+            guard,
         },
         stopping,
     ))
@@ -154,16 +219,48 @@ pub async fn serve(
             return Err(std::io::Error::other(error));
         }
     }
-    let app = router(state);
+    let evictor = tokio::spawn(evict_stale(state.tracker.clone(), state.shutdown.clone()));
+    let app = router(state).into_make_service_with_connect_info::<Peer>();
     let result = axum::serve(listener, app)
         .with_graceful_shutdown(async move {
             shutdown.await;
             let _ = stopping.send(true);
         })
         .await;
+    evictor.abort();
     llrp.shutdown().await;
     store.close().await;
     result
+}
+
+/// Drops the readings of tags gone silent, every `EVICT_EVERY`, until the server stops.
+async fn evict_stale(tracker: Arc<Tracker>, mut shutdown: watch::Receiver<bool>) {
+    let mut tick = tokio::time::interval(EVICT_EVERY);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut evictor = Evictor::default();
+    loop {
+        tokio::select! {
+            _ = tick.tick() => evictor.run(&tracker, std::time::Instant::now()),
+            _ = shutdown.wait_for(|stopping| *stopping) => break,
+        }
+    }
+}
+
+/// Refuses to expose a database without tokens beyond this machine: with no token every route
+/// is open, which only a loopback bind makes acceptable (and then it is logged).
+pub async fn check_exposure(store: &Store, addr: SocketAddr) -> Result<(), StartError> {
+    if store.has_tokens().await? {
+        return Ok(());
+    }
+    if !is_loopback(addr.ip()) {
+        return Err(StartError::NoTokens { addr });
+    }
+    tracing::warn!(
+        %addr,
+        "no API token exists: serving without authentication on loopback only; \
+         create one with `tagsight token create`"
+    );
+    Ok(())
 }
 
 /// Starts a server on `listener` in the background (tests, the demo).
@@ -178,6 +275,10 @@ pub async fn spawn_with(
 ) -> Result<Server, StartError> {
     let addr = listener.local_addr()?;
     let (state, stopping) = self::state_with(database, settings).await?;
+    if let Err(refused) = check_exposure(&state.store, addr).await {
+        state.store.close().await;
+        return Err(refused);
+    }
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let task = tokio::spawn(serve(listener, state.clone(), stopping, async move {
         let _ = stopped.await;

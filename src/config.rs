@@ -1,9 +1,14 @@
-//! The command line: `tagsight serve | demo | eval | inspect | healthcheck | openapi`.
+//! The command line: `tagsight serve | token | demo | eval | inspect | healthcheck | openapi`.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
+
+use crate::app::Settings;
+use crate::auth::Role;
+use crate::ingest::network::{BadNetwork, Network, Networks};
+use crate::store::TextEnum;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -48,6 +53,56 @@ pub enum Command {
     /// Tools for installers and developers.
     #[command(subcommand)]
     Inspect(Inspect),
+    /// API tokens: create (printed once), list, revoke.
+    #[command(subcommand)]
+    Token(TokenCommand),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum TokenCommand {
+    /// Create a token; it is printed once, as the last line of stdout, and stored hashed.
+    Create {
+        #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
+        database: PathBuf,
+        /// admin, installer, device (one site), viewer or metrics (/metrics only).
+        #[arg(long, value_parser = parse_role)]
+        role: Role,
+        /// A unique label, e.g. the device or person it is for.
+        #[arg(long)]
+        name: String,
+        /// The site a device token may feed (device tokens only).
+        #[arg(long)]
+        site: Option<i64>,
+    },
+    /// List tokens (never the tokens themselves).
+    List {
+        #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
+        database: PathBuf,
+    },
+    /// Revoke a token by name; it stops working at once, also on a running server.
+    Revoke {
+        #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
+        database: PathBuf,
+        #[arg(long)]
+        name: String,
+    },
+}
+
+fn parse_role(text: &str) -> Result<Role, String> {
+    Role::from_text(text).ok_or_else(|| {
+        let all: Vec<&str> = Role::ALL.iter().map(|r| r.as_str()).collect();
+        format!("{text:?} is not a role: use one of {}", all.join(", "))
+    })
+}
+
+/// A comma-separated list option, empty items dropped.
+fn parse_list(text: &str) -> Result<Vec<String>, String> {
+    Ok(text
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(str::to_owned)
+        .collect())
 }
 
 #[derive(Debug, Subcommand)]
@@ -92,4 +147,32 @@ pub struct ServeArgs {
     /// SQLite database file, created if missing.
     #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
     pub database: PathBuf,
+    /// Host names clients use to reach the server (comma-separated or repeated), beyond
+    /// loopback names and the server's own addresses; other Host headers get 403.
+    #[arg(long = "allowed-host", env = "TAGSIGHT_ALLOWED_HOSTS", value_parser = parse_list, action = clap::ArgAction::Append)]
+    pub allowed_hosts: Vec<Vec<String>>,
+    /// Origins (scheme://host[:port]) whose pages may call the API; CORS is off without one.
+    #[arg(long = "cors-origin", env = "TAGSIGHT_CORS_ORIGINS", value_parser = parse_list, action = clap::ArgAction::Append)]
+    pub cors_origins: Vec<Vec<String>>,
+    /// Address ranges LLRP devices may be in (CIDR); private and loopback ranges by default.
+    #[arg(long = "device-network", env = "TAGSIGHT_DEVICE_NETWORKS", value_parser = parse_list, action = clap::ArgAction::Append)]
+    pub device_networks: Vec<Vec<String>>,
+}
+
+impl ServeArgs {
+    /// The server settings these options give, over the defaults.
+    pub fn settings(&self) -> Result<Settings, BadNetwork> {
+        let flat = |lists: &[Vec<String>]| lists.iter().flatten().cloned().collect::<Vec<_>>();
+        let mut settings = Settings {
+            allowed_hosts: flat(&self.allowed_hosts),
+            cors_origins: flat(&self.cors_origins),
+            ..Settings::default()
+        };
+        let networks = flat(&self.device_networks);
+        if !networks.is_empty() {
+            let parsed: Result<Vec<Network>, _> = networks.iter().map(|n| n.parse()).collect();
+            settings.device_networks = Networks::new(parsed?);
+        }
+        Ok(settings)
+    }
 }

@@ -11,6 +11,7 @@
 
 pub mod api;
 pub mod app;
+pub mod auth;
 pub mod config;
 pub mod demo;
 pub mod eval;
@@ -19,6 +20,7 @@ pub mod fusion;
 pub mod geometry;
 pub mod healthcheck;
 pub mod ingest;
+pub mod limits;
 pub mod metrics;
 pub mod rfid;
 pub mod seed;

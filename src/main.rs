@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use serde::Serialize;
-use tagsight::config::{Cli, Command, Inspect, ServeArgs};
+use tagsight::config::{Cli, Command, Inspect, ServeArgs, TokenCommand};
 use tagsight::vision::{HogParams, LoadedImage, VisionError, hog};
 use tracing_subscriber::EnvFilter;
 
@@ -42,6 +42,7 @@ fn main() -> ExitCode {
                 inspect_llrp(&target, seconds).await
             }
             Command::Eval { seed, out } => evaluate(seed, &out),
+            Command::Token(command) => token(command).await,
         }
     });
     match result {
@@ -110,9 +111,69 @@ async fn inspect_llrp(target: &str, seconds: u64) -> Result<(), Box<dyn std::err
     Ok(())
 }
 
+/// `tagsight token create | list | revoke`, straight on the database file.
+async fn token(command: TokenCommand) -> Result<(), Box<dyn std::error::Error>> {
+    use tagsight::service::tokens;
+    use tagsight::store::Store;
+    match command {
+        TokenCommand::Create {
+            database,
+            role,
+            name,
+            site,
+        } => {
+            let store = Store::open(&database).await?;
+            let created = tokens::create(&store, role, &name, site).await;
+            store.close().await;
+            let (stored, token) = created?;
+            println!(
+                "created {} token {:?} (id {}); it is shown once, keep it now:",
+                stored.role.as_str(),
+                stored.name,
+                stored.id
+            );
+            println!("{token}");
+        }
+        TokenCommand::List { database } => {
+            let store = Store::open(&database).await?;
+            let listed = tokens::list(&store).await;
+            store.close().await;
+            println!(
+                "{:<6} {:<24} {:<10} {:<6} {:<26} revoked",
+                "id", "name", "role", "site", "created"
+            );
+            for t in listed? {
+                println!(
+                    "{:<6} {:<24} {:<10} {:<6} {:<26} {}",
+                    t.id,
+                    t.name,
+                    t.role.as_str(),
+                    t.site_id.map_or("-".to_owned(), |s| s.to_string()),
+                    t.created_at.to_rfc3339(),
+                    t.revoked_at.map_or("-".to_owned(), |r| r.to_rfc3339())
+                );
+            }
+        }
+        TokenCommand::Revoke { database, name } => {
+            let store = Store::open(&database).await?;
+            let revoked = tokens::revoke(&store, &name).await;
+            store.close().await;
+            revoked?;
+            println!("revoked token {name:?}");
+        }
+    }
+    Ok(())
+}
+
 async fn serve(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let settings = args.settings()?;
     let listener = tokio::net::TcpListener::bind(args.bind).await?;
-    let (state, stopping) = tagsight::app::state(&args.database).await?;
+    let (state, stopping) = tagsight::app::state_with(&args.database, settings).await?;
+    let addr = listener.local_addr()?;
+    if let Err(refused) = tagsight::app::check_exposure(&state.store, addr).await {
+        state.store.close().await;
+        return Err(refused.into());
+    }
     // One line on stdout once bound, so scripts and browser tests can find a :0 port.
     println!("tagsight listening on http://{}", listener.local_addr()?);
     tagsight::app::serve(listener, state, stopping, tagsight::app::shutdown_signal()).await?;

@@ -2,12 +2,16 @@
 //! pool and the device sessions. It knows nothing of HTTP, so the API can use it without
 //! depending on the application's wiring (`app`), which builds it.
 
+use std::net::IpAddr;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use tokio::sync::watch;
 
+use crate::ingest::network::Networks;
+use crate::limits::{RateLimiter, StreamSlots};
 use crate::metrics::Metrics;
-use crate::store::{Device, Store};
+use crate::store::{Device, Store, StoreError};
 use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::llrp::LlrpDevices;
@@ -25,6 +29,63 @@ pub struct AppState {
     pub llrp: Arc<LlrpDevices>,
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
+    pub guard: Arc<Guard>,
+}
+
+/// Who may reach the server and how much of it they may take: the policy the API's access
+/// layer enforces, and the counters behind its limits.
+#[derive(Debug)]
+pub struct Guard {
+    /// Host names (lower case) accepted besides loopback names and the connection's own
+    /// address: the names clients use to reach this server.
+    pub allowed_hosts: Vec<String>,
+    /// Origins (`scheme://host[:port]`) whose pages may call the API across origins.
+    pub cors_origins: Vec<String>,
+    /// Where devices may be; tagsight dials nothing outside these ranges.
+    pub device_networks: Networks,
+    pub by_address: RateLimiter<IpAddr>,
+    /// Keyed by token id.
+    pub by_token: RateLimiter<i64>,
+    pub streams: StreamSlots,
+    /// Latched once a token is seen: tokens are never deleted, only revoked.
+    auth_on: AtomicBool,
+}
+
+impl Guard {
+    pub fn new(
+        allowed_hosts: Vec<String>,
+        cors_origins: Vec<String>,
+        device_networks: Networks,
+        by_address: RateLimiter<IpAddr>,
+        by_token: RateLimiter<i64>,
+        streams: StreamSlots,
+    ) -> Self {
+        Self {
+            allowed_hosts: allowed_hosts
+                .into_iter()
+                .map(|h| h.trim().to_ascii_lowercase())
+                .collect(),
+            cors_origins,
+            device_networks,
+            by_address,
+            by_token,
+            streams,
+            auth_on: AtomicBool::new(false),
+        }
+    }
+
+    /// Whether requests need a token: once the database holds one (a token made with the CLI
+    /// while the server runs counts from the next request).
+    pub async fn auth_required(&self, store: &Store) -> Result<bool, StoreError> {
+        if self.auth_on.load(Ordering::Relaxed) {
+            return Ok(true);
+        }
+        let on = store.has_tokens().await?;
+        if on {
+            self.auth_on.store(true, Ordering::Relaxed);
+        }
+        Ok(on)
+    }
 }
 
 impl AppState {

@@ -13,7 +13,7 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::service::lookup;
+use crate::service::{devices, lookup};
 use crate::state::AppState;
 use crate::store::{Device, NewDevice};
 use crate::tracking::devices::DeviceStatus;
@@ -88,7 +88,7 @@ pub fn router() -> Router<AppState> {
     responses((status = 201, description = "Device created; an enabled LLRP device is connected to at once", body = DeviceView),
               (status = 404, description = "No such site", body = Problem),
               (status = 409, description = "Name taken in the site", body = Problem),
-              (status = 422, description = "Invalid kind, host, antenna or unknown reader", body = Problem)))]
+              (status = 422, description = "Invalid kind, host, antenna or unknown reader; an LLRP host outside the allowed device networks; too many devices", body = Problem)))]
 pub async fn create(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
@@ -102,11 +102,16 @@ pub async fn create(
         .as_deref()
         .map(|h| validate::name("host", h))
         .transpose()?;
-    if kind == "llrp" && host.is_none() {
-        return Err(ApiError::invalid(
-            "host is required for an llrp device: tagsight connects to it",
-        ));
+    let port = body.port.unwrap_or(LLRP_PORT);
+    if kind == "llrp" {
+        let Some(host) = &host else {
+            return Err(ApiError::invalid(
+                "host is required for an llrp device: tagsight connects to it",
+            ));
+        };
+        devices::check_llrp_host(&state, host, port).await?;
     }
+    devices::check_capacity(&state).await?;
     if body.antennas.is_empty() {
         return Err(ApiError::invalid(
             "antennas must map at least one antenna id to a reader name",
@@ -130,7 +135,7 @@ pub async fn create(
         host: host.or_else(|| (kind == "impinj-iot").then(|| name.clone())),
         name,
         kind,
-        port: body.port.unwrap_or(LLRP_PORT),
+        port,
         antennas,
         enabled: body.enabled.unwrap_or(true),
     };

@@ -19,8 +19,9 @@ use crate::service::lookup;
 use crate::state::AppState;
 use crate::tracking::LiveReading;
 
-/// An R700 posting a few seconds of 130 reads/s stays far below this.
-const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
+/// An R700 posting a few seconds of 130 reads/s (about 400 bytes an event) stays far below
+/// this; 10 000 events fit.
+const IMPINJ_BODY_LIMIT: usize = 4 * 1024 * 1024;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ImpinjAccepted {

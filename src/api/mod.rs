@@ -1,5 +1,6 @@
 //! The HTTP API v1: one file per resource, problem+json errors.
 
+pub mod access;
 pub mod cameras;
 pub mod captures;
 pub mod detectors;
@@ -26,6 +27,10 @@ use problem::ApiError;
 
 use crate::state::AppState;
 
+/// Body limit of every route that sets none of its own: a site, reader, fingerprint (520
+/// readers), camera or object is a few kilobytes of JSON.
+pub const JSON_BODY_LIMIT: usize = 64 * 1024;
+
 /// Every API route; the caller adds state, static pages and middleware.
 pub fn routes() -> Router<AppState> {
     Router::new()
@@ -44,6 +49,8 @@ pub fn routes() -> Router<AppState> {
         .merge(frames::router())
         .merge(detectors::router())
         .route("/api/{*rest}", axum::routing::any(no_such_route))
+        // Outermost, so each route's own limit (uploads, imports, batches) overrides it.
+        .layer(axum::extract::DefaultBodyLimit::max(JSON_BODY_LIMIT))
 }
 
 /// Unrouted API paths answer 404 problem+json rather than falling through to the pages.

@@ -1,7 +1,7 @@
 //! POST /api/v1/sites/{site}/readings: RSSI readings in tagsight's own JSON.
 
 use axum::Router;
-use axum::extract::State;
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::StatusCode;
 use axum::routing;
 use chrono::{DateTime, Utc};
@@ -92,9 +92,15 @@ pub fn check_readings(
         .collect()
 }
 
-/// This resource's routes.
+/// A full batch of `MAX_READINGS_PER_REQUEST` readings, at about 150 bytes each in JSON.
+const READINGS_BODY_LIMIT: usize = 2 * 1024 * 1024;
+
+/// This resource's routes; the batch route carries its own body limit.
 pub fn router() -> Router<AppState> {
-    Router::new().route("/api/v1/sites/{site}/readings", routing::post(post))
+    Router::new().route(
+        "/api/v1/sites/{site}/readings",
+        routing::post(post).layer(DefaultBodyLimit::max(READINGS_BODY_LIMIT)),
+    )
 }
 
 #[utoipa::path(operation_id = "readings_post", post, path = "/api/v1/sites/{site}/readings", tag = "readings", params(("site" = i64, Path)),

@@ -4,12 +4,14 @@
 //! ring's fixed size; when it falls behind it gets a `lagged` event and stays connected.
 
 use std::collections::HashSet;
+use std::net::{IpAddr, Ipv4Addr};
 use std::sync::Arc;
 
+use axum::Extension;
 use axum::Router;
-use axum::extract::State;
 use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{CloseFrame, Message, Utf8Bytes, WebSocket, WebSocketUpgrade, close_code};
+use axum::extract::{ConnectInfo, State};
 use axum::response::Response;
 use axum::routing;
 use futures_util::SinkExt;
@@ -17,9 +19,11 @@ use futures_util::stream::StreamExt;
 use serde::Deserialize;
 use tokio::sync::broadcast::error::RecvError;
 
+use super::access::Peer;
 use super::extract::Path;
 use super::problem::{ApiError, ApiResult, Problem};
 use crate::events::SiteEvent;
+use crate::limits::{StreamRefusal, StreamSlot};
 use crate::service::lookup;
 use crate::state::AppState;
 
@@ -29,6 +33,9 @@ struct ClientMessage {
     subscribe: Vec<i64>,
 }
 
+/// When a refused client should try again: streams last minutes, so soon is pointless.
+const STREAM_RETRY_AFTER_S: u32 = 30;
+
 /// This resource's routes.
 pub fn router() -> Router<AppState> {
     Router::new().route("/api/v1/sites/{site}/stream", routing::get(stream))
@@ -37,10 +44,13 @@ pub fn router() -> Router<AppState> {
 #[utoipa::path(operation_id = "stream_stream", get, path = "/api/v1/sites/{site}/stream", tag = "stream", params(("site" = i64, Path)),
     responses((status = 101, description = "WebSocket of JSON events: location, frame, lagged"),
               (status = 400, description = "Not a WebSocket upgrade", body = Problem),
-              (status = 404, description = "No such site", body = Problem)))]
+              (status = 404, description = "No such site", body = Problem),
+              (status = 429, description = "This address has as many streams open as it may", body = Problem),
+              (status = 503, description = "The server has as many streams open as it serves", body = Problem)))]
 pub async fn stream(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
+    peer: Option<Extension<ConnectInfo<Peer>>>,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> ApiResult<Response> {
     lookup::existing_site(&state, site_id).await?;
@@ -50,7 +60,22 @@ pub async fn stream(
             rejection.body_text()
         ))
     })?;
-    Ok(upgrade.on_upgrade(move |socket| serve_client(state, site_id, socket)))
+    let address = peer.map_or(IpAddr::V4(Ipv4Addr::LOCALHOST), |p| p.0.0.remote.ip());
+    let slot = state
+        .guard
+        .streams
+        .acquire(address)
+        .map_err(|refusal| match refusal {
+            StreamRefusal::PerAddress => ApiError::TooManyRequests {
+                detail: "this address has as many streams open as it may; close one".to_owned(),
+                retry_after_s: STREAM_RETRY_AFTER_S,
+            },
+            StreamRefusal::Global => ApiError::Unavailable {
+                detail: "the server has as many streams open as it serves; retry later".to_owned(),
+                retry_after_s: STREAM_RETRY_AFTER_S,
+            },
+        })?;
+    Ok(upgrade.on_upgrade(move |socket| serve_client(state, site_id, socket, slot)))
 }
 
 fn wanted(event: &SiteEvent, site_id: i64, filter: &HashSet<i64>) -> bool {
@@ -65,7 +90,8 @@ async fn stopped(shutdown: &mut tokio::sync::watch::Receiver<bool>) {
     let _ = shutdown.wait_for(|stopping| *stopping).await.is_ok();
 }
 
-async fn serve_client(state: AppState, site_id: i64, socket: WebSocket) {
+/// The slot is held for the connection's life and given back when it ends.
+async fn serve_client(state: AppState, site_id: i64, socket: WebSocket, _slot: StreamSlot) {
     state.metrics.stream_opened();
     let mut events = state.tracker.events().subscribe();
     let mut shutdown = state.shutdown.clone();

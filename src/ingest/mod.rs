@@ -2,3 +2,4 @@
 
 pub mod impinj;
 pub mod llrp;
+pub mod network;

@@ -11,6 +11,15 @@ use serde::Serialize;
 /// timestamp (a replay, a clock stuck at zero), which time-based pruning cannot.
 pub const MAX_READINGS_PER_READER: usize = 2048;
 
+/// Most tags one site's windows hold. Only tags that objects carry are windowed, so a real site
+/// stays far below it; past it the tag heard least recently is dropped for the new one.
+pub const MAX_TAGS: usize = 10_000;
+/// Most readers a tag's window keeps, whatever reader indexes a caller passes.
+pub const MAX_READERS: usize = 256;
+/// Most readings one site's windows hold in all (16 bytes each: 16 MB). Past it the tag heard
+/// least recently is dropped, so neither many tags nor many readers per tag exhaust memory.
+pub const MAX_KEPT_READINGS: usize = 1_000_000;
+
 /// One reading of a tag, as kept in a window.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Reading {
@@ -47,6 +56,8 @@ pub struct ReadingWindows {
     window_ms: i64,
     retention_ms: i64,
     tags: HashMap<String, TagReadings>,
+    /// Readings held over all tags and readers, against `MAX_KEPT_READINGS`.
+    kept: usize,
 }
 
 impl ReadingWindows {
@@ -64,6 +75,7 @@ impl ReadingWindows {
             window_ms,
             retention_ms: retention_ms.max(window_ms),
             tags: HashMap::new(),
+            kept: 0,
         }
     }
 
@@ -80,12 +92,42 @@ impl ReadingWindows {
         self.tags.is_empty()
     }
 
+    /// Readings kept over every tag and reader.
+    pub fn kept_readings(&self) -> usize {
+        self.kept
+    }
+
+    /// The newest reading's timestamp over every tag: the site's own clock.
+    pub fn newest_ms(&self) -> Option<i64> {
+        self.tags.values().map(|t| t.newest_ms).max()
+    }
+
+    /// Drops the tag heard least recently; false if there is none.
+    fn evict_stalest(&mut self) -> bool {
+        let Some(stalest) = self
+            .tags
+            .iter()
+            .min_by_key(|(_, t)| t.newest_ms)
+            .map(|(epc, _)| epc.clone())
+        else {
+            return false;
+        };
+        if let Some(tag) = self.tags.remove(&stalest) {
+            self.kept -= tag.by_reader.values().map(VecDeque::len).sum::<usize>();
+        }
+        true
+    }
+
     /// Adds a reading; timestamps may arrive out of order. Returns false if it was dropped: older
     /// than the tag's retained history, or not a finite RSSI.
     pub fn push(&mut self, epc: &str, reader: usize, rssi_dbm: f64, timestamp_ms: i64) -> bool {
-        if !rssi_dbm.is_finite() {
+        if !rssi_dbm.is_finite() || reader >= MAX_READERS {
             return false;
         }
+        if !self.tags.contains_key(epc) {
+            while self.tags.len() >= MAX_TAGS && self.evict_stalest() {}
+        }
+        while self.kept >= MAX_KEPT_READINGS && self.evict_stalest() {}
         let tag = match self.tags.get_mut(epc) {
             Some(tag) => tag,
             None => self.tags.entry(epc.to_owned()).or_insert(TagReadings {
@@ -106,10 +148,12 @@ impl ReadingWindows {
             }
             _ => readings.push_back((timestamp_ms, rssi_dbm)),
         }
+        self.kept += 1;
         while readings.front().is_some_and(|&(t, _)| t < horizon_ms)
             || readings.len() > MAX_READINGS_PER_READER
         {
             readings.pop_front();
+            self.kept -= 1;
         }
         true
     }
@@ -163,15 +207,18 @@ impl ReadingWindows {
     /// Drops every reading older than `cutoff_ms`, and the tags left with none: for tags that
     /// stopped reporting, whose last window would otherwise stay forever.
     pub fn forget_before(&mut self, cutoff_ms: i64) {
+        let mut dropped = 0;
         self.tags.retain(|_, tag| {
             tag.by_reader.retain(|_, readings| {
                 while readings.front().is_some_and(|&(t, _)| t < cutoff_ms) {
                     readings.pop_front();
+                    dropped += 1;
                 }
                 !readings.is_empty()
             });
             !tag.by_reader.is_empty()
         });
+        self.kept -= dropped;
     }
 }
 
@@ -220,6 +267,45 @@ fn summarize(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tags_beyond_the_cap_push_out_the_stalest() {
+        let mut windows = ReadingWindows::new(1000);
+        for i in 0..MAX_TAGS {
+            assert!(windows.push(&format!("{i:024X}"), 0, -50.0, i as i64));
+        }
+        assert_eq!(windows.len(), MAX_TAGS);
+        assert!(windows.push("NEW", 0, -50.0, MAX_TAGS as i64));
+        assert_eq!(windows.len(), MAX_TAGS);
+        assert!(
+            windows.mean_rssi(&format!("{:024X}", 0), 1).is_none(),
+            "the stalest went"
+        );
+        assert!(windows.mean_rssi("NEW", 1).is_some());
+        assert!(windows.mean_rssi(&format!("{:024X}", 1), 1).is_some());
+        assert_eq!(windows.kept_readings(), MAX_TAGS);
+    }
+
+    #[test]
+    fn reader_indexes_beyond_the_cap_are_refused() {
+        let mut windows = ReadingWindows::new(1000);
+        assert!(!windows.push("A", MAX_READERS, -50.0, 0));
+        assert!(windows.push("A", MAX_READERS - 1, -50.0, 0));
+    }
+
+    #[test]
+    fn forgetting_keeps_the_count_of_kept_readings() {
+        let mut windows = ReadingWindows::new(1000);
+        for t in 0..10 {
+            windows.push("A", 0, -50.0, t * 10);
+            windows.push("B", 1, -60.0, 500 + t * 10);
+        }
+        assert_eq!(windows.kept_readings(), 20);
+        assert_eq!(windows.newest_ms(), Some(590));
+        windows.forget_before(505);
+        assert_eq!(windows.kept_readings(), 9);
+        assert_eq!(windows.len(), 1, "A went silent before the cutoff");
+    }
 
     #[test]
     fn readings_with_one_timestamp_stay_bounded() {

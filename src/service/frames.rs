@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use tokio::sync::oneshot;
 use utoipa::ToSchema;
 
-use super::{ServiceError, ServiceResult, detectors, lookup, sites};
+use super::{ServiceError, ServiceResult, detectors, image_end, lookup, sites};
 use crate::fusion::pipeline::{Mode, RfidPrior};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
@@ -221,6 +221,18 @@ async fn targets(state: &AppState, runtime: &Arc<SiteRuntime>) -> ServiceResult<
     Ok(targets)
 }
 
+/// Refuses bytes after the end of an image: they would be kept and served back with it. An
+/// image whose end cannot be found is left to the decoder to refuse.
+fn refuse_trailing_bytes(field: &str, bytes: &[u8]) -> ServiceResult<()> {
+    match image_end::encoded_len(bytes) {
+        Some(len) if len < bytes.len() => Err(ServiceError::invalid(format!(
+            "{field}: {} bytes follow the end of the image; send the image alone",
+            bytes.len() - len
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// Checks the upload's headers against the camera (so a wrong upload costs no decode), queues
 /// it for the workers and records it; returns once its images have decoded. A frame whose
 /// images do not decode is recorded as failed and refused.
@@ -231,6 +243,10 @@ pub async fn submit(
     upload: FrameUpload,
 ) -> ServiceResult<PendingFrame> {
     let size = (camera.width, camera.height);
+    refuse_trailing_bytes("rgb", &upload.rgb)?;
+    if let Some(depth) = &upload.depth {
+        refuse_trailing_bytes("depth", depth)?;
+    }
     let info = codec::probe("rgb", &upload.rgb)?;
     if (info.width, info.height) != size {
         return Err(ServiceError::invalid(format!(

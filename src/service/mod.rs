@@ -5,9 +5,12 @@
 //! what a use case does to the store, the tracker, the workers and the event bus lives here.
 
 pub mod detectors;
+pub mod devices;
 mod error;
 pub mod frames;
+mod image_end;
 pub mod lookup;
 pub mod sites;
+pub mod tokens;
 
 pub use error::{ServiceError, ServiceResult, TrainingError};

@@ -63,6 +63,7 @@ const USER_CONFLICTS: &[(&str, &str)] = &[
         "devices.site_id, devices.name",
         "a device with this name already exists in the site",
     ),
+    ("tokens.name", "a token with this name already exists"),
 ];
 
 impl From<sqlx::Error> for StoreError {

@@ -15,6 +15,7 @@ mod objects;
 mod readers;
 mod sites;
 mod text;
+mod tokens;
 
 use std::path::Path;
 use std::str::FromStr;
@@ -35,6 +36,7 @@ pub use objects::{NewObject, Object, Window};
 pub use readers::{NewReader, Reader};
 pub use sites::{MissingMode, NewSite, Site, SitePatch};
 pub use text::{TextEnum, UnknownText};
+pub use tokens::{NewToken, StoredToken};
 
 pub type StoreResult<T> = Result<T, StoreError>;
 

@@ -151,6 +151,18 @@ text_enum!(
     ]
 );
 
+text_enum!(
+    crate::auth::Role,
+    "Role",
+    [
+        crate::auth::Role::Admin,
+        crate::auth::Role::Installer,
+        crate::auth::Role::Device,
+        crate::auth::Role::Viewer,
+        crate::auth::Role::Metrics
+    ]
+);
+
 #[cfg(test)]
 mod tests {
     use super::*;

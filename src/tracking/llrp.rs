@@ -21,6 +21,7 @@ use tokio::time::{Instant, MissedTickBehavior, interval, timeout, timeout_at};
 use super::devices::{ConnectionState, DeviceRegistry};
 use super::{LiveReading, SiteRuntime, Tracker, lock};
 use crate::ingest::llrp::session::{self, DeviceRead, SessionConfig, SessionState, SessionStatus};
+use crate::ingest::network::Networks;
 use crate::metrics::Metrics;
 use crate::rfid::is_plausible_rssi_dbm;
 use crate::store::Device;
@@ -67,6 +68,10 @@ impl Counters {
     }
 }
 
+/// What a device's status says of any failed connection; the server log has the cause.
+pub const DEVICE_ERROR: &str =
+    "the reader cannot be reached, or does not answer as an LLRP reader: see the server log";
+
 /// One device's window onto the registry, closed for good by `retire`.
 struct Mirror {
     registry: Arc<DeviceRegistry>,
@@ -93,8 +98,13 @@ impl Mirror {
             SessionState::Error => ConnectionState::Error,
             SessionState::Stopped => return,
         };
+        // The cause goes to the log only: told to the client, "refused" against "timed out"
+        // would let anyone who may create devices scan ports through the server.
         let error = if state == ConnectionState::Error {
-            status.last_error.clone()
+            if let Some(cause) = &status.last_error {
+                tracing::warn!(device = self.device_id, error = %cause, "LLRP connection failed");
+            }
+            Some(DEVICE_ERROR.to_owned())
         } else {
             None
         };
@@ -141,6 +151,8 @@ pub struct LlrpDevices {
     registry: Arc<DeviceRegistry>,
     metrics: Arc<Metrics>,
     sessions: Arc<Mutex<Sessions>>,
+    /// Where devices may be: no session dials outside these ranges.
+    networks: Networks,
 }
 
 impl LlrpDevices {
@@ -148,12 +160,14 @@ impl LlrpDevices {
         tracker: Arc<Tracker>,
         registry: Arc<DeviceRegistry>,
         metrics: Arc<Metrics>,
+        networks: Networks,
     ) -> Self {
         Self {
             tracker,
             registry,
             metrics,
             sessions: Arc::default(),
+            networks,
         }
     }
 
@@ -201,7 +215,10 @@ impl LlrpDevices {
             sessions: self.sessions.clone(),
             warned_antennas: BTreeSet::new(),
         };
-        let config = SessionConfig::new(host, device.port);
+        let config = SessionConfig {
+            allowed: Some(self.networks.clone()),
+            ..SessionConfig::new(host, device.port)
+        };
         // Spawned under the lock, so the task cannot look for its own entry before it exists.
         let task = tokio::spawn(feeder.run(config, stopped));
         sessions.running.insert(
@@ -686,7 +703,12 @@ mod tests {
                 .unwrap(),
         );
         let registry = Arc::<DeviceRegistry>::default();
-        let devices = LlrpDevices::new(tracker.clone(), registry.clone(), Arc::default());
+        let devices = LlrpDevices::new(
+            tracker.clone(),
+            registry.clone(),
+            Arc::default(),
+            Networks::default(),
+        );
         Fixture {
             _dir: dir,
             store,

@@ -6,6 +6,7 @@
 
 mod capture;
 pub mod devices;
+pub mod eviction;
 pub mod llrp;
 pub mod pool;
 mod runtime;
@@ -24,6 +25,7 @@ use crate::rfid::{self, ReadingWindows};
 use crate::store::{Store, StoreError, StoredLocation};
 
 pub use capture::CaptureOutcome;
+pub use eviction::{EVICT_EVERY, Evictor};
 pub use runtime::{SiteRuntime, TrackedObject};
 
 use capture::ActiveCapture;

@@ -24,6 +24,9 @@ use crate::vision::{ImageRef, VisionError};
 pub const QUEUE_PER_WORKER: usize = 4;
 /// Images kept per camera for GET …/frames/{frame}/rgb.
 pub const IMAGES_KEPT_PER_CAMERA: usize = 8;
+/// Bytes of kept images over all cameras: eight 1 MB frames of eight cameras. Past it the
+/// oldest frames go first, so many cameras cannot grow memory without bound.
+pub const MAX_KEPT_IMAGE_BYTES: usize = 64 * 1024 * 1024;
 
 /// A target as a worker needs it: owned, so the job can outlive the request.
 #[derive(Debug, Clone)]
@@ -119,12 +122,41 @@ impl VisionWorkers {
 
     /// Keeps the uploaded image of a frame for the dashboard, dropping the oldest.
     pub fn keep_image(&self, camera_id: i64, frame_id: i64, image: Bytes) {
+        // A copy of exactly these bytes: a slice would keep its whole request buffer alive.
+        let image = Bytes::copy_from_slice(&image);
         let mut images = lock(&self.images);
         let kept = images.entry(camera_id).or_default();
         kept.push((frame_id, image));
         if kept.len() > IMAGES_KEPT_PER_CAMERA {
             kept.remove(0);
         }
+        let total = |images: &HashMap<i64, Vec<(i64, Bytes)>>| -> usize {
+            images.values().flatten().map(|(_, b)| b.len()).sum()
+        };
+        while total(&images) > MAX_KEPT_IMAGE_BYTES {
+            // Frame ids grow with time, so the smallest is the oldest frame of any camera.
+            let Some((&oldest_camera, _)) = images
+                .iter()
+                .filter(|(_, kept)| !kept.is_empty())
+                .min_by_key(|(_, kept)| kept[0].0)
+            else {
+                break;
+            };
+            let kept = images.get_mut(&oldest_camera).expect("just found");
+            kept.remove(0);
+            if kept.is_empty() {
+                images.remove(&oldest_camera);
+            }
+        }
+    }
+
+    /// Bytes of every kept image.
+    pub fn kept_image_bytes(&self) -> usize {
+        lock(&self.images)
+            .values()
+            .flatten()
+            .map(|(_, b)| b.len())
+            .sum()
     }
 
     pub fn image(&self, camera_id: i64, frame_id: i64) -> Option<Bytes> {

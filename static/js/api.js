@@ -9,12 +9,47 @@ export class ApiError extends Error {
   }
 }
 
+// The API token, asked for once and kept for the browser session only (sessionStorage): it is
+// gone when the tab closes, and never in a URL except the WebSocket's, which cannot send headers.
+const TOKEN_KEY = 'tagsight.token';
+
+export function apiToken() {
+  return sessionStorage.getItem(TOKEN_KEY);
+}
+
+/** Asks for a token after a 401; false if the user gave none. */
+function askForToken(rejected) {
+  const question = rejected
+    ? 'That token was refused. Paste a tagsight API token (tagsight token create):'
+    : 'This tagsight server needs an API token. Paste one (tagsight token create):';
+  const answer = window.prompt(question);
+  if (!answer || !answer.trim()) return false;
+  sessionStorage.setItem(TOKEN_KEY, answer.trim());
+  return true;
+}
+
+/** Headers every API call sends: the token when there is one. */
+export function authHeaders() {
+  const token = apiToken();
+  return token ? { Authorization: `Bearer ${token}` } : {};
+}
+
 /**
  * Calls the API. `json` is sent as a JSON body; `body` with `contentType` is sent as is.
- * Resolves to the decoded JSON answer (or null for an empty answer).
+ * Resolves to the decoded JSON answer (or null for an empty answer). A 401 asks for a token
+ * and tries once more with it.
  */
-export async function request(path, { method = 'GET', json, body, contentType, signal } = {}) {
-  const headers = { Accept: 'application/json' };
+export async function request(path, options = {}) {
+  try {
+    return await send(path, options);
+  } catch (error) {
+    if (error.status !== 401 || !askForToken(apiToken() !== null)) throw error;
+    return send(path, options);
+  }
+}
+
+async function send(path, { method = 'GET', json, body, contentType, signal } = {}) {
+  const headers = { Accept: 'application/json', ...authHeaders() };
   let payload = body;
   if (json !== undefined) {
     headers['Content-Type'] = 'application/json';
@@ -73,10 +108,17 @@ export const api = {
   objects: (id) => request(`${site(id)}/objects`),
   cameras: (id) => request(`${site(id)}/cameras`),
   devices: (id) => request(`${site(id)}/devices`),
-  frameImageUrl: (cameraId, frameId) =>
-    `/api/v1/cameras/${encodeURIComponent(cameraId)}/frames/${encodeURIComponent(frameId)}/rgb`,
+  /** The frame's image as a blob: an <img src> could not send the token. */
+  frameImage: async (cameraId, frameId) => {
+    const path = `/api/v1/cameras/${encodeURIComponent(cameraId)}/frames/${encodeURIComponent(frameId)}/rgb`;
+    const response = await fetch(path, { headers: authHeaders() });
+    if (!response.ok) throw new ApiError(response.status, response.statusText, `no image for frame ${frameId}`);
+    return response.blob();
+  },
   streamUrl: (id) => {
     const scheme = location.protocol === 'https:' ? 'wss:' : 'ws:';
-    return `${scheme}//${location.host}${site(id)}/stream`;
+    const token = apiToken();
+    const query = token ? `?access_token=${encodeURIComponent(token)}` : '';
+    return `${scheme}//${location.host}${site(id)}/stream${query}`;
   },
 };

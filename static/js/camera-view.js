@@ -79,7 +79,16 @@ export class CameraView {
       done();
     };
     image.onerror = () => done();
-    image.src = api.frameImageUrl(this.camera.id, frameId);
+    api.frameImage(this.camera.id, frameId).then(
+      (blob) => {
+        const url = URL.createObjectURL(blob);
+        const release = () => URL.revokeObjectURL(url);
+        image.addEventListener('load', release, { once: true });
+        image.addEventListener('error', release, { once: true });
+        image.src = url;
+      },
+      () => done(),
+    );
   }
 
   paint() {

@@ -353,6 +353,17 @@ async fn bad_frames_get_4xx() {
     .await;
     assert!(detail.contains("timestamp is"), "{detail}");
 
+    // Regression (#13): bytes after the image's end were kept and served back with it.
+    let mut padded = rgb.clone();
+    padded.extend(std::iter::repeat_n(0xAB_u8, 64 * 1024));
+    let detail = assert_problem(
+        post_frame(&app, camera, Form::new().part("rgb", Part::bytes(padded))).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.contains("65536 bytes follow the end"), "{detail}");
+    assert_eq!(app.state().vision.kept_image_bytes(), 0, "nothing was kept");
+
     let truncated = rgb[..rgb.len() / 2].to_vec();
     let detail = assert_problem(
         post_frame(
@@ -416,6 +427,7 @@ async fn a_full_queue_answers_503_with_retry_after() {
     let app = spawn_app_with(tagsight::app::Settings {
         workers: 1,
         queue_per_worker: 1,
+        ..Default::default()
     })
     .await;
     let site = app

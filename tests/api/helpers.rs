@@ -23,7 +23,7 @@ pub async fn spawn_app() -> TestApp {
 pub async fn spawn_app_with(settings: app::Settings) -> TestApp {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let db_path = dir.path().join("tagsight.db");
-    let server = start(&db_path, settings).await;
+    let server = start(&db_path, settings.clone()).await;
     TestApp {
         base: format!("http://{}", server.addr),
         client: reqwest::Client::new(),
@@ -69,6 +69,10 @@ impl TestApp {
         format!("{}{path}", self.base.replacen("http://", "ws://", 1))
     }
 
+    pub fn db_path(&self) -> &std::path::Path {
+        &self.db_path
+    }
+
     pub fn state(&self) -> &app::AppState {
         &self.server.as_ref().expect("running").state
     }
@@ -81,7 +85,7 @@ impl TestApp {
             .stop()
             .await
             .expect("a clean stop");
-        let server = start(&self.db_path, self.settings).await;
+        let server = start(&self.db_path, self.settings.clone()).await;
         self.base = format!("http://{}", server.addr);
         self.server = Some(server);
     }

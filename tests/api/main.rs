@@ -1,5 +1,6 @@
 //! Integration tests over a real port with a real SQLite file: one binary, one module per resource.
 
+mod auth;
 mod cameras;
 mod captures;
 mod devices;
@@ -9,6 +10,7 @@ mod health;
 mod helpers;
 mod hotelpitt;
 mod llrp;
+mod memory;
 mod objects;
 mod openapi;
 mod readers;

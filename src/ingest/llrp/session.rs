@@ -7,6 +7,7 @@
 //! ignored (START_ROSPEC is always sent, and its refusal tolerated for Immediate).
 
 use std::future::Future;
+use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -25,6 +26,7 @@ use super::{
     ClientMessage, FrameSplitter, GeneralDeviceCapabilities, LlrpError, LlrpStatus, MessageHeader,
     ReaderEvent, ReaderMessage, ReportState, RoSpec, StartTrigger, TagReport,
 };
+use crate::ingest::network::Networks;
 
 /// IANA-registered LLRP port.
 pub const LLRP_PORT: u16 = 5084;
@@ -51,6 +53,9 @@ pub struct SessionConfig {
     /// On an Impinj reader, enable its extensions and ask for centi-dBm RSSI.
     pub impinj_extensions: bool,
     pub max_message_len: usize,
+    /// When set, the host must resolve to addresses in these ranges; others are never dialled,
+    /// so a name that later resolves elsewhere (DNS rebinding) reaches nothing.
+    pub allowed: Option<Networks>,
 }
 
 impl SessionConfig {
@@ -66,6 +71,7 @@ impl SessionConfig {
             backoff_max: Duration::from_secs(30),
             impinj_extensions: true,
             max_message_len: super::DEFAULT_MAX_MESSAGE_LEN,
+            allowed: None,
         }
     }
 
@@ -143,6 +149,8 @@ pub enum SessionError {
         address: String,
         source: std::io::Error,
     },
+    #[error("{address} resolves to no address in the allowed device networks")]
+    NotAllowed { address: String },
     #[error("connecting to {address} timed out after {after_ms} ms")]
     ConnectTimeout { address: String, after_ms: u128 },
     #[error("reader refused the connection: {reason} (ConnectionAttemptEvent status {status})")]
@@ -380,12 +388,36 @@ struct Connection {
     last_heard: Instant,
 }
 
+/// Connects to the configured host, only through addresses the allow-list holds.
+async fn dial(config: &SessionConfig, address: &str) -> Result<TcpStream, SessionError> {
+    let connect_error = |source| SessionError::Connect {
+        address: address.to_owned(),
+        source,
+    };
+    let Some(allowed) = &config.allowed else {
+        return TcpStream::connect(address).await.map_err(connect_error);
+    };
+    let resolved: Vec<SocketAddr> = tokio::net::lookup_host(address)
+        .await
+        .map_err(connect_error)?
+        .filter(|a| allowed.allows(a.ip()))
+        .collect();
+    if resolved.is_empty() {
+        return Err(SessionError::NotAllowed {
+            address: address.to_owned(),
+        });
+    }
+    TcpStream::connect(resolved.as_slice())
+        .await
+        .map_err(connect_error)
+}
+
 impl Connection {
     async fn open(config: &SessionConfig) -> Result<Self, SessionError> {
         let address = config.address();
-        let stream = match timeout(config.connect_timeout, TcpStream::connect(&address)).await {
+        let stream = match timeout(config.connect_timeout, dial(config, &address)).await {
             Ok(Ok(stream)) => stream,
-            Ok(Err(source)) => return Err(SessionError::Connect { address, source }),
+            Ok(Err(error)) => return Err(error),
             Err(_) => {
                 let after_ms = config.connect_timeout.as_millis();
                 return Err(SessionError::ConnectTimeout { address, after_ms });
