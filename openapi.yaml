@@ -26,12 +26,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - cameras
@@ -46,12 +66,32 @@ paths:
       responses:
         '204':
           description: Deleted with its frames
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames:
     post:
       tags:
@@ -106,6 +146,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
@@ -130,12 +182,20 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full; retry after the Retry-After seconds
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}:
     get:
       tags:
@@ -161,12 +221,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/FrameResult'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera or frame
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}/rgb:
     get:
       tags:
@@ -190,12 +270,32 @@ paths:
           description: The uploaded image of one of the camera's latest frames
           content:
             image/png: {}
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such frame, or no longer kept
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/devices/{device}:
     get:
       tags:
@@ -215,12 +315,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - devices
@@ -235,12 +355,32 @@ paths:
       responses:
         '204':
           description: Deleted; its connection is closed
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}:
     get:
       tags:
@@ -260,12 +400,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - objects
@@ -280,12 +440,32 @@ paths:
       responses:
         '204':
           description: Deleted
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/detector:
     get:
       tags:
@@ -305,12 +485,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or not trained yet
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/detector/train:
     post:
       tags:
@@ -336,6 +536,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
@@ -348,12 +560,20 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/location:
     get:
       tags:
@@ -399,6 +619,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocationView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or never located
           content:
@@ -411,6 +643,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/samples:
     post:
       tags:
@@ -443,6 +683,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
@@ -461,6 +713,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites:
     get:
       tags:
@@ -475,6 +735,26 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/SiteView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - sites
@@ -492,6 +772,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
@@ -504,6 +796,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}:
     get:
       tags:
@@ -523,12 +823,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - sites
@@ -543,12 +863,32 @@ paths:
       responses:
         '204':
           description: Deleted with everything in it
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     patch:
       tags:
       - sites
@@ -573,6 +913,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -591,6 +943,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/cameras:
     get:
       tags:
@@ -612,12 +972,32 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Camera'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - cameras
@@ -642,6 +1022,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -660,6 +1052,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/captures:
     post:
       tags:
@@ -685,6 +1085,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -697,6 +1109,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/captures/{capture}:
     get:
       tags:
@@ -722,12 +1142,32 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or capture
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/devices:
     get:
       tags:
@@ -749,12 +1189,32 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/DeviceView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - devices
@@ -779,6 +1239,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -792,11 +1264,19 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid kind, host, antenna or unknown reader
+          description: Invalid kind, host, antenna or unknown reader; an LLRP host outside the allowed device networks; too many devices
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints:
     get:
       tags:
@@ -826,12 +1306,32 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Fingerprint'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - fingerprints
@@ -856,6 +1356,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Fingerprint'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -868,6 +1380,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints/evaluation:
     get:
       tags:
@@ -904,6 +1424,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/EvaluationView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -916,6 +1448,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints/import:
     post:
       tags:
@@ -953,6 +1493,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -977,6 +1529,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints/{fingerprint}:
     delete:
       tags:
@@ -998,12 +1558,32 @@ paths:
       responses:
         '204':
           description: Deleted
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or fingerprint
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/locate:
     post:
       tags:
@@ -1029,6 +1609,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocateResponse'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -1041,6 +1633,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/objects:
     get:
       tags:
@@ -1070,12 +1670,32 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/ObjectView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - objects
@@ -1100,6 +1720,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -1118,6 +1750,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readers:
     get:
       tags:
@@ -1139,12 +1779,32 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Reader'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - readers
@@ -1169,6 +1829,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Reader'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -1187,6 +1859,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readers/{reader}:
     delete:
       tags:
@@ -1208,12 +1888,32 @@ paths:
       responses:
         '204':
           description: Deleted; fingerprints keep their values but the survey ignores them
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or reader
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readings:
     post:
       tags:
@@ -1245,6 +1945,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -1263,6 +1975,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readings/impinj:
     post:
       tags:
@@ -1295,6 +2015,18 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
@@ -1313,6 +2045,14 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/stream:
     get:
       tags:
@@ -1334,12 +2074,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: This address has as many streams open as it may
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The server has as many streams open as it serves
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /healthz:
     get:
       tags:
@@ -1364,6 +2130,26 @@ paths:
             text/plain:
               schema:
                 type: string
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
 components:
   schemas:
     Camera:
@@ -2628,6 +3414,10 @@ components:
             type: number
             format: double
       additionalProperties: false
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
 tags:
 - name: sites
   description: Floors and their localisation settings

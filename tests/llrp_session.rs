@@ -233,3 +233,31 @@ async fn an_unreachable_reader_is_an_error_with_the_reason() {
     handle.stop().await;
     assert_eq!(status.snapshot().state, SessionState::Stopped);
 }
+
+#[tokio::test]
+async fn a_host_outside_the_allowed_networks_is_never_dialled() {
+    use tagsight::ingest::network::Networks;
+    let listener = TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let config = SessionConfig {
+        allowed: Some(Networks::new(vec!["10.0.0.0/8".parse().unwrap()])),
+        ..SessionConfig::new("127.0.0.1", port)
+    };
+    let (sender, _reads) = mpsc::channel(1);
+    let handle = session::spawn(config, sender);
+    let status = handle.status.clone();
+    wait_for(&status, "a refusal before dialling", |s| {
+        s.state == SessionState::Error
+            && s.last_error
+                .as_deref()
+                .is_some_and(|e| e.contains("allowed device networks"))
+    })
+    .await;
+    assert!(
+        timeout(Duration::from_millis(200), listener.accept())
+            .await
+            .is_err(),
+        "nothing connected"
+    );
+    handle.stop().await;
+}

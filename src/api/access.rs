@@ -414,6 +414,77 @@ async fn check(state: &AppState, request: Request) -> Result<Request, ApiError> 
     Ok(request)
 }
 
+/// Writes the table into the OpenAPI document: the bearer scheme, and on every operation that
+/// needs a token its security requirement and the 401, 403 and 429 answers.
+pub struct SecurityDocs;
+
+impl utoipa::Modify for SecurityDocs {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityRequirement};
+        use utoipa::openapi::{ContentBuilder, Ref, ResponseBuilder};
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            BEARER_SCHEME,
+            utoipa::openapi::security::SecurityScheme::Http(
+                HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build(),
+            ),
+        );
+        let problem = |description: &str| {
+            ResponseBuilder::new()
+                .description(description)
+                .content(
+                    "application/problem+json",
+                    ContentBuilder::new()
+                        .schema(Some(Ref::from_schema_name("Problem")))
+                        .build(),
+                )
+                .build()
+        };
+        for (path, item) in openapi.paths.paths.iter_mut() {
+            for (method, operation) in [
+                (Method::GET, &mut item.get),
+                (Method::POST, &mut item.post),
+                (Method::PATCH, &mut item.patch),
+                (Method::DELETE, &mut item.delete),
+            ] {
+                let Some(operation) = operation.as_mut() else {
+                    continue;
+                };
+                let rule = rule_for(&method, path);
+                if rule.who == Who::Anyone {
+                    continue;
+                }
+                operation.security = Some(vec![SecurityRequirement::new(
+                    BEARER_SCHEME,
+                    Vec::<String>::new(),
+                )]);
+                let responses = &mut operation.responses.responses;
+                for (status, description) in [
+                    (
+                        "401",
+                        "No token, or an unknown or revoked one (once any token exists)",
+                    ),
+                    (
+                        "403",
+                        "The token's role may not do this, a device token for another site, or a foreign Origin or Host",
+                    ),
+                    (
+                        "429",
+                        "Too many requests from this address or token; retry after Retry-After seconds",
+                    ),
+                ] {
+                    responses
+                        .entry(status.to_owned())
+                        .or_insert_with(|| problem(description).into());
+                }
+            }
+        }
+    }
+}
+
+/// The name of the bearer security scheme in the OpenAPI document.
+const BEARER_SCHEME: &str = "bearer";
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -2,6 +2,7 @@
 
 use utoipa::OpenApi;
 
+use super::access::SecurityDocs;
 use super::{
     cameras, captures, detectors, devices, fingerprints, frames, health, impinj, locate, objects,
     readers, readings, sites, stream,
@@ -9,6 +10,7 @@ use super::{
 
 #[derive(OpenApi)]
 #[openapi(
+    modifiers(&SecurityDocs),
     info(title = "tagsight", description = "Finds RFID-tagged objects indoors: RSSI fingerprinting fused with RGB-D detection."),
     paths(
         health::healthz, health::metrics,

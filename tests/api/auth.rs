@@ -531,3 +531,20 @@ async fn llrp_hosts_outside_the_device_networks_are_refused() {
     assert_eq!(error, tagsight::tracking::llrp::DEVICE_ERROR);
     assert!(!error.to_lowercase().contains("refused"), "{error}");
 }
+
+#[tokio::test]
+async fn the_number_of_devices_is_capped() {
+    let app = spawn_app().await;
+    let site = app.surveyed_site("home").await;
+    let path = format!("/api/v1/sites/{site}/devices");
+    let body = |i: usize| json!({"name": format!("r700-{i}"), "kind": "impinj-iot", "antennas": {"1": "r1"}});
+    for i in 0..tagsight::service::devices::MAX_DEVICES {
+        app.post_ok(&path, &body(i), StatusCode::CREATED).await;
+    }
+    let detail = assert_problem(
+        app.post(&path, &body(usize::MAX)).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.contains("delete one"), "{detail}");
+}
