@@ -5,9 +5,12 @@ use std::future::Future;
 use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::Arc;
+use std::time::Instant;
 
 use axum::Router;
-use axum::extract::{MatchedPath, Request};
+use axum::extract::{MatchedPath, Request, State};
+use axum::middleware::{self, Next};
+use axum::response::Response;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
 use tower_http::services::{ServeDir, ServeFile};
@@ -28,7 +31,25 @@ pub fn static_dir() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/static"))
 }
 
-/// The whole application: API, web pages and request tracing.
+/// Counts and times each request by its route template and status.
+async fn observe(State(metrics): State<Arc<Metrics>>, request: Request, next: Next) -> Response {
+    let route = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map(|path| path.as_str().to_owned());
+    let method = request.method().clone();
+    let started = Instant::now();
+    let response = next.run(request).await;
+    metrics.http_request(
+        method.as_str(),
+        route.as_deref().unwrap_or(crate::metrics::UNMATCHED_ROUTE),
+        response.status().as_u16(),
+        started.elapsed(),
+    );
+    response
+}
+
+/// The whole application: API, web pages, request metrics and tracing.
 pub fn router(state: AppState) -> Router {
     let pages = static_dir();
     let static_files = ServeDir::new(pages).fallback(ServeFile::new(pages.join("index.html")));
@@ -37,6 +58,10 @@ pub fn router(state: AppState) -> Router {
         .route_service("/", ServeFile::new(pages.join("index.html")))
         .route_service("/survey", ServeFile::new(pages.join("survey.html")))
         .fallback_service(static_files)
+        .layer(middleware::from_fn_with_state(
+            state.metrics.clone(),
+            observe,
+        ))
         .layer(
             TraceLayer::new_for_http().make_span_with(|request: &Request| {
                 let route = request

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use axum::Router;
 use axum::body::Bytes;
 use axum::extract::{DefaultBodyLimit, State};
-use axum::http::StatusCode;
+use axum::http::{HeaderMap, StatusCode, header};
 use axum::routing;
 use chrono::Utc;
 use serde::Serialize;
@@ -15,6 +15,7 @@ use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::ingest::impinj;
+use crate::metrics::ReadingSource;
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::tracking::LiveReading;
@@ -30,6 +31,21 @@ pub struct ImpinjAccepted {
     /// Events that are not tag reads, or lack a field a tag read needs.
     pub ignored: usize,
 }
+
+/// A webhook body: a JSON array of events (for the schema). Any value is an event: those that
+/// are not tag reads are counted as ignored.
+pub struct ImpinjEvents;
+
+impl utoipa::PartialSchema for ImpinjEvents {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, SchemaType};
+        ArrayBuilder::new()
+            .items(ObjectBuilder::new().schema_type(SchemaType::AnyValue))
+            .into()
+    }
+}
+
+impl ToSchema for ImpinjEvents {}
 
 /// One device's share of a webhook body.
 #[derive(Default)]
@@ -47,8 +63,8 @@ pub fn router() -> Router<AppState> {
 }
 
 #[utoipa::path(operation_id = "impinj_post", post, path = "/api/v1/sites/{site}/readings/impinj", tag = "readings", params(("site" = i64, Path)),
-    request_body(content = String, description = "A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)",
-        content_type = "application/json"),
+    request_body(content((ImpinjEvents = "application/json"), (String = "application/x-ndjson")),
+        description = "A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)"),
     responses((status = 202, description = "Events accepted", body = ImpinjAccepted),
               (status = 400, description = "Not JSON / NDJSON", body = Problem),
               (status = 404, description = "No such site", body = Problem),
@@ -57,9 +73,25 @@ pub fn router() -> Router<AppState> {
 pub async fn post(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
+    headers: HeaderMap,
     body: Bytes,
 ) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
     let runtime = lookup::site_runtime(&state, site_id).await?;
+    if body.iter().all(u8::is_ascii_whitespace) {
+        return Err(ApiError::BadRequest(
+            "the body is empty: send a JSON array of Impinj IoT events, or NDJSON".to_owned(),
+        ));
+    }
+    let declared_json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.split(';').next().unwrap_or("").trim() == "application/json");
+    let first = body.iter().find(|b| !b.is_ascii_whitespace());
+    if declared_json && first != Some(&b'[') {
+        return Err(ApiError::invalid(
+            "an application/json body is an array of events; send NDJSON as application/x-ndjson",
+        ));
+    }
     let parsed = impinj::parse_body(&body).map_err(|e| ApiError::BadRequest(e.to_string()))?;
     let devices = state.store.list_devices(Some(site_id)).await?;
     let by_host: HashMap<String, _> = devices
@@ -105,7 +137,9 @@ pub async fn post(
         state.devices.report(device_id, counts.reads, now_ms);
         state.devices.count_unknown(device_id, counts.unknown_epc);
     }
-    state.metrics.readings(summary.accepted as u64);
+    state
+        .metrics
+        .readings_from(ReadingSource::Impinj, summary.accepted as u64);
     Ok((
         StatusCode::ACCEPTED,
         Json(ImpinjAccepted {

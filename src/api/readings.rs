@@ -11,6 +11,7 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
+use crate::metrics::ReadingSource;
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::tracking::{IngestSummary, LiveReading, SiteRuntime};
@@ -21,9 +22,11 @@ pub const MAX_READINGS_PER_REQUEST: usize = 10_000;
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReadingInput {
+    #[schema(value_type = validate::Epc)]
     pub epc: String,
     /// Reader name.
     pub reader: String,
+    #[schema(minimum = -120.0, maximum = 0.0)]
     pub rssi_dbm: f64,
     /// When the reader saw the tag (RFC 3339); defaults to arrival. Windows use this clock.
     pub timestamp: Option<DateTime<Utc>>,
@@ -32,6 +35,7 @@ pub struct ReadingInput {
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReadingsBatch {
+    #[schema(max_items = 10000)]
     pub readings: Vec<ReadingInput>,
 }
 
@@ -112,6 +116,8 @@ pub async fn post(
     let runtime = lookup::site_runtime(&state, site_id).await?;
     let readings = check_readings(&runtime, &body.readings)?;
     let summary = state.tracker.ingest(&runtime, &readings).await?;
-    state.metrics.readings(summary.accepted as u64);
+    state
+        .metrics
+        .readings_from(ReadingSource::Json, summary.accepted as u64);
     Ok((StatusCode::ACCEPTED, Json(summary.into())))
 }

@@ -176,9 +176,13 @@ pub async fn train(
         };
         Ok((detector, summary))
     };
+    let queued = state.metrics.job_queued();
     let finished = state
         .vision
-        .submit(work)
+        .submit(move || {
+            drop(queued);
+            work()
+        })
         .map_err(|full| ServiceError::Busy {
             detail: format!("{full}; retry in a few seconds"),
             retry_after_s: TRAINING_RETRY_AFTER_S,
@@ -214,6 +218,8 @@ pub async fn summary(state: &AppState, object_id: i64) -> ServiceResult<Detector
         })?;
     let mut summary: DetectorSummary =
         serde_json::from_str(&stored.summary_json).map_err(ServiceError::internal)?;
+    // An imported detector's summary was written for the object it was exported from.
+    summary.object_id = object_id;
     summary.version = stored.version;
     Ok(summary)
 }

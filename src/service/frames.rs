@@ -13,6 +13,7 @@ use super::{ServiceError, ServiceResult, detectors, lookup, sites};
 use crate::fusion::pipeline::{Mode, RfidPrior};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
+use crate::metrics::FrameStage;
 use crate::state::AppState;
 use crate::store::{FrameStatus, StoredCamera};
 use crate::tracking::vision::{FrameComputed, FrameJob, FrameJobError, FrameTicket, OwnedTarget};
@@ -22,6 +23,9 @@ use crate::vision::depth::ObjectSize;
 
 /// Seconds a client should wait after a full queue refused its frame before sending the next.
 pub const FRAME_RETRY_AFTER_S: u32 = 1;
+/// The outcome labels of the frame counter.
+const DONE: &str = "done";
+const FAILED: &str = "failed";
 
 #[derive(Debug, Clone, Copy, Serialize, ToSchema)]
 pub struct RectView {
@@ -254,6 +258,7 @@ pub async fn submit(
             targets(state, &runtime).await?
         },
     };
+    let queued = state.metrics.job_queued();
     let FrameTicket { decoded, done } =
         state
             .vision
@@ -266,7 +271,10 @@ pub async fn submit(
         .store
         .create_frame(camera.id, mode, upload.captured_at)
         .await?;
-    if let Ok(Err(error)) = decoded.await {
+    let decoded = decoded.await;
+    drop(queued);
+    if let Ok(Err(error)) = decoded {
+        state.metrics.frame(FAILED, None);
         let failed = FrameResult::failed(frame_id, camera.id, mode, upload.captured_at, &error);
         record(state, &failed).await?;
         return Err(error.into());
@@ -302,6 +310,7 @@ impl PendingFrame {
             }
         };
         record(state, &result).await?;
+        observe(state, &result);
         for found in &result.detections {
             let fix = LocationFix {
                 x: found.x,
@@ -343,6 +352,24 @@ impl PendingFrame {
                 tracing::error!(frame = frame_id, error = %error, "frame result could not be recorded");
             }
         });
+    }
+}
+
+/// Counts a finished frame and, when it was processed, the time of each stage.
+fn observe(state: &AppState, result: &FrameResult) {
+    let t = result.timings_ms;
+    match result.status {
+        FrameStatus::Done => state.metrics.frame(
+            DONE,
+            Some([
+                (FrameStage::Decode, t.decode),
+                (FrameStage::Rfid, t.rfid),
+                (FrameStage::Depth, t.depth),
+                (FrameStage::Hog, t.hog),
+                (FrameStage::Total, t.total),
+            ]),
+        ),
+        _ => state.metrics.frame(FAILED, None),
     }
 }
 

@@ -36,7 +36,34 @@ async fn metrics_count_readings() {
         .await;
     assert_eq!(response.status(), StatusCode::ACCEPTED);
     let text = app.get("/metrics").await.text().await.unwrap();
-    assert!(text.contains("tagsight_readings_total 1"), "{text}");
+    assert!(
+        text.contains("tagsight_readings_total{source=\"json\"} 1"),
+        "{text}"
+    );
+}
+
+#[tokio::test]
+async fn metrics_label_requests_by_route_template_and_count_refusals() {
+    let app = spawn_app().await;
+    let site = app.create_site("hall").await;
+    app.get_ok(&format!("/api/v1/sites/{site}")).await;
+    assert_problem(app.get("/api/v1/sites/4242").await, StatusCode::NOT_FOUND).await;
+    let text = app.get("/metrics").await.text().await.unwrap();
+    let ok =
+        r#"tagsight_http_requests_total{method="GET",route="/api/v1/sites/{site}",status="200"} 1"#;
+    let missing =
+        r#"tagsight_http_requests_total{method="GET",route="/api/v1/sites/{site}",status="404"} 1"#;
+    assert!(text.contains(ok), "{text}");
+    assert!(text.contains(missing), "{text}");
+    assert!(
+        !text.contains("/api/v1/sites/4242"),
+        "raw URIs are not labels"
+    );
+    assert!(text.contains(r#"tagsight_http_request_duration_seconds_count{method="POST",route="/api/v1/sites",status="201"} 1"#));
+    assert!(text.contains(r#"tagsight_rejected_requests_total{cause="not_found"} 1"#));
+    for gauge in ["tagsight_worker_queue_depth 0", "tagsight_stream_clients 0"] {
+        assert!(text.contains(gauge), "{gauge} in {text}");
+    }
 }
 
 #[tokio::test]
