@@ -26,10 +26,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -46,10 +52,16 @@ paths:
       responses:
         '204':
           description: Deleted with its frames
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/cameras/{camera}/frames:
@@ -103,37 +115,37 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Wrong image size, 8-bit depth, truncated image, bad mode
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full; retry after the Retry-After seconds
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/cameras/{camera}/frames/{frame}:
@@ -161,10 +173,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/FrameResult'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera or frame
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/cameras/{camera}/frames/{frame}/rgb:
@@ -190,10 +208,16 @@ paths:
           description: The uploaded image of one of the camera's latest frames
           content:
             image/png: {}
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such frame, or no longer kept
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/devices/{device}:
@@ -215,10 +239,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -235,10 +265,16 @@ paths:
       responses:
         '204':
           description: Deleted; its connection is closed
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}:
@@ -260,10 +296,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -280,10 +322,16 @@ paths:
       responses:
         '204':
           description: Deleted
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/detector:
@@ -305,10 +353,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or not trained yet
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/detector/train:
@@ -336,22 +390,40 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Samples missing for a view, or invalid C
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/location:
@@ -375,6 +447,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: -10000
       - name: from_y
         in: query
         required: false
@@ -383,6 +457,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: -10000
       - name: heading_deg
         in: query
         description: 'Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.'
@@ -392,6 +468,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 360
+          minimum: -360
       responses:
         '200':
           description: The object's freshest location, with directions when from_x and from_y are given
@@ -399,16 +477,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocationView'
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or never located
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/samples:
@@ -440,25 +524,25 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Missing or unknown label, no image, corrupt image
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites:
@@ -492,16 +576,82 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/import:
+    post:
+      tags:
+      - sites
+      operationId: sites_import
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SiteDocument'
+        required: true
+      responses:
+        '201':
+          description: A new site made from the document
+          content:
             application/json:
+              schema:
+                $ref: '#/components/schemas/ImportedView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A site of this name exists; nothing was imported
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: An invalid item, named by its path; nothing was imported
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}:
@@ -523,10 +673,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -543,10 +699,16 @@ paths:
       responses:
         '204':
           description: Deleted with everything in it
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     patch:
@@ -573,22 +735,40 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/cameras:
@@ -612,10 +792,16 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Camera'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -642,22 +828,40 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid intrinsics, rotation or size
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/captures:
@@ -685,16 +889,34 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/captures/{capture}:
@@ -722,10 +944,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or capture
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/devices:
@@ -749,10 +977,16 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/DeviceView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -779,22 +1013,71 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid kind, host, antenna or unknown reader
           content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/export:
+    get:
+      tags:
+      - sites
+      operationId: sites_export
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site and everything in it, as POST /api/v1/sites/import takes it
+          content:
             application/json:
+              schema:
+                $ref: '#/components/schemas/SiteDocument'
+        '400':
+          description: The site id is not an integer
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints:
@@ -819,17 +1102,26 @@ paths:
           - 'null'
       responses:
         '200':
-          description: The survey
+          description: 'The survey: JSON, or with `Accept: text/csv` the CSV that the import takes back; both import as they are'
           content:
             application/json:
               schema:
                 type: array
                 items:
                   $ref: '#/components/schemas/Fingerprint'
+            text/csv:
+              schema:
+                type: string
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -856,16 +1148,34 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Fingerprint'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field or unknown reader
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints/evaluation:
@@ -888,7 +1198,8 @@ paths:
           type:
           - integer
           - 'null'
-          minimum: 0
+          maximum: 100
+          minimum: 1
       - name: weighting
         in: query
         description: '`idw`, `uniform` or `paper`; defaults to the site''s.'
@@ -904,16 +1215,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/EvaluationView'
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid parameter or too few positions
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints/import:
@@ -933,9 +1250,7 @@ paths:
         content:
           application/json:
             schema:
-              type: array
-              items:
-                $ref: '#/components/schemas/FingerprintInput'
+              $ref: '#/components/schemas/FingerprintRows'
           text/csv:
             schema:
               type: string
@@ -950,31 +1265,31 @@ paths:
         '400':
           description: Malformed body
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Neither JSON nor CSV
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: A row is invalid; nothing was imported
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints/{fingerprint}:
@@ -998,10 +1313,16 @@ paths:
       responses:
         '204':
           description: Deleted
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or fingerprint
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/locate:
@@ -1029,16 +1350,34 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocateResponse'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid RSSI, unknown reader, or location unknown
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/objects:
@@ -1070,10 +1409,16 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -1100,22 +1445,40 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name or tag taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readers:
@@ -1139,10 +1502,16 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Reader'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -1169,22 +1538,40 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Reader'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readers/{reader}:
@@ -1208,10 +1595,16 @@ paths:
       responses:
         '204':
           description: Deleted; fingerprints keep their values but the survey ignores them
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or reader
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readings:
@@ -1242,25 +1635,31 @@ paths:
         '400':
           description: Malformed JSON
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Too many readings
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readings/impinj:
@@ -1276,9 +1675,12 @@ paths:
           type: integer
           format: int64
       requestBody:
-        description: A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)
+        description: A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)
         content:
           application/json:
+            schema:
+              $ref: '#/components/schemas/ImpinjEvents'
+          application/x-ndjson:
             schema:
               type: string
         required: true
@@ -1292,25 +1694,31 @@ paths:
         '400':
           description: Not JSON / NDJSON
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: An invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/stream:
@@ -1331,13 +1739,13 @@ paths:
         '400':
           description: Not a WebSocket upgrade
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /healthz:
@@ -1407,6 +1815,38 @@ components:
           minimum: 0
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
+    CameraDocument:
+      type: object
+      required:
+      - name
+      - width
+      - height
+      - intrinsics
+      - world_to_camera
+      - depth_scale_m
+      properties:
+        depth_scale_m:
+          type: number
+          format: double
+          maximum: 1
+          minimum: 1e-6
+        height:
+          type: integer
+          format: int32
+          maximum: 4096
+          minimum: 16
+        intrinsics:
+          $ref: '#/components/schemas/CameraIntrinsics'
+        name:
+          $ref: '#/components/schemas/Name'
+        width:
+          type: integer
+          format: int32
+          maximum: 4096
+          minimum: 16
+        world_to_camera:
+          $ref: '#/components/schemas/WorldToCamera'
+      additionalProperties: false
     CameraIntrinsics:
       type: object
       description: Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
@@ -1429,12 +1869,17 @@ components:
           items:
             type: number
             format: double
+          description: '[k1, k2, p1, p2, k3].'
+          maxItems: 5
+          minItems: 5
         fx:
           type: number
           format: double
+          exclusiveMinimum: 0
         fy:
           type: number
           format: double
+          exclusiveMinimum: 0
       additionalProperties: false
     Capture:
       type: object
@@ -1528,18 +1973,22 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 1
+          minimum: 1e-6
         height:
           type: integer
           format: int32
-          minimum: 0
+          maximum: 4096
+          minimum: 16
         intrinsics:
           $ref: '#/components/schemas/CameraIntrinsics'
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         width:
           type: integer
           format: int32
-          minimum: 0
+          maximum: 4096
+          minimum: 16
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
       additionalProperties: false
@@ -1555,18 +2004,24 @@ components:
           - integer
           - 'null'
           format: int64
+          maximum: 60000
+          minimum: 10
         epc:
-          type: string
+          $ref: '#/components/schemas/Epc'
         survey:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
         x:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         y:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         z:
           type:
           - number
@@ -1592,15 +2047,16 @@ components:
           - boolean
           - 'null'
         host:
-          type:
-          - string
-          - 'null'
-          description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+            description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
         kind:
           type: string
           description: '`llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).'
+          pattern: ^(llrp|impinj-iot)$
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         port:
           type:
           - integer
@@ -1619,16 +2075,21 @@ components:
         height_m:
           type: number
           format: double
+          maximum: 100
+          minimum: 0.01
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         tags:
           type: array
           items:
-            type: string
-          description: EPCs of the tags the object carries (one or more).
+            $ref: '#/components/schemas/Epc'
+          minItems: 1
+          uniqueItems: true
         width_m:
           type: number
           format: double
+          maximum: 100
+          minimum: 0.01
         window:
           oneOf:
           - type: 'null'
@@ -1643,7 +2104,7 @@ components:
       - z
       properties:
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
           description: Unique in the site; readings and fingerprints name readers by it.
         x:
           type: number
@@ -1668,28 +2129,36 @@ components:
           - 'null'
           format: double
           description: RSSI standing for "not heard" in `fill` mode (the paper's -90 dBm).
+          maximum: 0
+          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
+          maximum: 10000
+          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
           description: Neighbours averaged by WKNN.
+          maximum: 100
+          minimum: 1
         length_m:
           type: number
           format: double
+          maximum: 10000
+          minimum: 0.1
         missing:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
             description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         weighting:
           oneOf:
           - type: 'null'
@@ -1698,11 +2167,15 @@ components:
         width_m:
           type: number
           format: double
+          maximum: 10000
+          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 600000
+          minimum: 1
       additionalProperties: false
     DetectionView:
       type: object
@@ -1746,6 +2219,22 @@ components:
         z:
           type: number
           format: double
+    DetectorDocument:
+      type: object
+      description: 'An object''s newest trained detector: the model as the detector service stores it.'
+      required:
+      - object
+      - model
+      - summary
+      properties:
+        model:
+          type: object
+        object:
+          type: string
+          description: The name of the object in `objects` it detects.
+        summary:
+          type: object
+      additionalProperties: false
     DetectorSummary:
       type: object
       description: A trained detector as shown, and as stored beside its model.
@@ -1772,6 +2261,40 @@ components:
           items:
             type: integer
             minimum: 0
+    DeviceDocument:
+      type: object
+      description: 'A device as exported: what it is and where, never a credential.'
+      required:
+      - name
+      - kind
+      - port
+      - antennas
+      - enabled
+      properties:
+        antennas:
+          type: object
+          description: Antenna id -> reader name.
+          additionalProperties:
+            type: string
+          propertyNames:
+            type: string
+        enabled:
+          type: boolean
+        host:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+        kind:
+          type: string
+          pattern: ^(llrp|impinj-iot)$
+        name:
+          $ref: '#/components/schemas/Name'
+        port:
+          type: integer
+          format: int32
+          maximum: 65535
+          minimum: 1
+      additionalProperties: false
     DeviceStatus:
       type: object
       required:
@@ -1848,6 +2371,9 @@ components:
           site_id:
             type: integer
             format: int64
+    Epc:
+      type: string
+      pattern: '^[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*(?:[-: \t]*[0-9A-Fa-f]){1,128}[-: \t]*[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*$'
     EvaluationView:
       type: object
       description: |-
@@ -1943,6 +2469,56 @@ components:
         z:
           type: number
           format: double
+    FingerprintDocument:
+      type: object
+      required:
+      - x
+      - y
+      - z
+      - survey
+      - rssi
+      properties:
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 0
+            minimum: -120
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 120
+            minimum: 0
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          maximum: 4294967295
+          minimum: 0
+        survey:
+          $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        y:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        z:
+          type: number
+          format: double
+      additionalProperties: false
     FingerprintInput:
       type: object
       required:
@@ -1952,14 +2528,12 @@ components:
       properties:
         rssi:
           type: object
-          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 0
+            minimum: -120
         rssi_std:
           type:
           - object
@@ -1968,31 +2542,41 @@ components:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 120
+            minimum: 0
         samples:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 4294967295
+          minimum: 0
         survey:
-          type:
-          - string
-          - 'null'
-          description: Several surveys of one site (e.g. one per tag orientation) are matched together.
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+            description: Several surveys of one site (e.g. one per tag orientation) are matched together.
         x:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         y:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         z:
           type:
           - number
           - 'null'
           format: double
       additionalProperties: false
+    FingerprintRows:
+      type: array
+      items:
+        $ref: '#/components/schemas/ImportedFingerprint'
+      minItems: 1
     FixSource:
       type: string
       enum:
@@ -2079,12 +2663,124 @@ components:
           type: integer
           description: Tag events whose hostname or antenna maps to no reader of the site (see its devices).
           minimum: 0
+    ImpinjEvents:
+      type: array
+      items: {}
     ImportSummary:
       type: object
       required:
       - imported
       properties:
         imported:
+          type: integer
+          minimum: 0
+    ImportedFingerprint:
+      type: object
+      description: |-
+        A fingerprint as the import takes it: `FingerprintInput`'s fields, and the `id`, `site_id`
+        and `created_at` of a listing, which are ignored, so that a listing imports as it is.
+      required:
+      - x
+      - y
+      - rssi
+      properties:
+        created_at:
+          type:
+          - string
+          - 'null'
+          format: date-time
+          description: Ignored.
+        id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Ignored.
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 0
+            minimum: -120
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 120
+            minimum: 0
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          maximum: 4294967295
+          minimum: 0
+        site_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'Ignored: the fingerprint goes to the site of the URL.'
+        survey:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        y:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        z:
+          type:
+          - number
+          - 'null'
+          format: double
+      additionalProperties: false
+    ImportedView:
+      type: object
+      description: The site an import made.
+      required:
+      - id
+      - name
+      - readers
+      - fingerprints
+      - objects
+      - cameras
+      - devices
+      - detectors
+      properties:
+        cameras:
+          type: integer
+          minimum: 0
+        detectors:
+          type: integer
+          minimum: 0
+        devices:
+          type: integer
+          minimum: 0
+        fingerprints:
+          type: integer
+          minimum: 0
+        id:
+          type: integer
+          format: int64
+        name:
+          type: string
+        objects:
+          type: integer
+          minimum: 0
+        readers:
           type: integer
           minimum: 0
     LocateRequest:
@@ -2096,17 +2792,16 @@ components:
           type:
           - integer
           - 'null'
-          minimum: 0
+          maximum: 100
+          minimum: 1
         rssi:
           type: object
-          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 0
+            minimum: -120
         weighting:
           oneOf:
           - type: 'null'
@@ -2200,6 +2895,10 @@ components:
       enum:
       - penalty
       - fill
+    Name:
+      type: string
+      maxLength: 128
+      pattern: ^[^\u0000-\u001F\u007F-\u009F]*[^\u0000-\u001F\u007F-\u009F\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000][^\u0000-\u001F\u007F-\u009F]*$
     NeighborView:
       type: object
       required:
@@ -2224,6 +2923,36 @@ components:
         y:
           type: number
           format: double
+    ObjectDocument:
+      type: object
+      required:
+      - name
+      - tags
+      - width_m
+      - height_m
+      - window
+      properties:
+        height_m:
+          type: number
+          format: double
+          maximum: 100
+          minimum: 0.01
+        name:
+          $ref: '#/components/schemas/Name'
+        tags:
+          type: array
+          items:
+            $ref: '#/components/schemas/Epc'
+          minItems: 1
+          uniqueItems: true
+        width_m:
+          type: number
+          format: double
+          maximum: 100
+          minimum: 0.01
+        window:
+          $ref: '#/components/schemas/WindowDocument'
+      additionalProperties: false
     ObjectView:
       allOf:
       - type: object
@@ -2308,6 +3037,26 @@ components:
         z:
           type: number
           format: double
+    ReaderDocument:
+      type: object
+      required:
+      - name
+      - x
+      - y
+      - z
+      properties:
+        name:
+          $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+      additionalProperties: false
     ReadingInput:
       type: object
       required:
@@ -2316,13 +3065,15 @@ components:
       - rssi_dbm
       properties:
         epc:
-          type: string
+          $ref: '#/components/schemas/Epc'
         reader:
           type: string
           description: Reader name.
         rssi_dbm:
           type: number
           format: double
+          maximum: 0
+          minimum: -120
         timestamp:
           type:
           - string
@@ -2358,6 +3109,7 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/ReadingInput'
+          maxItems: 10000
       additionalProperties: false
     RectView:
       type: object
@@ -2445,6 +3197,102 @@ components:
         window_ms:
           type: integer
           format: int64
+    SiteDocument:
+      type: object
+      description: 'One site and everything in it. Training images are not included: the trained detectors are.'
+      required:
+      - format
+      - version
+      - site
+      properties:
+        cameras:
+          type: array
+          items:
+            $ref: '#/components/schemas/CameraDocument'
+        detectors:
+          type: array
+          items:
+            $ref: '#/components/schemas/DetectorDocument'
+        devices:
+          type: array
+          items:
+            $ref: '#/components/schemas/DeviceDocument'
+        fingerprints:
+          type: array
+          items:
+            $ref: '#/components/schemas/FingerprintDocument'
+        format:
+          type: string
+          description: Always `tagsight-site`.
+          pattern: ^tagsight-site$
+        objects:
+          type: array
+          items:
+            $ref: '#/components/schemas/ObjectDocument'
+        readers:
+          type: array
+          items:
+            $ref: '#/components/schemas/ReaderDocument'
+        site:
+          $ref: '#/components/schemas/SiteSettings'
+        version:
+          type: integer
+          format: int32
+          maximum: 1
+          minimum: 1
+      additionalProperties: false
+    SiteSettings:
+      type: object
+      description: A site's settings as exported.
+      required:
+      - name
+      - width_m
+      - length_m
+      - default_rssi_dbm
+      - k
+      - weighting
+      - missing
+      - window_ms
+      properties:
+        default_rssi_dbm:
+          type: number
+          format: double
+          maximum: 0
+          minimum: -120
+        delta_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          maximum: 10000
+          minimum: 0.01
+        k:
+          type: integer
+          format: int64
+          maximum: 100
+          minimum: 1
+        length_m:
+          type: number
+          format: double
+          maximum: 10000
+          minimum: 0.1
+        missing:
+          $ref: '#/components/schemas/MissingMode'
+        name:
+          $ref: '#/components/schemas/Name'
+        weighting:
+          $ref: '#/components/schemas/Weighting'
+        width_m:
+          type: number
+          format: double
+          maximum: 10000
+          minimum: 0.1
+        window_ms:
+          type: integer
+          format: int64
+          maximum: 600000
+          minimum: 1
+      additionalProperties: false
     SiteView:
       allOf:
       - $ref: '#/components/schemas/Site'
@@ -2498,7 +3346,15 @@ components:
           - 'null'
           format: double
           description: SVM cost; absent = chosen by 5-fold cross-validation.
+          maximum: 1000000
+          minimum: 1e-6
       additionalProperties: false
+    Triple:
+      type: array
+      items:
+        type: number
+      maxItems: 3
+      minItems: 3
     UpdateSite:
       type: object
       properties:
@@ -2507,30 +3363,38 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 0
+          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: A number fixes delta; `null` returns to the derived value.
+          maximum: 10000
+          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 100
+          minimum: 1
         length_m:
           type:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: 0.1
         missing:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
         name:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
         weighting:
           oneOf:
           - type: 'null'
@@ -2540,11 +3404,15 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 600000
+          minimum: 1
       additionalProperties: false
     ViewSummary:
       type: object
@@ -2593,6 +3461,25 @@ components:
       - idw
       - uniform
       - paper
+    WindowDocument:
+      type: object
+      required:
+      - width
+      - height
+      properties:
+        height:
+          type: integer
+          format: int32
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
+        width:
+          type: integer
+          format: int32
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
+      additionalProperties: false
     WindowInput:
       type: object
       required:
@@ -2602,11 +3489,15 @@ components:
         height:
           type: integer
           format: int32
-          minimum: 0
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
         width:
           type: integer
           format: int32
-          minimum: 0
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
       additionalProperties: false
     WorldToCamera:
       type: object
@@ -2618,15 +3509,12 @@ components:
         rotation:
           type: array
           items:
-            type: array
-            items:
-              type: number
-              format: double
+            $ref: '#/components/schemas/Triple'
+          description: Three rows of an orthonormal matrix with determinant +1.
+          maxItems: 3
+          minItems: 3
         translation:
-          type: array
-          items:
-            type: number
-            format: double
+          $ref: '#/components/schemas/Triple'
       additionalProperties: false
 tags:
 - name: sites

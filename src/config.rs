@@ -1,4 +1,4 @@
-//! The command line: `tagsight serve | demo | eval | inspect | healthcheck | openapi`.
+//! The command line: `tagsight serve | demo | eval | inspect | healthcheck | openapi | backup`.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -28,6 +28,15 @@ pub enum Command {
     },
     /// Print the OpenAPI document (what openapi.yaml holds).
     Openapi,
+    /// Write a consistent copy of a database, even one a server is writing, to a new file.
+    Backup {
+        /// The database to copy.
+        #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
+        database: PathBuf,
+        /// The copy; it must not exist yet.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Run the server on a temporary database with a live simulated site.
     Demo {
         #[arg(long, env = "TAGSIGHT_BIND", default_value = "127.0.0.1:8080")]

@@ -28,6 +28,10 @@ fn main() -> ExitCode {
                 print!("{}", tagsight::api::openapi::yaml());
                 Ok(())
             }
+            Command::Backup { database, out } => tagsight::store::backup(&database, &out)
+                .await
+                .map(|()| println!("backed up {} to {}", database.display(), out.display()))
+                .map_err(Into::into),
             Command::Demo { bind, seed } => tagsight::demo::run(bind, seed)
                 .await
                 .map_err(|e| e as Box<dyn std::error::Error>),

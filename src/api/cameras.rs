@@ -9,26 +9,26 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::rules;
 use super::validate;
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::{CameraIntrinsics, NewCamera, StoredCamera, WorldToCamera};
 
-/// Metres per depth unit unless given: the Kinect SDK reports depth in millimetres.
-pub const DEFAULT_DEPTH_SCALE_M: f64 = 0.001;
-/// Smallest image side accepted: one HOG block (16 px), below which nothing can be detected.
-pub const MIN_IMAGE_SIDE_PX: u32 = 16;
-/// Largest image side accepted; beyond any RGB-D sensor we know of.
-pub const MAX_IMAGE_SIDE_PX: u32 = 4096;
-
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateCamera {
+    #[schema(value_type = validate::Name)]
     pub name: String,
+    #[schema(minimum = 16, maximum = 4096)]
+    #[serde(deserialize_with = "validate::whole")]
     pub width: u32,
+    #[schema(minimum = 16, maximum = 4096)]
+    #[serde(deserialize_with = "validate::whole")]
     pub height: u32,
     pub intrinsics: CameraIntrinsics,
     pub world_to_camera: WorldToCamera,
+    #[schema(minimum = 0.000001, maximum = 1.0)]
     pub depth_scale_m: Option<f64>,
 }
 
@@ -54,25 +54,15 @@ pub async fn create(
     Json(body): Json<CreateCamera>,
 ) -> ApiResult<(StatusCode, Json<StoredCamera>)> {
     lookup::existing_site(&state, site_id).await?;
-    for (field, value) in [("width", body.width), ("height", body.height)] {
-        validate::int_in_range(
-            field,
-            i64::from(value),
-            i64::from(MIN_IMAGE_SIDE_PX),
-            i64::from(MAX_IMAGE_SIDE_PX),
-        )?;
-    }
     let camera = NewCamera {
         name: validate::name("name", &body.name)?,
-        width: body.width,
-        height: body.height,
+        width: rules::image_side("width", body.width)?,
+        height: rules::image_side("height", body.height)?,
         intrinsics: body.intrinsics,
         world_to_camera: body.world_to_camera,
-        depth_scale_m: validate::in_range(
+        depth_scale_m: rules::depth_scale(
             "depth_scale_m",
-            body.depth_scale_m.unwrap_or(DEFAULT_DEPTH_SCALE_M),
-            1e-6,
-            1.0,
+            body.depth_scale_m.unwrap_or(rules::DEFAULT_DEPTH_SCALE_M),
         )?,
     };
     camera.model()?;

@@ -9,6 +9,7 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::rules;
 use super::validate;
 use crate::service::lookup;
 use crate::state::AppState;
@@ -24,11 +25,17 @@ const MAX_CAPTURE_MS: i64 = 60_000;
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateCapture {
+    #[schema(value_type = validate::Epc)]
     pub epc: String,
+    #[schema(minimum = -0.001, maximum = 10000.001)]
     pub x: f64,
+    #[schema(minimum = -0.001, maximum = 10000.001)]
     pub y: f64,
     pub z: Option<f64>,
+    #[schema(value_type = Option<validate::Name>)]
     pub survey: Option<String>,
+    #[schema(minimum = 10, maximum = 60000)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub duration_ms: Option<i64>,
 }
 
@@ -65,8 +72,8 @@ pub async fn create(
     }
     let capture = NewCapture {
         epc: validate::epc("epc", &body.epc)?,
-        x: validate::in_range("x", body.x, 0.0, runtime.site.width_m)?,
-        y: validate::in_range("y", body.y, 0.0, runtime.site.length_m)?,
+        x: rules::on_site("x", body.x, runtime.site.width_m)?,
+        y: rules::on_site("y", body.y, runtime.site.length_m)?,
         z: validate::finite("z", body.z.unwrap_or(0.0))?,
         survey: validate::name("survey", body.survey.as_deref().unwrap_or(DEFAULT_SURVEY))?,
         duration_ms: validate::int_in_range(

@@ -27,6 +27,7 @@ const MAX_C: f64 = 1e6;
 #[serde(deny_unknown_fields)]
 pub struct TrainRequest {
     /// SVM cost; absent = chosen by 5-fold cross-validation.
+    #[schema(minimum = 0.000001, maximum = 1000000.0)]
     pub c: Option<f64>,
 }
 

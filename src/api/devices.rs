@@ -25,11 +25,15 @@ pub const DEVICE_KINDS: &[&str] = &["llrp", "impinj-iot"];
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateDevice {
+    #[schema(value_type = validate::Name)]
     pub name: String,
     /// `llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).
+    #[schema(pattern = "^(llrp|impinj-iot)$")]
     pub kind: String,
     /// The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+    #[schema(value_type = Option<validate::Name>)]
     pub host: Option<String>,
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub port: Option<u16>,
     /// Antenna id as the reader numbers it -> one of the site's reader names.
     pub antennas: BTreeMap<String, String>,

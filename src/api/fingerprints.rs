@@ -6,12 +6,14 @@ use axum::Router;
 use axum::body::Bytes;
 use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::{IntoResponse, Response};
 use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::rules;
 use super::settings::overridden_params;
 use super::validate;
 use crate::rfid::{self, Weighting};
@@ -22,22 +24,91 @@ use crate::tracking::SiteRuntime;
 
 /// Largest import accepted: 20k points x 520 readers as CSV is about 40 MiB.
 const IMPORT_BODY_LIMIT: usize = 64 * 1024 * 1024;
-/// Largest standard deviation of a reader's RSSI at a point: the whole span of RSSI a reader
-/// reports (-120 to 0 dBm) is 120 dB.
-const MAX_RSSI_STD_DB: f64 = 120.0;
 
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FingerprintInput {
+    #[schema(minimum = -0.001, maximum = 10000.001)]
     pub x: f64,
+    #[schema(minimum = -0.001, maximum = 10000.001)]
     pub y: f64,
     pub z: Option<f64>,
     /// Several surveys of one site (e.g. one per tag orientation) are matched together.
+    #[schema(value_type = Option<validate::Name>)]
     pub survey: Option<String>,
     /// Mean RSSI in dBm per reader name; null or absent = not heard.
+    #[schema(schema_with = validate::rssi_map)]
     pub rssi: BTreeMap<String, Option<f64>>,
+    #[schema(schema_with = validate::rssi_std_map)]
     pub rssi_std: Option<BTreeMap<String, Option<f64>>>,
+    #[schema(minimum = 0, maximum = 4294967295_i64)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub samples: Option<i64>,
+}
+
+/// A fingerprint as the import takes it: `FingerprintInput`'s fields, and the `id`, `site_id`
+/// and `created_at` of a listing, which are ignored, so that a listing imports as it is.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ImportedFingerprint {
+    #[schema(minimum = -0.001, maximum = 10000.001)]
+    pub x: f64,
+    #[schema(minimum = -0.001, maximum = 10000.001)]
+    pub y: f64,
+    pub z: Option<f64>,
+    #[schema(value_type = Option<validate::Name>)]
+    pub survey: Option<String>,
+    #[schema(schema_with = validate::rssi_map)]
+    pub rssi: BTreeMap<String, Option<f64>>,
+    #[schema(schema_with = validate::rssi_std_map)]
+    pub rssi_std: Option<BTreeMap<String, Option<f64>>>,
+    #[schema(minimum = 0, maximum = 4294967295_i64)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
+    pub samples: Option<i64>,
+    /// Ignored.
+    #[serde(default, deserialize_with = "validate::whole_opt")]
+    pub id: Option<i64>,
+    /// Ignored: the fingerprint goes to the site of the URL.
+    #[serde(default, deserialize_with = "validate::whole_opt")]
+    pub site_id: Option<i64>,
+    /// Ignored.
+    pub created_at: Option<chrono::DateTime<chrono::Utc>>,
+}
+
+/// The JSON import: one or more fingerprints.
+pub struct FingerprintRows;
+
+impl utoipa::PartialSchema for FingerprintRows {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        validate::non_empty_list("ImportedFingerprint")
+    }
+}
+
+impl ToSchema for FingerprintRows {
+    fn schemas(
+        schemas: &mut Vec<(
+            String,
+            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
+        )>,
+    ) {
+        use utoipa::PartialSchema;
+        schemas.push(("ImportedFingerprint".into(), ImportedFingerprint::schema()));
+        <ImportedFingerprint as ToSchema>::schemas(schemas);
+    }
+}
+
+impl From<ImportedFingerprint> for FingerprintInput {
+    fn from(row: ImportedFingerprint) -> Self {
+        Self {
+            x: row.x,
+            y: row.y,
+            z: row.z,
+            survey: row.survey,
+            rssi: row.rssi,
+            rssi_std: row.rssi_std,
+            samples: row.samples,
+        }
+    }
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -54,6 +125,7 @@ pub struct SurveyFilter {
 #[derive(Debug, Deserialize, IntoParams)]
 pub struct EvaluationParams {
     /// Neighbours; defaults to the site's k.
+    #[param(minimum = 1, maximum = 100)]
     pub k: Option<usize>,
     /// `idw`, `uniform` or `paper`; defaults to the site's.
     #[param(value_type = Option<Weighting>)]
@@ -91,8 +163,8 @@ fn check_fingerprint(
     at: &str,
 ) -> ApiResult<NewFingerprint> {
     let site = &runtime.site;
-    let x = validate::in_range(&format!("{at}x"), input.x, 0.0, site.width_m)?;
-    let y = validate::in_range(&format!("{at}y"), input.y, 0.0, site.length_m)?;
+    let x = rules::on_site(&format!("{at}x"), input.x, site.width_m)?;
+    let y = rules::on_site(&format!("{at}y"), input.y, site.length_m)?;
     let z = validate::finite(&format!("{at}z"), input.z.unwrap_or(0.0))?;
     let survey = validate::name(
         &format!("{at}survey"),
@@ -114,7 +186,7 @@ fn check_fingerprint(
                 if is_rssi {
                     validate::rssi(&field, *v)?;
                 } else {
-                    validate::in_range(&field, *v, 0.0, MAX_RSSI_STD_DB)?;
+                    validate::in_range(&field, *v, 0.0, rules::MAX_RSSI_STD_DB)?;
                 }
             }
         }
@@ -234,7 +306,7 @@ pub async fn create(
 }
 
 #[utoipa::path(operation_id = "fingerprints_import", post, path = "/api/v1/sites/{site}/fingerprints/import", tag = "fingerprints", params(("site" = i64, Path)),
-    request_body(content(([FingerprintInput] = "application/json"), (String = "text/csv")),
+    request_body(content((FingerprintRows = "application/json"), (String = "text/csv")),
         description = "A JSON array of fingerprints, or CSV with header x,y,z,survey,<reader>,…"),
     responses((status = 201, description = "All rows imported", body = ImportSummary),
               (status = 400, description = "Malformed body", body = Problem),
@@ -259,15 +331,17 @@ pub async fn import(
         .trim()
         .to_ascii_lowercase();
     let inputs = match content_type.as_str() {
-        "application/json" => {
-            serde_json::from_slice::<Vec<FingerprintInput>>(&body).map_err(|e| {
+        "application/json" => serde_json::from_slice::<Vec<ImportedFingerprint>>(&body)
+            .map_err(|e| {
                 if e.is_syntax() || e.is_eof() {
                     ApiError::BadRequest(format!("malformed JSON: {e}"))
                 } else {
                     ApiError::invalid(format!("JSON array of fingerprints expected: {e}"))
                 }
             })?
-        }
+            .into_iter()
+            .map(FingerprintInput::from)
+            .collect(),
         "text/csv" => parse_csv(&body)?,
         other => {
             return Err(ApiError::UnsupportedMediaType(format!(
@@ -296,21 +370,80 @@ pub async fn import(
     ))
 }
 
+/// The survey as the CSV import takes it: the site's readers as columns, in creation order.
+fn to_csv(readers: &[String], fingerprints: &[Fingerprint]) -> Vec<u8> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    let header = ["x", "y", "z", "survey"]
+        .into_iter()
+        .chain(readers.iter().map(String::as_str));
+    writer
+        .write_record(header)
+        .expect("writing to memory cannot fail");
+    for fp in fingerprints {
+        let mut record = vec![
+            fp.x.to_string(),
+            fp.y.to_string(),
+            fp.z.to_string(),
+            fp.survey.clone(),
+        ];
+        record.extend(readers.iter().map(|reader| {
+            fp.rssi
+                .get(reader)
+                .copied()
+                .flatten()
+                .map_or_else(String::new, |v| v.to_string())
+        }));
+        writer
+            .write_record(&record)
+            .expect("writing to memory cannot fail");
+    }
+    writer.into_inner().expect("writing to memory cannot fail")
+}
+
+/// Whether the client asked for CSV rather than JSON.
+fn wants_csv(headers: &HeaderMap) -> bool {
+    headers
+        .get(header::ACCEPT)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|accept| {
+            accept
+                .split(',')
+                .any(|range| range.split(';').next().unwrap_or("").trim() == CSV)
+        })
+}
+
+const CSV: &str = "text/csv";
+
 #[utoipa::path(operation_id = "fingerprints_list", get, path = "/api/v1/sites/{site}/fingerprints", tag = "fingerprints", params(("site" = i64, Path), SurveyFilter),
-    responses((status = 200, description = "The survey", body = [Fingerprint]),
+    responses((status = 200, description = "The survey: JSON, or with `Accept: text/csv` the CSV that the import takes back; both import as they are",
+                content(([Fingerprint] = "application/json"), (String = "text/csv"))),
               (status = 404, description = "No such site", body = Problem)))]
 pub async fn list(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
     Query(filter): Query<SurveyFilter>,
-) -> ApiResult<Json<Vec<Fingerprint>>> {
+    headers: HeaderMap,
+) -> ApiResult<Response> {
     lookup::existing_site(&state, site_id).await?;
-    Ok(Json(
-        state
-            .store
-            .list_fingerprints(site_id, filter.survey.as_deref())
-            .await?,
-    ))
+    let fingerprints = state
+        .store
+        .list_fingerprints(site_id, filter.survey.as_deref())
+        .await?;
+    if !wants_csv(&headers) {
+        return Ok(Json(fingerprints).into_response());
+    }
+    let readers: Vec<String> = state
+        .store
+        .list_readers(site_id)
+        .await?
+        .into_iter()
+        .map(|r| r.name)
+        .collect();
+    Ok((
+        [(header::CONTENT_TYPE, "text/csv; charset=utf-8")],
+        to_csv(&readers, &fingerprints),
+    )
+        .into_response())
 }
 
 #[utoipa::path(operation_id = "fingerprints_delete", delete, path = "/api/v1/sites/{site}/fingerprints/{fingerprint}", tag = "fingerprints",

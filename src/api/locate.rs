@@ -20,7 +20,10 @@ use crate::state::AppState;
 #[serde(deny_unknown_fields)]
 pub struct LocateRequest {
     /// Mean RSSI in dBm per reader name; null or absent = not heard.
+    #[schema(schema_with = validate::rssi_map)]
     pub rssi: BTreeMap<String, Option<f64>>,
+    #[schema(minimum = 1, maximum = 100)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub k: Option<usize>,
     #[schema(value_type = Option<Weighting>)]
     pub weighting: Option<String>,

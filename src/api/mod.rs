@@ -15,9 +15,11 @@ pub mod openapi;
 pub mod problem;
 pub mod readers;
 pub mod readings;
+pub mod rules;
 pub mod settings;
 pub mod sites;
 pub mod stream;
+pub mod transfer;
 pub mod validate;
 
 use axum::Router;
@@ -43,6 +45,7 @@ pub fn routes() -> Router<AppState> {
         .merge(stream::router())
         .merge(frames::router())
         .merge(detectors::router())
+        .merge(transfer::router())
         .route("/api/{*rest}", axum::routing::any(no_such_route))
 }
 

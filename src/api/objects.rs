@@ -12,6 +12,7 @@ use utoipa::{IntoParams, ToSchema};
 
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::rules;
 use super::validate;
 use crate::fusion::guidance;
 use crate::fusion::{FixSource, LocationFix};
@@ -20,36 +21,28 @@ use crate::state::AppState;
 use crate::store::{NewObject, Object, Window};
 use crate::tracking::{FixOrigin, millis_to_datetime};
 
-/// The paper's detector window: 32 x 80 pixels, an upright guitar at a few metres.
-pub const DEFAULT_WINDOW: Window = Window {
-    width: 32,
-    height: 80,
-};
-/// HOG blocks of 16 px at a stride of 8 px need windows of 16 + 8n pixels.
-const WINDOW_STEP_PX: u32 = 8;
-/// Smallest window side: one HOG block.
-const MIN_WINDOW_SIDE_PX: u32 = 16;
-/// Largest window side: beyond this a window's HOG descriptor makes training and detection
-/// slow for no gain in what a 640x480 frame can show.
-const MAX_WINDOW_SIDE_PX: u32 = 512;
-/// Bounds on an object's size in metres: from a 1 cm tag carrier to a 100 m structure.
-const MIN_OBJECT_SIDE_M: f64 = 0.01;
-const MAX_OBJECT_SIDE_M: f64 = 100.0;
-
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WindowInput {
+    #[schema(minimum = 16, maximum = 512, multiple_of = 8)]
+    #[serde(deserialize_with = "validate::whole")]
     pub width: u32,
+    #[schema(minimum = 16, maximum = 512, multiple_of = 8)]
+    #[serde(deserialize_with = "validate::whole")]
     pub height: u32,
 }
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateObject {
+    #[schema(value_type = validate::Name)]
     pub name: String,
-    /// EPCs of the tags the object carries (one or more).
+    /// EPCs of the tags the object carries (one or more, each once).
+    #[schema(schema_with = validate::epc_list)]
     pub tags: Vec<String>,
+    #[schema(minimum = 0.01, maximum = 100.0)]
     pub width_m: f64,
+    #[schema(minimum = 0.01, maximum = 100.0)]
     pub height_m: f64,
     pub window: Option<WindowInput>,
 }
@@ -89,12 +82,21 @@ pub struct NameFilter {
     pub name: Option<String>,
 }
 
+/// How far from the site's origin an asking person may stand: the longest side of any site.
+const MAX_FROM_M: f64 = rules::MAX_SIDE_M;
+/// A heading beyond a full turn either way is a unit mistake (radians are small, so this is
+/// about degrees given as something else).
+const MAX_HEADING_DEG: f64 = 360.0;
+
 #[derive(Debug, Deserialize, IntoParams)]
 pub struct FromWhere {
     /// The asking person's position (metres, site frame); give both or neither.
+    #[param(minimum = -10000.0, maximum = 10000.0)]
     pub from_x: Option<f64>,
+    #[param(minimum = -10000.0, maximum = 10000.0)]
     pub from_y: Option<f64>,
     /// Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.
+    #[param(minimum = -360.0, maximum = 360.0)]
     pub heading_deg: Option<f64>,
 }
 
@@ -124,25 +126,10 @@ fn object_view(state: &AppState, object: Object) -> ObjectView {
 }
 
 fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
-    let Some(window) = window else {
-        return Ok(DEFAULT_WINDOW);
-    };
-    for (field, value) in [
-        ("window.width", window.width),
-        ("window.height", window.height),
-    ] {
-        if !(MIN_WINDOW_SIDE_PX..=MAX_WINDOW_SIDE_PX).contains(&value)
-            || value % WINDOW_STEP_PX != 0
-        {
-            return Err(ApiError::invalid(format!(
-                "{field} must be a multiple of {WINDOW_STEP_PX} between {MIN_WINDOW_SIDE_PX} and {MAX_WINDOW_SIDE_PX} pixels, got {value}"
-            )));
-        }
+    match window {
+        Some(window) => rules::window(window.width, window.height, ""),
+        None => Ok(rules::DEFAULT_WINDOW),
     }
-    Ok(Window {
-        width: window.width,
-        height: window.height,
-    })
 }
 
 /// This resource's routes.
@@ -189,18 +176,8 @@ pub async fn create(
     let object = NewObject {
         name: validate::name("name", &body.name)?,
         tags,
-        width_m: validate::in_range(
-            "width_m",
-            body.width_m,
-            MIN_OBJECT_SIDE_M,
-            MAX_OBJECT_SIDE_M,
-        )?,
-        height_m: validate::in_range(
-            "height_m",
-            body.height_m,
-            MIN_OBJECT_SIDE_M,
-            MAX_OBJECT_SIDE_M,
-        )?,
+        width_m: rules::object_side("width_m", body.width_m)?,
+        height_m: rules::object_side("height_m", body.height_m)?,
         window: check_window(body.window)?,
     };
     let object = state.store.create_object(site_id, &object).await?;
@@ -269,9 +246,14 @@ pub async fn location(
     let mut view = location_view(&fix, origin);
     match (from.from_x, from.from_y) {
         (Some(from_x), Some(from_y)) => {
-            let from_x = validate::finite("from_x", from_x)?;
-            let from_y = validate::finite("from_y", from_y)?;
-            let heading = validate::finite("heading_deg", from.heading_deg.unwrap_or(0.0))?;
+            let from_x = validate::in_range("from_x", from_x, -MAX_FROM_M, MAX_FROM_M)?;
+            let from_y = validate::in_range("from_y", from_y, -MAX_FROM_M, MAX_FROM_M)?;
+            let heading = validate::in_range(
+                "heading_deg",
+                from.heading_deg.unwrap_or(0.0),
+                -MAX_HEADING_DEG,
+                MAX_HEADING_DEG,
+            )?;
             let g = guidance::guide(&object.name, fix.x, fix.y, from_x, from_y, heading);
             view.distance_m = Some(g.distance_m);
             view.bearing_deg = Some(g.bearing_deg);

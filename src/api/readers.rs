@@ -18,6 +18,7 @@ use crate::store::{NewReader, Reader};
 #[serde(deny_unknown_fields)]
 pub struct CreateReader {
     /// Unique in the site; readings and fingerprints name readers by it.
+    #[schema(value_type = validate::Name)]
     pub name: String,
     pub x: f64,
     pub y: f64,

@@ -9,41 +9,29 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::settings::{MAX_K, MIN_K, parse_choice};
+use super::rules::{self, DEFAULT_K, DEFAULT_RSSI_DBM, DEFAULT_WINDOW_MS};
+use super::settings::parse_choice;
 use super::validate;
 use crate::rfid::Weighting;
 use crate::service::{lookup, sites};
 use crate::state::AppState;
 use crate::store::{MissingMode, NewSite, Site, SitePatch};
 
-/// Shortest side of a site: a floor under 10 cm across cannot hold a reader and a tag apart.
-const MIN_SIDE_M: f64 = 0.1;
-/// Longest side of a site, and largest fixed delta: 10 km is beyond any indoor floor, so a
-/// larger value is a unit mistake (millimetres for metres).
-const MAX_SIDE_M: f64 = 10_000.0;
-/// Smallest fixed RoS half-width: 1 cm is finer than any fix, vision's included.
-const MIN_DELTA_M: f64 = 0.01;
-/// Shortest reading window: a window must span some time to average anything.
-const MIN_WINDOW_MS: i64 = 1;
-/// Longest reading window: 10 minutes. Readings are averaged over the window, so a longer one
-/// would place a tag where it was minutes ago.
-const MAX_WINDOW_MS: i64 = 600_000;
-/// The RSSI standing for "not heard" in `fill` mode unless given: the paper's -90 dBm.
-const DEFAULT_RSSI_DBM: f64 = -90.0;
-/// Neighbours averaged unless given: the paper's k = 4.
-const DEFAULT_K: i64 = 4;
-/// Reading window unless given: the paper holds each reading window for 1 s.
-const DEFAULT_WINDOW_MS: i64 = 1000;
-
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateSite {
+    #[schema(value_type = validate::Name)]
     pub name: String,
+    #[schema(minimum = 0.1, maximum = 10000.0)]
     pub width_m: f64,
+    #[schema(minimum = 0.1, maximum = 10000.0)]
     pub length_m: f64,
     /// RSSI standing for "not heard" in `fill` mode (the paper's -90 dBm).
+    #[schema(minimum = -120.0, maximum = 0.0)]
     pub default_rssi_dbm: Option<f64>,
     /// Neighbours averaged by WKNN.
+    #[schema(minimum = 1, maximum = 100)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub k: Option<i64>,
     /// `idw` (default), `uniform` or `paper`.
     #[schema(value_type = Option<Weighting>)]
@@ -51,27 +39,38 @@ pub struct CreateSite {
     /// `penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.
     #[schema(value_type = Option<MissingMode>)]
     pub missing: Option<String>,
+    #[schema(minimum = 1, maximum = 600000)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub window_ms: Option<i64>,
     /// Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
+    #[schema(minimum = 0.01, maximum = 10000.0)]
     pub delta_m: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct UpdateSite {
+    #[schema(value_type = Option<validate::Name>)]
     pub name: Option<String>,
+    #[schema(minimum = 0.1, maximum = 10000.0)]
     pub width_m: Option<f64>,
+    #[schema(minimum = 0.1, maximum = 10000.0)]
     pub length_m: Option<f64>,
+    #[schema(minimum = -120.0, maximum = 0.0)]
     pub default_rssi_dbm: Option<f64>,
+    #[schema(minimum = 1, maximum = 100)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub k: Option<i64>,
     #[schema(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
     #[schema(value_type = Option<MissingMode>)]
     pub missing: Option<String>,
+    #[schema(minimum = 1, maximum = 600000)]
+    #[serde(default, deserialize_with = "validate::whole_opt")]
     pub window_ms: Option<i64>,
     /// A number fixes delta; `null` returns to the derived value.
     #[serde(default, deserialize_with = "validate::double_option")]
-    #[schema(value_type = Option<f64>)]
+    #[schema(value_type = Option<f64>, minimum = 0.01, maximum = 10000.0)]
     pub delta_m: Option<Option<f64>>,
 }
 
@@ -85,19 +84,6 @@ pub struct SiteView {
     pub derived_delta_m: Option<f64>,
     /// `delta_m` if fixed, else the derived value, else the paper's 1.04 m.
     pub effective_delta_m: f64,
-}
-
-fn check_site(site: &Site) -> ApiResult<()> {
-    validate::name("name", &site.name)?;
-    validate::in_range("width_m", site.width_m, MIN_SIDE_M, MAX_SIDE_M)?;
-    validate::in_range("length_m", site.length_m, MIN_SIDE_M, MAX_SIDE_M)?;
-    validate::rssi("default_rssi_dbm", site.default_rssi_dbm)?;
-    validate::int_in_range("k", site.k, MIN_K, MAX_K)?;
-    validate::int_in_range("window_ms", site.window_ms, MIN_WINDOW_MS, MAX_WINDOW_MS)?;
-    if let Some(delta) = site.delta_m {
-        validate::in_range("delta_m", delta, MIN_DELTA_M, MAX_SIDE_M)?;
-    }
-    Ok(())
 }
 
 async fn site_view(state: &AppState, site: Site) -> ApiResult<SiteView> {
@@ -151,7 +137,7 @@ pub async fn create(
         delta_m: new.delta_m,
         created_at: chrono::Utc::now(),
     };
-    check_site(&candidate)?;
+    rules::check_site(&candidate)?;
     let site = state.store.create_site(&new).await?;
     Ok((StatusCode::CREATED, Json(site_view(&state, site).await?)))
 }
@@ -197,7 +183,7 @@ pub async fn update(
         delta_m: body.delta_m,
     };
     patch.apply(&mut site);
-    check_site(&site)?;
+    rules::check_site(&site)?;
     let site = state.store.update_site(&site).await?;
     state.tracker.invalidate(id);
     Ok(Json(site_view(&state, site).await?))

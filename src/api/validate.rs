@@ -1,5 +1,11 @@
 //! Field checks shared by the handlers; each error names the field and says what to fix.
 
+use utoipa::openapi::schema::{
+    Array, ArrayBuilder, Object, ObjectBuilder, Schema, SchemaType, Type,
+};
+use utoipa::openapi::{Ref, RefOr};
+use utoipa::{PartialSchema, ToSchema};
+
 use super::problem::ApiError;
 use crate::rfid;
 use crate::tracking;
@@ -9,15 +15,107 @@ pub use crate::rfid::{RSSI_MAX_DBM, RSSI_MIN_DBM};
 /// Longest name we accept.
 pub const MAX_NAME_LEN: usize = 128;
 
-pub fn name(field: &str, value: &str) -> Result<String, ApiError> {
-    let trimmed = value.trim();
-    if trimmed.is_empty() {
-        return Err(ApiError::invalid(format!("{field} must not be empty")));
+/// The white space `str::trim` removes, spelled out for the schema's patterns: regex engines
+/// disagree on what `\s` holds.
+const WHITE_SPACE: &str =
+    r"\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000";
+/// Control characters (`char::is_control`), which names may not hold.
+const CONTROL: &str = r"\u0000-\u001F\u007F-\u009F";
+
+/// A name as the schema states it: at most `MAX_NAME_LEN` characters, none of them a control
+/// character, and at least one that is not white space.
+pub struct Name;
+
+/// An EPC as the schema states it: 1 to `MAX_EPC_HEX_DIGITS` hex digits, optionally grouped by
+/// '-', ':', spaces or tabs, with white space around.
+pub struct Epc;
+
+impl PartialSchema for Name {
+    fn schema() -> RefOr<Schema> {
+        let pattern = format!("^[^{CONTROL}]*[^{CONTROL}{WHITE_SPACE}][^{CONTROL}]*$");
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .max_length(Some(MAX_NAME_LEN))
+            .pattern(Some(pattern))
+            .into()
     }
-    if trimmed.chars().count() > MAX_NAME_LEN {
+}
+
+impl PartialSchema for Epc {
+    fn schema() -> RefOr<Schema> {
+        let pattern = format!(
+            "^[{WHITE_SPACE}]*(?:[-: \\t]*[0-9A-Fa-f]){{1,{}}}[-: \\t]*[{WHITE_SPACE}]*$",
+            rfid::MAX_EPC_HEX_DIGITS
+        );
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .pattern(Some(pattern))
+            .into()
+    }
+}
+
+/// One or more EPCs, each once.
+pub fn epc_list() -> Array {
+    ArrayBuilder::new()
+        .items(Ref::from_schema_name("Epc"))
+        .min_items(Some(1))
+        .unique_items(true)
+        .build()
+}
+
+/// A non-empty list of `item`s, for request bodies that are arrays.
+pub fn non_empty_list(item: &str) -> RefOr<Schema> {
+    ArrayBuilder::new()
+        .items(Ref::from_schema_name(item))
+        .min_items(Some(1))
+        .into()
+}
+
+/// RSSI per reader name: a number of dBm, or null for not heard.
+pub fn rssi_map() -> Object {
+    map_of_numbers(RSSI_MIN_DBM, RSSI_MAX_DBM, false)
+}
+
+/// The standard deviation of each reader's RSSI in dB (null: unknown); the map may be null.
+pub fn rssi_std_map() -> Object {
+    map_of_numbers(0.0, super::rules::MAX_RSSI_STD_DB, true)
+}
+
+fn map_of_numbers(min: f64, max: f64, nullable: bool) -> Object {
+    let value = ObjectBuilder::new()
+        .schema_type(SchemaType::from_iter([Type::Number, Type::Null]))
+        .minimum(Some(min))
+        .maximum(Some(max));
+    let kind = if nullable {
+        SchemaType::from_iter([Type::Object, Type::Null])
+    } else {
+        SchemaType::Type(Type::Object)
+    };
+    ObjectBuilder::new()
+        .schema_type(kind)
+        .additional_properties(Some(value))
+        .build()
+}
+
+impl ToSchema for Name {}
+impl ToSchema for Epc {}
+
+/// A name: trimmed, not empty, at most `MAX_NAME_LEN` characters as given, no control
+/// characters.
+pub fn name(field: &str, value: &str) -> Result<String, ApiError> {
+    if value.chars().count() > MAX_NAME_LEN {
         return Err(ApiError::invalid(format!(
             "{field} is longer than {MAX_NAME_LEN} characters"
         )));
+    }
+    if value.chars().any(char::is_control) {
+        return Err(ApiError::invalid(format!(
+            "{field} must not hold control characters"
+        )));
+    }
+    let trimmed = value.trim();
+    if trimmed.is_empty() {
+        return Err(ApiError::invalid(format!("{field} must not be empty")));
     }
     Ok(trimmed.to_owned())
 }
@@ -53,12 +151,30 @@ pub fn finite(field: &str, value: f64) -> Result<f64, ApiError> {
     }
 }
 
+/// Magnitudes from which a number in a message is written in exponent form, so that 1e308 is not
+/// spelled out in 309 digits.
+const PLAIN_MAX: f64 = 1e9;
+const PLAIN_MIN: f64 = 1e-6;
+
+/// A number as a message shows it: plain when readable, in exponent form when huge or tiny.
+pub fn shown(value: f64) -> String {
+    let magnitude = value.abs();
+    if magnitude != 0.0 && value.is_finite() && !(PLAIN_MIN..PLAIN_MAX).contains(&magnitude) {
+        format!("{value:e}")
+    } else {
+        value.to_string()
+    }
+}
+
 pub fn in_range(field: &str, value: f64, min: f64, max: f64) -> Result<f64, ApiError> {
     if value.is_finite() && (min..=max).contains(&value) {
         Ok(value)
     } else {
         Err(ApiError::invalid(format!(
-            "{field} must be between {min} and {max}, got {value}"
+            "{field} must be between {} and {}, got {}",
+            shown(min),
+            shown(max),
+            shown(value)
         )))
     }
 }
@@ -78,7 +194,8 @@ pub fn rssi(field: &str, value: f64) -> Result<f64, ApiError> {
         Ok(value)
     } else {
         Err(ApiError::invalid(format!(
-            "{field} must be an RSSI in dBm between {RSSI_MIN_DBM} and {RSSI_MAX_DBM}, got {value}"
+            "{field} must be an RSSI in dBm between {RSSI_MIN_DBM} and {RSSI_MAX_DBM}, got {}",
+            shown(value)
         )))
     }
 }
@@ -92,6 +209,45 @@ pub fn one_of<'a>(field: &str, value: &'a str, allowed: &[&str]) -> Result<&'a s
             allowed.join(", ")
         )))
     }
+}
+
+/// An integer as JSON Schema counts them: `37` and `37.0` alike (serde takes only the first).
+fn integer<'de, T, D>(number: serde_json::Number) -> Result<T, D::Error>
+where
+    T: TryFrom<i64>,
+    D: serde::Deserializer<'de>,
+{
+    use serde::de::Error;
+    /// 2^63: every whole `f64` below it in magnitude is an `i64`.
+    const I64_LIMIT: f64 = 9_223_372_036_854_775_808.0;
+    let whole = number.as_i64().or_else(|| {
+        number
+            .as_f64()
+            .filter(|v| v.fract() == 0.0 && v.abs() < I64_LIMIT)
+            .map(|v| v as i64)
+    });
+    let whole = whole.ok_or_else(|| D::Error::custom(format!("{number} is not an integer")))?;
+    T::try_from(whole).map_err(|_| D::Error::custom(format!("{whole} is out of range")))
+}
+
+/// `deserialize_with` for an integer field that JSON may spell `37.0`.
+pub fn whole<'de, T, D>(deserializer: D) -> Result<T, D::Error>
+where
+    T: TryFrom<i64>,
+    D: serde::Deserializer<'de>,
+{
+    let number: serde_json::Number = serde::Deserialize::deserialize(deserializer)?;
+    integer::<T, D>(number)
+}
+
+/// `deserialize_with` for an optional integer field (with `#[serde(default)]`).
+pub fn whole_opt<'de, T, D>(deserializer: D) -> Result<Option<T>, D::Error>
+where
+    T: TryFrom<i64>,
+    D: serde::Deserializer<'de>,
+{
+    let number: Option<serde_json::Number> = serde::Deserialize::deserialize(deserializer)?;
+    number.map(integer::<T, D>).transpose()
 }
 
 /// Distinguishes an absent field (`None`) from an explicit `null` (`Some(None)`) in a PATCH.
@@ -133,10 +289,63 @@ mod tests {
         assert!(not_future("t", i64::MAX, now).is_err());
     }
 
+    #[derive(Debug, serde::Deserialize)]
+    struct Counts {
+        #[serde(deserialize_with = "whole")]
+        n: u32,
+        #[serde(default, deserialize_with = "whole_opt")]
+        k: Option<i64>,
+    }
+
+    #[test]
+    fn integers_may_be_spelled_as_whole_floats() {
+        let parsed: Counts = serde_json::from_str(r#"{"n": 37.0, "k": 4}"#).unwrap();
+        assert_eq!((parsed.n, parsed.k), (37, Some(4)));
+        let parsed: Counts = serde_json::from_str(r#"{"n": 1, "k": null}"#).unwrap();
+        assert_eq!(parsed.k, None);
+        let parsed: Counts = serde_json::from_str(r#"{"n": 1}"#).unwrap();
+        assert_eq!(parsed.k, None);
+        assert!(serde_json::from_str::<Counts>(r#"{"n": 37.5}"#).is_err());
+        assert!(serde_json::from_str::<Counts>(r#"{"n": -1}"#).is_err());
+        assert!(serde_json::from_str::<Counts>(r#"{"n": 1e300}"#).is_err());
+        assert!(serde_json::from_str::<Counts>(r#"{"n": "1"}"#).is_err());
+    }
+
+    #[test]
+    fn huge_numbers_are_shown_in_exponent_form() {
+        let refused = in_range("from_x", 1e308, -1e4, 1e4)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            refused,
+            "from_x must be between -10000 and 10000, got 1e308"
+        );
+        assert_eq!(shown(2.5), "2.5");
+        assert_eq!(shown(0.0), "0");
+        assert_eq!(shown(1e-9), "1e-9");
+        assert_eq!(shown(f64::INFINITY), "inf");
+    }
+
+    /// The schema's patterns say what the checks do.
+    #[test]
+    fn patterns_match_the_checks() {
+        let pattern = |schema: RefOr<Schema>| match schema {
+            RefOr::T(Schema::Object(object)) => object.pattern.unwrap(),
+            _ => unreachable!("an object schema"),
+        };
+        let name_pattern = pattern(Name::schema());
+        assert!(name_pattern.contains(r"\u3000"), "{name_pattern}");
+        let epc_pattern = pattern(Epc::schema());
+        assert!(epc_pattern.contains("{1,128}"), "{epc_pattern}");
+        assert!(epc_pattern.contains(r"[-: \t]"), "{epc_pattern}");
+    }
+
     #[test]
     fn names_are_trimmed_and_bounded() {
         assert_eq!(name("n", "  hall ").unwrap(), "hall");
         assert!(name("n", "   ").is_err());
+        assert!(name("n", "a\u{1c}b").is_err());
+        assert!(name("n", &format!(" {}", "x".repeat(MAX_NAME_LEN))).is_err());
         assert!(name("n", &"x".repeat(MAX_NAME_LEN + 1)).is_err());
     }
 

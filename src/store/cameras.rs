@@ -3,7 +3,7 @@
 use chrono::{DateTime, Utc};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
-use sqlx::Row;
+use sqlx::{Row, SqliteConnection};
 use utoipa::ToSchema;
 
 use super::error::corrupt_json;
@@ -14,19 +14,42 @@ use crate::geometry::{self, GeometryError, Intrinsics, Pose};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CameraIntrinsics {
+    #[schema(exclusive_minimum = 0.0)]
     pub fx: f64,
+    #[schema(exclusive_minimum = 0.0)]
     pub fy: f64,
     pub cx: f64,
     pub cy: f64,
+    /// [k1, k2, p1, p2, k3].
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec<f64>>, min_items = 5, max_items = 5)]
     pub distortion: Option<[f64; 5]>,
 }
+
+/// Three numbers: a row of a rotation, or a translation (for the schema).
+pub struct Triple;
+
+impl utoipa::PartialSchema for Triple {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Type};
+        ArrayBuilder::new()
+            .items(ObjectBuilder::new().schema_type(Type::Number))
+            .min_items(Some(3))
+            .max_items(Some(3))
+            .into()
+    }
+}
+
+impl ToSchema for Triple {}
 
 /// X_cam = R X_world + t (OpenCV's solvePnP convention); `rotation` is row-major.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldToCamera {
+    /// Three rows of an orthonormal matrix with determinant +1.
+    #[schema(value_type = Vec<Triple>, min_items = 3, max_items = 3)]
     pub rotation: [[f64; 3]; 3],
+    #[schema(value_type = Triple)]
     pub translation: [f64; 3],
 }
 
@@ -118,13 +141,13 @@ fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<StoredCamera> {
     })
 }
 
-impl Store {
-    pub async fn create_camera(
-        &self,
-        site_id: i64,
-        camera: &NewCamera,
-    ) -> StoreResult<StoredCamera> {
-        let row = sqlx::query(&format!(
+/// Inserts a camera on `conn` (the pool's, or an import's transaction).
+pub(super) async fn insert_camera(
+    conn: &mut SqliteConnection,
+    site_id: i64,
+    camera: &NewCamera,
+) -> StoreResult<StoredCamera> {
+    let row = sqlx::query(&format!(
             "INSERT INTO cameras (site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {CAMERA_COLUMNS}"
         ))
@@ -136,9 +159,18 @@ impl Store {
         .bind(serde_json::to_string(&camera.world_to_camera).expect("numbers serialise"))
         .bind(camera.depth_scale_m)
         .bind(Utc::now())
-        .fetch_one(&self.pool)
+        .fetch_one(conn)
         .await?;
-        camera_from_row(&row)
+    camera_from_row(&row)
+}
+
+impl Store {
+    pub async fn create_camera(
+        &self,
+        site_id: i64,
+        camera: &NewCamera,
+    ) -> StoreResult<StoredCamera> {
+        insert_camera(&mut *self.pool.acquire().await?, site_id, camera).await
     }
 
     pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<StoredCamera>> {

@@ -2,7 +2,7 @@
 
 use chrono::Utc;
 use serde::{Deserialize, Serialize};
-use sqlx::Row;
+use sqlx::{Row, SqliteConnection};
 use utoipa::ToSchema;
 
 use super::text::decode_text;
@@ -49,6 +49,27 @@ pub struct StoredDetector {
     pub version: i64,
     pub model_json: String,
     pub summary_json: String,
+}
+
+/// Inserts the object's next detector version on `conn` (the pool's, or an import's
+/// transaction) and returns its version number.
+pub(super) async fn insert_detector(
+    conn: &mut SqliteConnection,
+    object_id: i64,
+    model_json: &str,
+    summary_json: &str,
+) -> StoreResult<i64> {
+    Ok(sqlx::query_scalar(
+        "INSERT INTO detectors (object_id, version, model_json, summary_json, created_at)
+         VALUES ($1, (SELECT COALESCE(MAX(version), 0) + 1 FROM detectors WHERE object_id = $1), $2, $3, $4)
+         RETURNING version",
+    )
+    .bind(object_id)
+    .bind(model_json)
+    .bind(summary_json)
+    .bind(Utc::now())
+    .fetch_one(conn)
+    .await?)
 }
 
 impl Store {
@@ -121,20 +142,14 @@ impl Store {
         model_json: &str,
         summary_json: &str,
     ) -> StoreResult<i64> {
-        let version: i64 = sqlx::query_scalar(
-            "INSERT INTO detectors (object_id, version, model_json, summary_json, created_at)
-             VALUES ($1, (SELECT COALESCE(MAX(version), 0) + 1 FROM detectors WHERE object_id = $1), $2, $3, $4)
-             RETURNING version",
+        insert_detector(
+            &mut *self.pool.acquire().await?,
+            object_id,
+            model_json,
+            summary_json,
         )
-        .bind(object_id)
-        .bind(model_json)
-        .bind(summary_json)
-        .bind(Utc::now())
-        .fetch_one(&self.pool)
-        .await?;
-        Ok(version)
+        .await
     }
-
     /// The newest detector of the object.
     pub async fn latest_detector(&self, object_id: i64) -> StoreResult<Option<StoredDetector>> {
         let row = sqlx::query(

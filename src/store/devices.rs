@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use chrono::{DateTime, Utc};
-use sqlx::Row;
+use sqlx::{Row, SqliteConnection};
 
 use super::error::corrupt_json;
 use super::{Store, StoreResult};
@@ -51,23 +51,32 @@ fn device_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Device> {
     })
 }
 
+/// Inserts a device on `conn` (the pool's, or an import's transaction).
+pub(super) async fn insert_device(
+    conn: &mut SqliteConnection,
+    site_id: i64,
+    device: &NewDevice,
+) -> StoreResult<Device> {
+    let row = sqlx::query(&format!(
+        "INSERT INTO devices (site_id, name, kind, host, port, antennas_json, enabled, created_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {DEVICE_COLUMNS}"
+    ))
+    .bind(site_id)
+    .bind(&device.name)
+    .bind(&device.kind)
+    .bind(&device.host)
+    .bind(i64::from(device.port))
+    .bind(serde_json::to_string(&device.antennas).expect("a map of numbers to names serialises"))
+    .bind(device.enabled)
+    .bind(Utc::now())
+    .fetch_one(conn)
+    .await?;
+    device_from_row(&row)
+}
+
 impl Store {
     pub async fn create_device(&self, site_id: i64, device: &NewDevice) -> StoreResult<Device> {
-        let row = sqlx::query(&format!(
-            "INSERT INTO devices (site_id, name, kind, host, port, antennas_json, enabled, created_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {DEVICE_COLUMNS}"
-        ))
-        .bind(site_id)
-        .bind(&device.name)
-        .bind(&device.kind)
-        .bind(&device.host)
-        .bind(i64::from(device.port))
-        .bind(serde_json::to_string(&device.antennas).expect("a map of numbers to names serialises"))
-        .bind(device.enabled)
-        .bind(Utc::now())
-        .fetch_one(&self.pool)
-        .await?;
-        device_from_row(&row)
+        insert_device(&mut *self.pool.acquire().await?, site_id, device).await
     }
 
     /// Devices of one site, or of every site with `None`.

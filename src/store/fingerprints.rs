@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 
 use chrono::{DateTime, Utc};
 use serde::Serialize;
-use sqlx::Row;
+use sqlx::{Row, SqliteConnection};
 use utoipa::ToSchema;
 
 use super::error::corrupt_json;
@@ -76,6 +76,43 @@ fn from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Fingerprint> {
     })
 }
 
+/// Inserts fingerprints on `conn`, which the caller has in a transaction.
+pub(super) async fn insert_all(
+    conn: &mut SqliteConnection,
+    site_id: i64,
+    fingerprints: &[NewFingerprint],
+) -> StoreResult<Vec<Fingerprint>> {
+    let created_at = Utc::now();
+    let mut stored = Vec::with_capacity(fingerprints.len());
+    for fp in fingerprints {
+        let id: i64 = sqlx::query_scalar(INSERT_FINGERPRINT)
+            .bind(site_id)
+            .bind(fp.x)
+            .bind(fp.y)
+            .bind(fp.z)
+            .bind(&fp.survey)
+            .bind(to_json(&fp.rssi))
+            .bind(fp.rssi_std.as_ref().map(to_json))
+            .bind(fp.samples)
+            .bind(created_at)
+            .fetch_one(&mut *conn)
+            .await?;
+        stored.push(Fingerprint {
+            id,
+            site_id,
+            x: fp.x,
+            y: fp.y,
+            z: fp.z,
+            survey: fp.survey.clone(),
+            rssi: fp.rssi.clone(),
+            rssi_std: fp.rssi_std.clone(),
+            samples: fp.samples,
+            created_at,
+        });
+    }
+    Ok(stored)
+}
+
 impl Store {
     /// Inserts all fingerprints in one transaction: all of them land, or none.
     pub async fn insert_fingerprints(
@@ -84,34 +121,7 @@ impl Store {
         fingerprints: &[NewFingerprint],
     ) -> StoreResult<Vec<Fingerprint>> {
         let mut tx = self.pool.begin().await?;
-        let created_at = Utc::now();
-        let mut stored = Vec::with_capacity(fingerprints.len());
-        for fp in fingerprints {
-            let id: i64 = sqlx::query_scalar(INSERT_FINGERPRINT)
-                .bind(site_id)
-                .bind(fp.x)
-                .bind(fp.y)
-                .bind(fp.z)
-                .bind(&fp.survey)
-                .bind(to_json(&fp.rssi))
-                .bind(fp.rssi_std.as_ref().map(to_json))
-                .bind(fp.samples)
-                .bind(created_at)
-                .fetch_one(&mut *tx)
-                .await?;
-            stored.push(Fingerprint {
-                id,
-                site_id,
-                x: fp.x,
-                y: fp.y,
-                z: fp.z,
-                survey: fp.survey.clone(),
-                rssi: fp.rssi.clone(),
-                rssi_std: fp.rssi_std.clone(),
-                samples: fp.samples,
-                created_at,
-            });
-        }
+        let stored = insert_all(&mut tx, site_id, fingerprints).await?;
         tx.commit().await?;
         Ok(stored)
     }

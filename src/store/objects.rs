@@ -4,7 +4,7 @@ use std::collections::HashMap;
 
 use chrono::{DateTime, Utc};
 use serde::Serialize;
-use sqlx::Row;
+use sqlx::{Row, SqliteConnection};
 use utoipa::ToSchema;
 
 use super::{Store, StoreResult};
@@ -56,11 +56,13 @@ fn object_from_row(row: &sqlx::sqlite::SqliteRow, tags: Vec<String>) -> StoreRes
     })
 }
 
-impl Store {
-    /// Creates the object and its tags in one transaction.
-    pub async fn create_object(&self, site_id: i64, object: &NewObject) -> StoreResult<Object> {
-        let mut tx = self.pool.begin().await?;
-        let row = sqlx::query(&format!(
+/// Inserts an object and its tags on `conn`, which the caller has in a transaction.
+pub(super) async fn insert_object(
+    conn: &mut SqliteConnection,
+    site_id: i64,
+    object: &NewObject,
+) -> StoreResult<Object> {
+    let row = sqlx::query(&format!(
             "INSERT INTO objects (site_id, name, width_m, height_m, window_width, window_height, created_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING {OBJECT_COLUMNS}"
         ))
@@ -71,19 +73,27 @@ impl Store {
         .bind(i64::from(object.window.width))
         .bind(i64::from(object.window.height))
         .bind(Utc::now())
-        .fetch_one(&mut *tx)
+        .fetch_one(&mut *conn)
         .await?;
-        let id: i64 = row.try_get("id")?;
-        for epc in &object.tags {
-            sqlx::query("INSERT INTO object_tags (site_id, epc, object_id) VALUES ($1, $2, $3)")
-                .bind(site_id)
-                .bind(epc)
-                .bind(id)
-                .execute(&mut *tx)
-                .await?;
-        }
+    let id: i64 = row.try_get("id")?;
+    for epc in &object.tags {
+        sqlx::query("INSERT INTO object_tags (site_id, epc, object_id) VALUES ($1, $2, $3)")
+            .bind(site_id)
+            .bind(epc)
+            .bind(id)
+            .execute(&mut *conn)
+            .await?;
+    }
+    object_from_row(&row, object.tags.clone())
+}
+
+impl Store {
+    /// Creates the object and its tags in one transaction.
+    pub async fn create_object(&self, site_id: i64, object: &NewObject) -> StoreResult<Object> {
+        let mut tx = self.pool.begin().await?;
+        let object = insert_object(&mut tx, site_id, object).await?;
         tx.commit().await?;
-        object_from_row(&row, object.tags.clone())
+        Ok(object)
     }
 
     /// The site's objects, optionally only those with the given name.

@@ -1,6 +1,7 @@
 //! Readers: the antennas whose RSSI make up a fingerprint's dimensions.
 
 use serde::Serialize;
+use sqlx::SqliteConnection;
 use utoipa::ToSchema;
 
 use super::{Store, StoreResult};
@@ -24,19 +25,28 @@ pub struct NewReader {
     pub z: f64,
 }
 
+/// Inserts a reader on `conn` (the pool's, or an import's transaction).
+pub(super) async fn insert_reader(
+    conn: &mut SqliteConnection,
+    site_id: i64,
+    reader: &NewReader,
+) -> StoreResult<Reader> {
+    Ok(sqlx::query_as::<_, Reader>(
+        "INSERT INTO readers (site_id, name, x, y, z) VALUES ($1, $2, $3, $4, $5)
+             RETURNING id, site_id, name, x, y, z",
+    )
+    .bind(site_id)
+    .bind(&reader.name)
+    .bind(reader.x)
+    .bind(reader.y)
+    .bind(reader.z)
+    .fetch_one(conn)
+    .await?)
+}
+
 impl Store {
     pub async fn create_reader(&self, site_id: i64, reader: &NewReader) -> StoreResult<Reader> {
-        Ok(sqlx::query_as::<_, Reader>(
-            "INSERT INTO readers (site_id, name, x, y, z) VALUES ($1, $2, $3, $4, $5)
-             RETURNING id, site_id, name, x, y, z",
-        )
-        .bind(site_id)
-        .bind(&reader.name)
-        .bind(reader.x)
-        .bind(reader.y)
-        .bind(reader.z)
-        .fetch_one(&self.pool)
-        .await?)
+        insert_reader(&mut *self.pool.acquire().await?, site_id, reader).await
     }
 
     /// The site's readers in creation order, which is the order of fingerprint dimensions.

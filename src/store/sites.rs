@@ -4,6 +4,8 @@ use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use sqlx::SqliteConnection;
+
 use super::text::decode_text;
 use super::{Store, StoreResult};
 use crate::rfid::Weighting;
@@ -155,9 +157,9 @@ impl SitePatch {
 
 const SITE_COLUMNS: &str = "id, name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at";
 
-impl Store {
-    pub async fn create_site(&self, site: &NewSite) -> StoreResult<Site> {
-        let row = sqlx::query_as::<_, SiteRow>(&format!(
+/// Inserts a site on `conn` (the pool's, or an import's transaction).
+pub(super) async fn insert_site(conn: &mut SqliteConnection, site: &NewSite) -> StoreResult<Site> {
+    let row = sqlx::query_as::<_, SiteRow>(&format!(
             "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING {SITE_COLUMNS}"
         ))
@@ -171,9 +173,14 @@ impl Store {
         .bind(site.window_ms)
         .bind(site.delta_m)
         .bind(Utc::now())
-        .fetch_one(&self.pool)
+        .fetch_one(conn)
         .await?;
-        row.try_into()
+    row.try_into()
+}
+
+impl Store {
+    pub async fn create_site(&self, site: &NewSite) -> StoreResult<Site> {
+        insert_site(&mut *self.pool.acquire().await?, site).await
     }
 
     pub async fn list_sites(&self) -> StoreResult<Vec<Site>> {

@@ -257,3 +257,24 @@ async fn locate_matches_the_survey() {
     .await;
     assert!(detail.contains("no fingerprints"), "{detail}");
 }
+
+#[tokio::test]
+async fn float_noise_on_the_site_edge_is_clamped_not_refused() {
+    let app = spawn_app().await;
+    let site = app
+        .create_site_with(json!({"name": "room", "width_m": 4.8, "length_m": 2.4}))
+        .await;
+    app.create_reader(site, "r1", 0.0, 0.0).await;
+    let path = format!("/api/v1/sites/{site}/fingerprints");
+    let body = json!({"x": 4.8, "y": 0.1 + 0.2 + 2.1, "rssi": {"r1": -50.0}});
+    assert_eq!(0.1 + 0.2 + 2.1, 2.4000000000000004);
+    let stored = app.post_ok(&path, &body, StatusCode::CREATED).await;
+    assert_eq!(stored["y"], 2.4);
+    let body = json!({"x": 4.8, "y": 2.402, "rssi": {"r1": -50.0}});
+    let detail = assert_problem(
+        app.post(&path, &body).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.starts_with("y must be on the site"), "{detail}");
+}

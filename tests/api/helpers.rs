@@ -69,6 +69,11 @@ impl TestApp {
         format!("{}{path}", self.base.replacen("http://", "ws://", 1))
     }
 
+    /// The database file the server runs on.
+    pub fn db_path(&self) -> &std::path::Path {
+        &self.db_path
+    }
+
     pub fn state(&self) -> &app::AppState {
         &self.server.as_ref().expect("running").state
     }

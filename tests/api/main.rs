@@ -1,5 +1,6 @@
 //! Integration tests over a real port with a real SQLite file: one binary, one module per resource.
 
+mod backup;
 mod cameras;
 mod captures;
 mod devices;
@@ -16,3 +17,4 @@ mod readings;
 mod restart;
 mod sites;
 mod stream;
+mod transfer;

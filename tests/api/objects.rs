@@ -99,6 +99,24 @@ async fn location_with_directions_for_a_person() {
         .get(&format!("/api/v1/objects/{object}/location?from_x=1"))
         .await;
     assert_problem(response, StatusCode::UNPROCESSABLE_ENTITY).await;
+    // A position far off any site is refused with a readable number, not a 309-digit phrase.
+    let response = app
+        .get(&format!(
+            "/api/v1/objects/{object}/location?from_x=1e308&from_y=0"
+        ))
+        .await;
+    let detail = assert_problem(response, StatusCode::UNPROCESSABLE_ENTITY).await;
+    assert!(
+        detail.starts_with("from_x") && detail.contains("1e308") && detail.len() < 100,
+        "{detail}"
+    );
+    let response = app
+        .get(&format!(
+            "/api/v1/objects/{object}/location?from_x=0&from_y=0&heading_deg=1e9"
+        ))
+        .await;
+    let detail = assert_problem(response, StatusCode::UNPROCESSABLE_ENTITY).await;
+    assert!(detail.starts_with("heading_deg"), "{detail}");
     assert_problem(
         app.get("/api/v1/objects/4242/location").await,
         StatusCode::NOT_FOUND,

@@ -151,3 +151,24 @@ async fn derived_delta_comes_from_the_survey() {
     assert!((2.0..=2.5).contains(&derived), "{derived}");
     assert_eq!(view["effective_delta_m"], derived);
 }
+
+#[tokio::test]
+async fn ids_are_never_reused_after_a_delete() {
+    let app = spawn_app().await;
+    let first = app.create_site("first").await;
+    let object = app.create_object(first, "guitar", &["E1"]).await;
+    assert_eq!(
+        app.delete(&format!("/api/v1/sites/{first}")).await.status(),
+        StatusCode::NO_CONTENT
+    );
+    let second = app.create_site("second").await;
+    let other = app.create_object(second, "keys", &["E2"]).await;
+    assert!(second > first, "site id {second} reused");
+    assert!(other > object, "object id {other} reused");
+    // A cached id of the deleted object names nothing, not the new one.
+    assert_problem(
+        app.get(&format!("/api/v1/objects/{object}")).await,
+        StatusCode::NOT_FOUND,
+    )
+    .await;
+}
