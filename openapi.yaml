@@ -26,14 +26,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -41,17 +35,9 @@ paths:
         '404':
           description: No such camera
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     delete:
       tags:
       - cameras
@@ -66,14 +52,8 @@ paths:
       responses:
         '204':
           description: Deleted with its frames
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -81,17 +61,9 @@ paths:
         '404':
           description: No such camera
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/cameras/{camera}/frames:
     post:
       tags:
@@ -143,47 +115,29 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Wrong image size, 8-bit depth, truncated image, bad mode
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
           content:
             application/problem+json:
               schema:
@@ -191,11 +145,9 @@ paths:
         '503':
           description: The worker queue is full; retry after the Retry-After seconds
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}:
     get:
       tags:
@@ -221,14 +173,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/FrameResult'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -236,17 +182,9 @@ paths:
         '404':
           description: No such camera or frame
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}/rgb:
     get:
       tags:
@@ -270,14 +208,8 @@ paths:
           description: The uploaded image of one of the camera's latest frames
           content:
             image/png: {}
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -285,17 +217,9 @@ paths:
         '404':
           description: No such frame, or no longer kept
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/devices/{device}:
     get:
       tags:
@@ -315,14 +239,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -330,17 +248,9 @@ paths:
         '404':
           description: No such device
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     delete:
       tags:
       - devices
@@ -355,14 +265,8 @@ paths:
       responses:
         '204':
           description: Deleted; its connection is closed
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -370,17 +274,9 @@ paths:
         '404':
           description: No such device
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/objects/{object}:
     get:
       tags:
@@ -400,14 +296,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -415,17 +305,9 @@ paths:
         '404':
           description: No such object
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     delete:
       tags:
       - objects
@@ -440,14 +322,8 @@ paths:
       responses:
         '204':
           description: Deleted
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -455,17 +331,9 @@ paths:
         '404':
           description: No such object
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/objects/{object}/detector:
     get:
       tags:
@@ -485,14 +353,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -500,17 +362,9 @@ paths:
         '404':
           description: No such object, or not trained yet
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/objects/{object}/detector/train:
     post:
       tags:
@@ -536,14 +390,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -551,17 +399,23 @@ paths:
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Samples missing for a view, or invalid C
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
           content:
             application/problem+json:
               schema:
@@ -569,11 +423,9 @@ paths:
         '503':
           description: The worker queue is full
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/objects/{object}/location:
     get:
       tags:
@@ -595,6 +447,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: -10000
       - name: from_y
         in: query
         required: false
@@ -603,6 +457,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: -10000
       - name: heading_deg
         in: query
         description: 'Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.'
@@ -612,6 +468,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 360
+          minimum: -360
       responses:
         '200':
           description: The object's freshest location, with directions when from_x and from_y are given
@@ -619,14 +477,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocationView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -634,23 +486,15 @@ paths:
         '404':
           description: No such object, or never located
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/objects/{object}/samples:
     post:
       tags:
@@ -680,47 +524,27 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Missing or unknown label, no image, corrupt image
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites:
     get:
       tags:
@@ -735,26 +559,6 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/SiteView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     post:
       tags:
       - sites
@@ -772,14 +576,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -787,23 +585,75 @@ paths:
         '409':
           description: Name taken
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
+  /api/v1/sites/import:
+    post:
+      tags:
+      - sites
+      operationId: sites_import
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SiteDocument'
+        required: true
+      responses:
+        '201':
+          description: A new site made from the document
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImportedView'
+        '400':
+          description: Malformed JSON
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
+        '409':
+          description: A site of this name exists; nothing was imported
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: An invalid item, named by its path; nothing was imported
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}:
     get:
       tags:
@@ -823,14 +673,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -838,17 +682,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     delete:
       tags:
       - sites
@@ -863,14 +699,8 @@ paths:
       responses:
         '204':
           description: Deleted with everything in it
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -878,17 +708,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     patch:
       tags:
       - sites
@@ -913,14 +735,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -928,29 +744,33 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/cameras:
     get:
       tags:
@@ -972,14 +792,8 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Camera'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -987,17 +801,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     post:
       tags:
       - cameras
@@ -1022,14 +828,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1037,29 +837,33 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid intrinsics, rotation or size
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/captures:
     post:
       tags:
@@ -1085,14 +889,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1100,23 +898,27 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/captures/{capture}:
     get:
       tags:
@@ -1142,14 +944,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1157,17 +953,9 @@ paths:
         '404':
           description: No such site or capture
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/devices:
     get:
       tags:
@@ -1189,14 +977,8 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/DeviceView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1204,17 +986,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     post:
       tags:
       - devices
@@ -1239,14 +1013,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1254,29 +1022,64 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Invalid kind, host, antenna or unknown reader; an LLRP host outside the allowed device networks; too many devices
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
+        '413':
+          description: Body too large
           content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Invalid kind, host, antenna or unknown reader
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/export:
+    get:
+      tags:
+      - sites
+      operationId: sites_export
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site and everything in it, as POST /api/v1/sites/import takes it
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SiteDocument'
+        '400':
+          description: The site id is not an integer
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints:
     get:
       tags:
@@ -1299,21 +1102,18 @@ paths:
           - 'null'
       responses:
         '200':
-          description: The survey
+          description: 'The survey: JSON, or with `Accept: text/csv` the CSV that the import takes back; both import as they are'
           content:
             application/json:
               schema:
                 type: array
                 items:
                   $ref: '#/components/schemas/Fingerprint'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
+            text/csv:
               schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+                type: string
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1321,17 +1121,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     post:
       tags:
       - fingerprints
@@ -1356,14 +1148,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Fingerprint'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1371,23 +1157,27 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field or unknown reader
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/fingerprints/evaluation:
     get:
       tags:
@@ -1408,7 +1198,8 @@ paths:
           type:
           - integer
           - 'null'
-          minimum: 0
+          maximum: 100
+          minimum: 1
       - name: weighting
         in: query
         description: '`idw`, `uniform` or `paper`; defaults to the site''s.'
@@ -1424,14 +1215,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/EvaluationView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1439,23 +1224,15 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid parameter or too few positions
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/fingerprints/import:
     post:
       tags:
@@ -1473,9 +1250,7 @@ paths:
         content:
           application/json:
             schema:
-              type: array
-              items:
-                $ref: '#/components/schemas/FingerprintInput'
+              $ref: '#/components/schemas/FingerprintRows'
           text/csv:
             schema:
               type: string
@@ -1490,53 +1265,33 @@ paths:
         '400':
           description: Malformed body
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Neither JSON nor CSV
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: A row is invalid; nothing was imported
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/fingerprints/{fingerprint}:
     delete:
       tags:
@@ -1558,14 +1313,8 @@ paths:
       responses:
         '204':
           description: Deleted
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1573,17 +1322,9 @@ paths:
         '404':
           description: No such site or fingerprint
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/locate:
     post:
       tags:
@@ -1609,14 +1350,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocateResponse'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1624,23 +1359,27 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid RSSI, unknown reader, or location unknown
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/objects:
     get:
       tags:
@@ -1670,14 +1409,8 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/ObjectView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1685,17 +1418,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     post:
       tags:
       - objects
@@ -1720,14 +1445,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1735,29 +1454,33 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name or tag taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/readers:
     get:
       tags:
@@ -1779,14 +1502,8 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Reader'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1794,17 +1511,9 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
     post:
       tags:
       - readers
@@ -1829,14 +1538,8 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Reader'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse; Malformed JSON
           content:
             application/problem+json:
               schema:
@@ -1844,29 +1547,33 @@ paths:
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/readers/{reader}:
     delete:
       tags:
@@ -1888,14 +1595,8 @@ paths:
       responses:
         '204':
           description: Deleted; fingerprints keep their values but the survey ignores them
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+        '400':
+          description: A path parameter does not parse
           content:
             application/problem+json:
               schema:
@@ -1903,17 +1604,9 @@ paths:
         '404':
           description: No such site or reader
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/readings:
     post:
       tags:
@@ -1942,47 +1635,33 @@ paths:
         '400':
           description: Malformed JSON
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Too many readings
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/readings/impinj:
     post:
       tags:
@@ -1996,9 +1675,12 @@ paths:
           type: integer
           format: int64
       requestBody:
-        description: A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)
+        description: A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)
         content:
           application/json:
+            schema:
+              $ref: '#/components/schemas/ImpinjEvents'
+          application/x-ndjson:
             schema:
               type: string
         required: true
@@ -2012,47 +1694,33 @@ paths:
         '400':
           description: Not JSON / NDJSON
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: An invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /api/v1/sites/{site}/stream:
     get:
       tags:
@@ -2071,41 +1739,15 @@ paths:
         '400':
           description: Not a WebSocket upgrade
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '429':
-          description: This address has as many streams open as it may
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '503':
-          description: The server has as many streams open as it serves
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
   /healthz:
     get:
       tags:
@@ -2130,26 +1772,6 @@ paths:
             text/plain:
               schema:
                 type: string
-        '401':
-          description: No token, or an unknown or revoked one (once any token exists)
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '403':
-          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '429':
-          description: Too many requests from this address or token; retry after Retry-After seconds
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
 components:
   schemas:
     Camera:
@@ -2193,6 +1815,38 @@ components:
           minimum: 0
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
+    CameraDocument:
+      type: object
+      required:
+      - name
+      - width
+      - height
+      - intrinsics
+      - world_to_camera
+      - depth_scale_m
+      properties:
+        depth_scale_m:
+          type: number
+          format: double
+          maximum: 1
+          minimum: 1e-6
+        height:
+          type: integer
+          format: int32
+          maximum: 4096
+          minimum: 16
+        intrinsics:
+          $ref: '#/components/schemas/CameraIntrinsics'
+        name:
+          $ref: '#/components/schemas/Name'
+        width:
+          type: integer
+          format: int32
+          maximum: 4096
+          minimum: 16
+        world_to_camera:
+          $ref: '#/components/schemas/WorldToCamera'
+      additionalProperties: false
     CameraIntrinsics:
       type: object
       description: Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
@@ -2215,12 +1869,17 @@ components:
           items:
             type: number
             format: double
+          description: '[k1, k2, p1, p2, k3].'
+          maxItems: 5
+          minItems: 5
         fx:
           type: number
           format: double
+          exclusiveMinimum: 0
         fy:
           type: number
           format: double
+          exclusiveMinimum: 0
       additionalProperties: false
     Capture:
       type: object
@@ -2314,18 +1973,22 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 1
+          minimum: 1e-6
         height:
           type: integer
           format: int32
-          minimum: 0
+          maximum: 4096
+          minimum: 16
         intrinsics:
           $ref: '#/components/schemas/CameraIntrinsics'
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         width:
           type: integer
           format: int32
-          minimum: 0
+          maximum: 4096
+          minimum: 16
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
       additionalProperties: false
@@ -2341,18 +2004,24 @@ components:
           - integer
           - 'null'
           format: int64
+          maximum: 60000
+          minimum: 10
         epc:
-          type: string
+          $ref: '#/components/schemas/Epc'
         survey:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
         x:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         y:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         z:
           type:
           - number
@@ -2378,15 +2047,16 @@ components:
           - boolean
           - 'null'
         host:
-          type:
-          - string
-          - 'null'
-          description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+            description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
         kind:
           type: string
           description: '`llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).'
+          pattern: ^(llrp|impinj-iot)$
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         port:
           type:
           - integer
@@ -2405,16 +2075,21 @@ components:
         height_m:
           type: number
           format: double
+          maximum: 100
+          minimum: 0.01
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         tags:
           type: array
           items:
-            type: string
-          description: EPCs of the tags the object carries (one or more).
+            $ref: '#/components/schemas/Epc'
+          minItems: 1
+          uniqueItems: true
         width_m:
           type: number
           format: double
+          maximum: 100
+          minimum: 0.01
         window:
           oneOf:
           - type: 'null'
@@ -2429,7 +2104,7 @@ components:
       - z
       properties:
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
           description: Unique in the site; readings and fingerprints name readers by it.
         x:
           type: number
@@ -2454,28 +2129,36 @@ components:
           - 'null'
           format: double
           description: RSSI standing for "not heard" in `fill` mode (the paper's -90 dBm).
+          maximum: 0
+          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
+          maximum: 10000
+          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
           description: Neighbours averaged by WKNN.
+          maximum: 100
+          minimum: 1
         length_m:
           type: number
           format: double
+          maximum: 10000
+          minimum: 0.1
         missing:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
             description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         weighting:
           oneOf:
           - type: 'null'
@@ -2484,11 +2167,15 @@ components:
         width_m:
           type: number
           format: double
+          maximum: 10000
+          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 600000
+          minimum: 1
       additionalProperties: false
     DetectionView:
       type: object
@@ -2532,6 +2219,22 @@ components:
         z:
           type: number
           format: double
+    DetectorDocument:
+      type: object
+      description: 'An object''s newest trained detector: the model as the detector service stores it.'
+      required:
+      - object
+      - model
+      - summary
+      properties:
+        model:
+          type: object
+        object:
+          type: string
+          description: The name of the object in `objects` it detects.
+        summary:
+          type: object
+      additionalProperties: false
     DetectorSummary:
       type: object
       description: A trained detector as shown, and as stored beside its model.
@@ -2558,6 +2261,40 @@ components:
           items:
             type: integer
             minimum: 0
+    DeviceDocument:
+      type: object
+      description: 'A device as exported: what it is and where, never a credential.'
+      required:
+      - name
+      - kind
+      - port
+      - antennas
+      - enabled
+      properties:
+        antennas:
+          type: object
+          description: Antenna id -> reader name.
+          additionalProperties:
+            type: string
+          propertyNames:
+            type: string
+        enabled:
+          type: boolean
+        host:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+        kind:
+          type: string
+          pattern: ^(llrp|impinj-iot)$
+        name:
+          $ref: '#/components/schemas/Name'
+        port:
+          type: integer
+          format: int32
+          maximum: 65535
+          minimum: 1
+      additionalProperties: false
     DeviceStatus:
       type: object
       required:
@@ -2634,6 +2371,9 @@ components:
           site_id:
             type: integer
             format: int64
+    Epc:
+      type: string
+      pattern: '^[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*(?:[-: \t]*[0-9A-Fa-f]){1,128}[-: \t]*[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*$'
     EvaluationView:
       type: object
       description: |-
@@ -2729,6 +2469,56 @@ components:
         z:
           type: number
           format: double
+    FingerprintDocument:
+      type: object
+      required:
+      - x
+      - y
+      - z
+      - survey
+      - rssi
+      properties:
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 0
+            minimum: -120
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 120
+            minimum: 0
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          maximum: 4294967295
+          minimum: 0
+        survey:
+          $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        y:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        z:
+          type: number
+          format: double
+      additionalProperties: false
     FingerprintInput:
       type: object
       required:
@@ -2738,14 +2528,12 @@ components:
       properties:
         rssi:
           type: object
-          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 0
+            minimum: -120
         rssi_std:
           type:
           - object
@@ -2754,31 +2542,41 @@ components:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 120
+            minimum: 0
         samples:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 4294967295
+          minimum: 0
         survey:
-          type:
-          - string
-          - 'null'
-          description: Several surveys of one site (e.g. one per tag orientation) are matched together.
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+            description: Several surveys of one site (e.g. one per tag orientation) are matched together.
         x:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         y:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         z:
           type:
           - number
           - 'null'
           format: double
       additionalProperties: false
+    FingerprintRows:
+      type: array
+      items:
+        $ref: '#/components/schemas/ImportedFingerprint'
+      minItems: 1
     FixSource:
       type: string
       enum:
@@ -2865,12 +2663,124 @@ components:
           type: integer
           description: Tag events whose hostname or antenna maps to no reader of the site (see its devices).
           minimum: 0
+    ImpinjEvents:
+      type: array
+      items: {}
     ImportSummary:
       type: object
       required:
       - imported
       properties:
         imported:
+          type: integer
+          minimum: 0
+    ImportedFingerprint:
+      type: object
+      description: |-
+        A fingerprint as the import takes it: `FingerprintInput`'s fields, and the `id`, `site_id`
+        and `created_at` of a listing, which are ignored, so that a listing imports as it is.
+      required:
+      - x
+      - y
+      - rssi
+      properties:
+        created_at:
+          type:
+          - string
+          - 'null'
+          format: date-time
+          description: Ignored.
+        id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Ignored.
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 0
+            minimum: -120
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 120
+            minimum: 0
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          maximum: 4294967295
+          minimum: 0
+        site_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'Ignored: the fingerprint goes to the site of the URL.'
+        survey:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        y:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        z:
+          type:
+          - number
+          - 'null'
+          format: double
+      additionalProperties: false
+    ImportedView:
+      type: object
+      description: The site an import made.
+      required:
+      - id
+      - name
+      - readers
+      - fingerprints
+      - objects
+      - cameras
+      - devices
+      - detectors
+      properties:
+        cameras:
+          type: integer
+          minimum: 0
+        detectors:
+          type: integer
+          minimum: 0
+        devices:
+          type: integer
+          minimum: 0
+        fingerprints:
+          type: integer
+          minimum: 0
+        id:
+          type: integer
+          format: int64
+        name:
+          type: string
+        objects:
+          type: integer
+          minimum: 0
+        readers:
           type: integer
           minimum: 0
     LocateRequest:
@@ -2882,17 +2792,16 @@ components:
           type:
           - integer
           - 'null'
-          minimum: 0
+          maximum: 100
+          minimum: 1
         rssi:
           type: object
-          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 0
+            minimum: -120
         weighting:
           oneOf:
           - type: 'null'
@@ -2986,6 +2895,10 @@ components:
       enum:
       - penalty
       - fill
+    Name:
+      type: string
+      maxLength: 128
+      pattern: ^[^\u0000-\u001F\u007F-\u009F]*[^\u0000-\u001F\u007F-\u009F\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000][^\u0000-\u001F\u007F-\u009F]*$
     NeighborView:
       type: object
       required:
@@ -3010,6 +2923,36 @@ components:
         y:
           type: number
           format: double
+    ObjectDocument:
+      type: object
+      required:
+      - name
+      - tags
+      - width_m
+      - height_m
+      - window
+      properties:
+        height_m:
+          type: number
+          format: double
+          maximum: 100
+          minimum: 0.01
+        name:
+          $ref: '#/components/schemas/Name'
+        tags:
+          type: array
+          items:
+            $ref: '#/components/schemas/Epc'
+          minItems: 1
+          uniqueItems: true
+        width_m:
+          type: number
+          format: double
+          maximum: 100
+          minimum: 0.01
+        window:
+          $ref: '#/components/schemas/WindowDocument'
+      additionalProperties: false
     ObjectView:
       allOf:
       - type: object
@@ -3094,6 +3037,26 @@ components:
         z:
           type: number
           format: double
+    ReaderDocument:
+      type: object
+      required:
+      - name
+      - x
+      - y
+      - z
+      properties:
+        name:
+          $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+      additionalProperties: false
     ReadingInput:
       type: object
       required:
@@ -3102,13 +3065,15 @@ components:
       - rssi_dbm
       properties:
         epc:
-          type: string
+          $ref: '#/components/schemas/Epc'
         reader:
           type: string
           description: Reader name.
         rssi_dbm:
           type: number
           format: double
+          maximum: 0
+          minimum: -120
         timestamp:
           type:
           - string
@@ -3144,6 +3109,7 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/ReadingInput'
+          maxItems: 10000
       additionalProperties: false
     RectView:
       type: object
@@ -3231,6 +3197,102 @@ components:
         window_ms:
           type: integer
           format: int64
+    SiteDocument:
+      type: object
+      description: 'One site and everything in it. Training images are not included: the trained detectors are.'
+      required:
+      - format
+      - version
+      - site
+      properties:
+        cameras:
+          type: array
+          items:
+            $ref: '#/components/schemas/CameraDocument'
+        detectors:
+          type: array
+          items:
+            $ref: '#/components/schemas/DetectorDocument'
+        devices:
+          type: array
+          items:
+            $ref: '#/components/schemas/DeviceDocument'
+        fingerprints:
+          type: array
+          items:
+            $ref: '#/components/schemas/FingerprintDocument'
+        format:
+          type: string
+          description: Always `tagsight-site`.
+          pattern: ^tagsight-site$
+        objects:
+          type: array
+          items:
+            $ref: '#/components/schemas/ObjectDocument'
+        readers:
+          type: array
+          items:
+            $ref: '#/components/schemas/ReaderDocument'
+        site:
+          $ref: '#/components/schemas/SiteSettings'
+        version:
+          type: integer
+          format: int32
+          maximum: 1
+          minimum: 1
+      additionalProperties: false
+    SiteSettings:
+      type: object
+      description: A site's settings as exported.
+      required:
+      - name
+      - width_m
+      - length_m
+      - default_rssi_dbm
+      - k
+      - weighting
+      - missing
+      - window_ms
+      properties:
+        default_rssi_dbm:
+          type: number
+          format: double
+          maximum: 0
+          minimum: -120
+        delta_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          maximum: 10000
+          minimum: 0.01
+        k:
+          type: integer
+          format: int64
+          maximum: 100
+          minimum: 1
+        length_m:
+          type: number
+          format: double
+          maximum: 10000
+          minimum: 0.1
+        missing:
+          $ref: '#/components/schemas/MissingMode'
+        name:
+          $ref: '#/components/schemas/Name'
+        weighting:
+          $ref: '#/components/schemas/Weighting'
+        width_m:
+          type: number
+          format: double
+          maximum: 10000
+          minimum: 0.1
+        window_ms:
+          type: integer
+          format: int64
+          maximum: 600000
+          minimum: 1
+      additionalProperties: false
     SiteView:
       allOf:
       - $ref: '#/components/schemas/Site'
@@ -3284,7 +3346,15 @@ components:
           - 'null'
           format: double
           description: SVM cost; absent = chosen by 5-fold cross-validation.
+          maximum: 1000000
+          minimum: 1e-6
       additionalProperties: false
+    Triple:
+      type: array
+      items:
+        type: number
+      maxItems: 3
+      minItems: 3
     UpdateSite:
       type: object
       properties:
@@ -3293,30 +3363,38 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 0
+          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: A number fixes delta; `null` returns to the derived value.
+          maximum: 10000
+          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 100
+          minimum: 1
         length_m:
           type:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: 0.1
         missing:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
         name:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
         weighting:
           oneOf:
           - type: 'null'
@@ -3326,11 +3404,15 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 600000
+          minimum: 1
       additionalProperties: false
     ViewSummary:
       type: object
@@ -3379,6 +3461,25 @@ components:
       - idw
       - uniform
       - paper
+    WindowDocument:
+      type: object
+      required:
+      - width
+      - height
+      properties:
+        height:
+          type: integer
+          format: int32
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
+        width:
+          type: integer
+          format: int32
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
+      additionalProperties: false
     WindowInput:
       type: object
       required:
@@ -3388,11 +3489,15 @@ components:
         height:
           type: integer
           format: int32
-          minimum: 0
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
         width:
           type: integer
           format: int32
-          minimum: 0
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
       additionalProperties: false
     WorldToCamera:
       type: object
@@ -3404,20 +3509,13 @@ components:
         rotation:
           type: array
           items:
-            type: array
-            items:
-              type: number
-              format: double
+            $ref: '#/components/schemas/Triple'
+          description: Three rows of an orthonormal matrix with determinant +1.
+          maxItems: 3
+          minItems: 3
         translation:
-          type: array
-          items:
-            type: number
-            format: double
+          $ref: '#/components/schemas/Triple'
       additionalProperties: false
-  securitySchemes:
-    bearer:
-      type: http
-      scheme: bearer
 tags:
 - name: sites
   description: Floors and their localisation settings

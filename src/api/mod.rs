@@ -16,9 +16,11 @@ pub mod openapi;
 pub mod problem;
 pub mod readers;
 pub mod readings;
+pub mod rules;
 pub mod settings;
 pub mod sites;
 pub mod stream;
+pub mod transfer;
 pub mod validate;
 
 use axum::Router;
@@ -48,6 +50,7 @@ pub fn routes() -> Router<AppState> {
         .merge(stream::router())
         .merge(frames::router())
         .merge(detectors::router())
+        .merge(transfer::router())
         .route("/api/{*rest}", axum::routing::any(no_such_route))
         // Outermost, so each route's own limit (uploads, imports, batches) overrides it.
         .layer(axum::extract::DefaultBodyLimit::max(JSON_BODY_LIMIT))

@@ -12,5 +12,6 @@ mod image_end;
 pub mod lookup;
 pub mod sites;
 pub mod tokens;
+pub mod transfer;
 
 pub use error::{ServiceError, ServiceResult, TrainingError};

@@ -69,6 +69,7 @@ impl TestApp {
         format!("{}{path}", self.base.replacen("http://", "ws://", 1))
     }
 
+    /// The database file the server runs on.
     pub fn db_path(&self) -> &std::path::Path {
         &self.db_path
     }

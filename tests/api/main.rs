@@ -1,6 +1,7 @@
 //! Integration tests over a real port with a real SQLite file: one binary, one module per resource.
 
 mod auth;
+mod backup;
 mod cameras;
 mod captures;
 mod devices;
@@ -18,3 +19,4 @@ mod readings;
 mod restart;
 mod sites;
 mod stream;
+mod transfer;
