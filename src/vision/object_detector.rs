@@ -47,6 +47,88 @@ impl PlattScaling {
         }
     }
 
+    /// Fits `a` and `b` to held-out `(score, is_object)` pairs by maximum likelihood, as Platt
+    /// (1999) proposed, with his prior-corrected targets ((N+ + 1) / (N+ + 2) for objects,
+    /// 1 / (N- + 2) for the rest, so a separable set does not drive `a` to infinity) and the
+    /// numerically robust Newton iteration with backtracking of Lin, Lin and Weng (2007, "A
+    /// note on Platt's probabilistic outputs for support vector machines", Algorithm 1).
+    /// `None` without both classes.
+    pub fn fit(scores: &[(f32, bool)]) -> Option<Self> {
+        const MAX_ITER: usize = 100;
+        const MIN_STEP: f64 = 1e-10;
+        const SIGMA: f64 = 1e-12;
+        const EPS: f64 = 1e-5;
+        let prior1 = scores.iter().filter(|(_, y)| *y).count() as f64;
+        let prior0 = scores.len() as f64 - prior1;
+        if prior1 == 0.0 || prior0 == 0.0 {
+            return None;
+        }
+        let hi = (prior1 + 1.0) / (prior1 + 2.0);
+        let lo = 1.0 / (prior0 + 2.0);
+        let data: Vec<(f64, f64)> = scores
+            .iter()
+            .map(|&(f, y)| (f64::from(f), if y { hi } else { lo }))
+            .collect();
+        // Negative log-likelihood, written to avoid overflow of exp for either sign.
+        let objective = |a: f64, b: f64| -> f64 {
+            data.iter()
+                .map(|&(f, t)| {
+                    let z = f * a + b;
+                    if z >= 0.0 {
+                        t * z + (1.0 + (-z).exp()).ln()
+                    } else {
+                        (t - 1.0) * z + (1.0 + z.exp()).ln()
+                    }
+                })
+                .sum()
+        };
+        let (mut a, mut b) = (0.0, ((prior0 + 1.0) / (prior1 + 1.0)).ln());
+        let mut fval = objective(a, b);
+        for _ in 0..MAX_ITER {
+            // Gradient and Hessian (plus sigma on the diagonal, to keep it positive definite).
+            let (mut h11, mut h22, mut h21, mut g1, mut g2) = (SIGMA, SIGMA, 0.0, 0.0, 0.0);
+            for &(f, t) in &data {
+                let z = f * a + b;
+                let (p, q) = if z >= 0.0 {
+                    let e = (-z).exp();
+                    (e / (1.0 + e), 1.0 / (1.0 + e))
+                } else {
+                    let e = z.exp();
+                    (1.0 / (1.0 + e), e / (1.0 + e))
+                };
+                let d2 = p * q;
+                h11 += f * f * d2;
+                h22 += d2;
+                h21 += f * d2;
+                let d1 = t - p;
+                g1 += f * d1;
+                g2 += d1;
+            }
+            if g1.abs() < EPS && g2.abs() < EPS {
+                break;
+            }
+            let det = h11 * h22 - h21 * h21;
+            let da = -(h22 * g1 - h21 * g2) / det;
+            let db = -(-h21 * g1 + h11 * g2) / det;
+            let gd = g1 * da + g2 * db;
+            let mut step = 1.0;
+            while step >= MIN_STEP {
+                let (na, nb) = (a + step * da, b + step * db);
+                let nf = objective(na, nb);
+                if nf < fval + 1e-4 * step * gd {
+                    (a, b, fval) = (na, nb, nf);
+                    break;
+                }
+                step /= 2.0;
+            }
+            if step < MIN_STEP {
+                // Line search failed: the current point is as good as it gets.
+                break;
+            }
+        }
+        Some(Self { a, b })
+    }
+
     /// Without held-out scores: even odds at the hit threshold, a factor e per unit of score.
     pub fn uncalibrated(hit_threshold: f32) -> Self {
         Self {
@@ -77,5 +159,31 @@ mod tests {
         assert!(platt.probability(-800.0) >= 0.0 && platt.probability(800.0) <= 1.0);
         let fitted = PlattScaling { a: -4.0, b: 1.0 };
         assert!((fitted.probability(0.25) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn platt_fit_recovers_a_known_sigmoid() {
+        // Scores on a fine grid, labels drawn from P = 1 / (1 + exp(-2 s + 0.5)) by a fixed
+        // low-discrepancy rule (a label is positive when a golden-ratio sequence falls below
+        // P), so the empirical frequencies follow the sigmoid closely.
+        let truth = PlattScaling { a: -2.0, b: 0.5 };
+        let mut u = 0.0f64;
+        let scores: Vec<(f32, bool)> = (0..20_000)
+            .map(|i| {
+                let s = -3.0 + 6.0 * (i % 400) as f32 / 399.0;
+                u = (u + 0.618_033_988_749_895) % 1.0;
+                (s, u < truth.probability(s))
+            })
+            .collect();
+        let fitted = PlattScaling::fit(&scores).unwrap();
+        assert!((fitted.a - truth.a).abs() < 0.05, "{fitted:?}");
+        assert!((fitted.b - truth.b).abs() < 0.05, "{fitted:?}");
+        // Separable scores: the prior-corrected targets keep the slope finite.
+        let separable = [(-1.0, false), (-0.5, false), (0.5, true), (1.0, true)];
+        let fitted = PlattScaling::fit(&separable).unwrap();
+        assert!(fitted.a.is_finite() && fitted.a < 0.0, "{fitted:?}");
+        assert!(fitted.probability(1.0) > 0.5 && fitted.probability(-1.0) < 0.5);
+        // One class only: nothing to fit.
+        assert_eq!(PlattScaling::fit(&[(1.0, true)]), None);
     }
 }

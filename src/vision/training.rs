@@ -131,7 +131,46 @@ pub fn train_detector(
     params: &HogParams,
     options: &DetectorTrainOptions,
 ) -> Result<TrainedDetector, VisionError> {
+    let positive_groups: Vec<usize> = (0..positives.len()).collect();
+    let negative_groups: Vec<usize> = (0..negatives.len()).collect();
+    train_detector_grouped(
+        positives,
+        &positive_groups,
+        negatives,
+        &negative_groups,
+        params,
+        options,
+    )
+    .map(|(trained, _)| trained)
+}
+
+/// The final training set of a detector (hard negatives included) and the group of every
+/// sample: samples of one group come from one source image (a positive and its mirror image, a
+/// scene's random and hard windows), so held-out folds keep a group together.
+#[derive(Debug, Clone)]
+pub struct GroupedSet {
+    pub set: SampleSet,
+    /// Per sample: (is positive, group id within its class).
+    pub groups: Vec<(bool, usize)>,
+}
+
+/// [`train_detector`], with a group per positive and per negative image, returning the final
+/// training set with the groups of its samples (for cross-validation by source image).
+pub fn train_detector_grouped(
+    positives: &[ImageRef<'_>],
+    positive_groups: &[usize],
+    negatives: &[ImageRef<'_>],
+    negative_groups: &[usize],
+    params: &HogParams,
+    options: &DetectorTrainOptions,
+) -> Result<(TrainedDetector, GroupedSet), VisionError> {
     params.validate()?;
+    if positive_groups.len() != positives.len() || negative_groups.len() != negatives.len() {
+        return Err(VisionError::TrainingSet(
+            "one group per positive and per negative image".into(),
+        ));
+    }
+    let mut groups: Vec<(bool, usize)> = Vec::new();
     if positives.is_empty() || negatives.is_empty() {
         return Err(VisionError::TrainingSet(format!(
             "need positive and negative images, got {} and {}",
@@ -141,9 +180,10 @@ pub fn train_detector(
     }
     let mut featurizer = Featurizer::default();
     let mut set = SampleSet::new(params.descriptor_len());
-    for image in positives {
+    for (image, &group) in positives.iter().zip(positive_groups) {
         let features = featurizer.window(*image, image.bounds(), params)?;
         set.push(features, true)?;
+        groups.push((true, group));
     }
     let mut rng = Pcg64::seed_from_u64(options.seed);
     let is_scene = |image: &ImageRef<'_>| {
@@ -151,7 +191,7 @@ pub fn train_detector(
             && image.height() >= params.window.1
             && (image.width(), image.height()) != params.window
     };
-    for image in negatives {
+    for (image, &group) in negatives.iter().zip(negative_groups) {
         let rects = if is_scene(image) {
             random_windows(
                 image.width(),
@@ -166,6 +206,7 @@ pub fn train_detector(
         for rect in rects {
             let features = featurizer.window(*image, rect, params)?;
             set.push(features, false)?;
+            groups.push((false, group));
         }
     }
 
@@ -182,7 +223,11 @@ pub fn train_detector(
     let mut scratch = DetectScratch::default();
     for round in 0..options.mining_rounds {
         let mut added = 0;
-        for image in negatives.iter().filter(|i| is_scene(i)) {
+        for (image, &group) in negatives
+            .iter()
+            .zip(negative_groups)
+            .filter(|(i, _)| is_scene(i))
+        {
             let found = detect::hard_negatives(
                 *image,
                 &model.svm,
@@ -193,6 +238,7 @@ pub fn train_detector(
             )?;
             for (_, features) in &found {
                 set.push(features, false)?;
+                groups.push((false, group));
             }
             added += found.len();
         }
@@ -203,7 +249,7 @@ pub fn train_detector(
         let last_round = round + 1 == options.mining_rounds;
         model = svm::train(&set, if last_round { &options.svm } else { &fixed_c })?;
     }
-    Ok(TrainedDetector {
+    let trained = TrainedDetector {
         svm: model.svm,
         params: *params,
         positives: set.positives(),
@@ -212,7 +258,8 @@ pub fn train_detector(
         c: model.c,
         train_accuracy: model.train_accuracy,
         cv_accuracy: model.cv_accuracy,
-    })
+    };
+    Ok((trained, GroupedSet { set, groups }))
 }
 
 #[cfg(test)]
