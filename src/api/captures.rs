@@ -1,19 +1,25 @@
 //! /api/v1/sites/{site}/captures: survey a reference point from live readings.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
-use crate::store::{Capture, CaptureStatus, Fingerprint, NewCapture};
+use crate::service::lookup;
+use crate::state::AppState;
+use crate::store::{Capture, CaptureStatus, DEFAULT_SURVEY, Fingerprint, NewCapture};
 
 /// The paper holds the tag still for one second at each reference point.
-pub const DEFAULT_CAPTURE_MS: i64 = 1000;
-pub const MAX_CAPTURE_MS: i64 = 60_000;
+const DEFAULT_CAPTURE_MS: i64 = 1000;
+/// Shortest capture: a reader reporting every few milliseconds still needs some to average.
+const MIN_CAPTURE_MS: i64 = 10;
+/// Longest capture: nobody holds a tag still for more than a minute.
+const MAX_CAPTURE_MS: i64 = 60_000;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -34,6 +40,13 @@ pub struct CaptureView {
     pub fingerprint: Option<Fingerprint>,
 }
 
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route("/api/v1/sites/{site}/captures", routing::post(create))
+        .route("/api/v1/sites/{site}/captures/{capture}", routing::get(get))
+}
+
 #[utoipa::path(operation_id = "captures_create", post, path = "/api/v1/sites/{site}/captures", tag = "captures", params(("site" = i64, Path)),
     request_body = CreateCapture,
     responses((status = 202, description = "Recording: readings of the tag arriving in the window are averaged", body = CaptureView),
@@ -44,7 +57,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateCapture>,
 ) -> ApiResult<(StatusCode, Json<CaptureView>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     if runtime.readers.is_empty() {
         return Err(ApiError::invalid(
             "the site has no readers: create them before capturing",
@@ -55,11 +68,11 @@ pub async fn create(
         x: validate::in_range("x", body.x, 0.0, runtime.site.width_m)?,
         y: validate::in_range("y", body.y, 0.0, runtime.site.length_m)?,
         z: validate::finite("z", body.z.unwrap_or(0.0))?,
-        survey: validate::name("survey", body.survey.as_deref().unwrap_or("default"))?,
+        survey: validate::name("survey", body.survey.as_deref().unwrap_or(DEFAULT_SURVEY))?,
         duration_ms: validate::int_in_range(
             "duration_ms",
             body.duration_ms.unwrap_or(DEFAULT_CAPTURE_MS),
-            10,
+            MIN_CAPTURE_MS,
             MAX_CAPTURE_MS,
         )?,
     };

@@ -2,8 +2,10 @@
 
 use std::collections::BTreeMap;
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -11,7 +13,8 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{Device, NewDevice};
 use crate::tracking::devices::DeviceStatus;
 
@@ -70,12 +73,14 @@ pub fn device_view(state: &AppState, device: Device) -> DeviceView {
     }
 }
 
-async fn existing_device(state: &AppState, id: i64) -> ApiResult<Device> {
-    state
-        .store
-        .device(id)
-        .await?
-        .ok_or_else(|| ApiError::not_found("device", id))
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/devices",
+            routing::post(create).get(list),
+        )
+        .route("/api/v1/devices/{device}", routing::get(get).delete(delete))
 }
 
 #[utoipa::path(operation_id = "devices_create", post, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
@@ -89,7 +94,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateDevice>,
 ) -> ApiResult<(StatusCode, Json<DeviceView>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let name = validate::name("name", &body.name)?;
     let kind = validate::one_of("kind", &body.kind, DEVICE_KINDS)?.to_owned();
     let host = body
@@ -141,7 +146,7 @@ pub async fn list(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
 ) -> ApiResult<Json<Vec<DeviceView>>> {
-    super::sites::existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let devices = state.store.list_devices(Some(site_id)).await?;
     Ok(Json(
         devices
@@ -158,7 +163,7 @@ pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<DeviceView>> {
-    let device = existing_device(&state, id).await?;
+    let device = lookup::existing_device(&state, id).await?;
     Ok(Json(device_view(&state, device)))
 }
 
@@ -166,7 +171,7 @@ pub async fn get(
     responses((status = 204, description = "Deleted; its connection is closed"),
               (status = 404, description = "No such device", body = Problem)))]
 pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
-    existing_device(&state, id).await?;
+    lookup::existing_device(&state, id).await?;
     state.store.delete_device(id).await?;
     state.device_removed(id);
     Ok(StatusCode::NO_CONTENT)

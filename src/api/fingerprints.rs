@@ -2,24 +2,29 @@
 
 use std::collections::BTreeMap;
 
+use axum::Router;
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{HeaderMap, StatusCode, header};
+use axum::routing;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
+use super::settings::overridden_params;
 use super::validate;
-use crate::app::AppState;
 use crate::rfid::{self, Weighting};
-use crate::store::{Fingerprint, NewFingerprint};
+use crate::service::lookup;
+use crate::state::AppState;
+use crate::store::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
 use crate::tracking::SiteRuntime;
 
 /// Largest import accepted: 20k points x 520 readers as CSV is about 40 MiB.
-pub const IMPORT_BODY_LIMIT: usize = 64 * 1024 * 1024;
-const DEFAULT_SURVEY: &str = "default";
+const IMPORT_BODY_LIMIT: usize = 64 * 1024 * 1024;
+/// Largest standard deviation of a reader's RSSI at a point: the whole span of RSSI a reader
+/// reports (-120 to 0 dBm) is 120 dB.
+const MAX_RSSI_STD_DB: f64 = 120.0;
 
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -51,6 +56,7 @@ pub struct EvaluationParams {
     /// Neighbours; defaults to the site's k.
     pub k: Option<usize>,
     /// `idw`, `uniform` or `paper`; defaults to the site's.
+    #[param(value_type = Option<Weighting>)]
     pub weighting: Option<String>,
 }
 
@@ -108,7 +114,7 @@ fn check_fingerprint(
                 if is_rssi {
                     validate::rssi(&field, *v)?;
                 } else {
-                    validate::in_range(&field, *v, 0.0, 120.0)?;
+                    validate::in_range(&field, *v, 0.0, MAX_RSSI_STD_DB)?;
                 }
             }
         }
@@ -186,6 +192,27 @@ fn parse_csv(body: &[u8]) -> ApiResult<Vec<FingerprintInput>> {
     Ok(inputs)
 }
 
+/// This resource's routes; its upload route carries its own body limit.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/fingerprints",
+            routing::post(create).get(list),
+        )
+        .route(
+            "/api/v1/sites/{site}/fingerprints/import",
+            routing::post(import).layer(DefaultBodyLimit::max(IMPORT_BODY_LIMIT)),
+        )
+        .route(
+            "/api/v1/sites/{site}/fingerprints/evaluation",
+            routing::get(evaluation),
+        )
+        .route(
+            "/api/v1/sites/{site}/fingerprints/{fingerprint}",
+            routing::delete(delete),
+        )
+}
+
 #[utoipa::path(operation_id = "fingerprints_create", post, path = "/api/v1/sites/{site}/fingerprints", tag = "fingerprints", params(("site" = i64, Path)),
     request_body = FingerprintInput,
     responses((status = 201, description = "Fingerprint stored", body = Fingerprint),
@@ -196,7 +223,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<FingerprintInput>,
 ) -> ApiResult<(StatusCode, Json<Fingerprint>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let fingerprint = check_fingerprint(&runtime, body, "")?;
     let mut stored = state
         .store
@@ -221,7 +248,7 @@ pub async fn import(
     headers: HeaderMap,
     body: Bytes,
 ) -> ApiResult<(StatusCode, Json<ImportSummary>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let content_type = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
@@ -277,7 +304,7 @@ pub async fn list(
     Path(site_id): Path<i64>,
     Query(filter): Query<SurveyFilter>,
 ) -> ApiResult<Json<Vec<Fingerprint>>> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     Ok(Json(
         state
             .store
@@ -294,32 +321,12 @@ pub async fn delete(
     State(state): State<AppState>,
     Path((site_id, id)): Path<(i64, i64)>,
 ) -> ApiResult<StatusCode> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     if !state.store.delete_fingerprint(site_id, id).await? {
         return Err(ApiError::not_found("fingerprint", id));
     }
     state.tracker.invalidate(site_id);
     Ok(StatusCode::NO_CONTENT)
-}
-
-/// The site's parameters with the request's overrides, validated.
-pub fn overridden_params(
-    runtime: &SiteRuntime,
-    k: Option<usize>,
-    weighting: Option<&str>,
-) -> ApiResult<rfid::LocateParams> {
-    let mut params = runtime.params;
-    if let Some(k) = k {
-        validate::int_in_range("k", k as i64, 1, 100)?;
-        params.k = k;
-    }
-    if let Some(weighting) = weighting {
-        validate::one_of("weighting", weighting, super::sites::WEIGHTINGS)?;
-        params.weighting = weighting
-            .parse::<Weighting>()
-            .map_err(|_| ApiError::invalid("weighting"))?;
-    }
-    Ok(params)
 }
 
 #[utoipa::path(operation_id = "fingerprints_evaluation", get, path = "/api/v1/sites/{site}/fingerprints/evaluation", tag = "fingerprints",
@@ -332,12 +339,10 @@ pub async fn evaluation(
     Path(site_id): Path<i64>,
     Query(query): Query<EvaluationParams>,
 ) -> ApiResult<Json<EvaluationView>> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let params = overridden_params(&runtime, query.k, query.weighting.as_deref())?;
     let evaluation =
-        tokio::task::spawn_blocking(move || rfid::leave_one_out(&runtime.survey, &params))
-            .await
-            .map_err(ApiError::internal)?;
+        tokio::task::spawn_blocking(move || rfid::leave_one_out(&runtime.survey, &params)).await?;
     if evaluation.points.is_empty() {
         return Err(ApiError::invalid(
             "leave-one-out needs fingerprints at two or more positions that share readers",

@@ -2,9 +2,11 @@
 
 use std::collections::HashMap;
 
+use axum::Router;
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::{DefaultBodyLimit, State};
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::Utc;
 use serde::Serialize;
 use utoipa::ToSchema;
@@ -12,12 +14,13 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
 use crate::ingest::impinj;
-use crate::tracking::Reading;
+use crate::service::lookup;
+use crate::state::AppState;
+use crate::tracking::LiveReading;
 
 /// An R700 posting a few seconds of 130 reads/s stays far below this.
-pub const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
+const IMPINJ_BODY_LIMIT: usize = 16 * 1024 * 1024;
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ImpinjAccepted {
@@ -35,6 +38,14 @@ struct DeviceCounts {
     unknown_epc: u64,
 }
 
+/// This resource's routes; its upload route carries its own body limit.
+pub fn router() -> Router<AppState> {
+    Router::new().route(
+        "/api/v1/sites/{site}/readings/impinj",
+        routing::post(post).layer(DefaultBodyLimit::max(IMPINJ_BODY_LIMIT)),
+    )
+}
+
 #[utoipa::path(operation_id = "impinj_post", post, path = "/api/v1/sites/{site}/readings/impinj", tag = "readings", params(("site" = i64, Path)),
     request_body(content = String, description = "A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)",
         content_type = "application/json"),
@@ -48,7 +59,7 @@ pub async fn post(
     Path(site_id): Path<i64>,
     body: Bytes,
 ) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let parsed = impinj::parse_body(&body).map_err(|e| ApiError::BadRequest(e.to_string()))?;
     let devices = state.store.list_devices(Some(site_id)).await?;
     let by_host: HashMap<String, _> = devices
@@ -70,7 +81,7 @@ pub async fn post(
             unknown += 1;
             continue;
         };
-        readings.push(Reading {
+        readings.push(LiveReading {
             epc: validate::epc(&format!("[{i}].epcHex"), &tag.epc)?,
             reader,
             rssi_dbm: validate::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm)?,

@@ -2,29 +2,39 @@
 
 use std::collections::BTreeSet;
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::sites::existing_site;
 use super::validate;
-use crate::app::AppState;
-use crate::fusion::LocationFix;
 use crate::fusion::guidance;
+use crate::fusion::{FixSource, LocationFix};
+use crate::service::lookup;
+use crate::state::AppState;
 use crate::store::{NewObject, Object, Window};
 use crate::tracking::{FixOrigin, millis_to_datetime};
 
-/// The paper's detector window (DESIGN section 1.5).
+/// The paper's detector window: 32 x 80 pixels, an upright guitar at a few metres.
 pub const DEFAULT_WINDOW: Window = Window {
     width: 32,
     height: 80,
 };
 /// HOG blocks of 16 px at a stride of 8 px need windows of 16 + 8n pixels.
 const WINDOW_STEP_PX: u32 = 8;
+/// Smallest window side: one HOG block.
+const MIN_WINDOW_SIDE_PX: u32 = 16;
+/// Largest window side: beyond this a window's HOG descriptor makes training and detection
+/// slow for no gain in what a 640x480 frame can show.
+const MAX_WINDOW_SIDE_PX: u32 = 512;
+/// Bounds on an object's size in metres: from a 1 cm tag carrier to a 100 m structure.
+const MIN_OBJECT_SIDE_M: f64 = 0.01;
+const MAX_OBJECT_SIDE_M: f64 = 100.0;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -50,8 +60,7 @@ pub struct LocationView {
     pub y: f64,
     pub z: f64,
     pub error_m: f64,
-    /// `rfid`, `depth` or `rgb`.
-    pub source: String,
+    pub source: FixSource,
     pub timestamp: DateTime<Utc>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame_id: Option<i64>,
@@ -95,7 +104,7 @@ fn location_view(fix: &LocationFix, origin: FixOrigin) -> LocationView {
         y: fix.y,
         z: fix.z,
         error_m: fix.error_m,
-        source: fix.source.as_str().to_owned(),
+        source: fix.source,
         timestamp: millis_to_datetime(fix.timestamp_ms),
         frame_id: origin.frame_id,
         camera_id: origin.camera_id,
@@ -122,9 +131,11 @@ fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
         ("window.width", window.width),
         ("window.height", window.height),
     ] {
-        if !(16..=512).contains(&value) || value % WINDOW_STEP_PX != 0 {
+        if !(MIN_WINDOW_SIDE_PX..=MAX_WINDOW_SIDE_PX).contains(&value)
+            || value % WINDOW_STEP_PX != 0
+        {
             return Err(ApiError::invalid(format!(
-                "{field} must be a multiple of {WINDOW_STEP_PX} between 16 and 512 pixels, got {value}"
+                "{field} must be a multiple of {WINDOW_STEP_PX} between {MIN_WINDOW_SIDE_PX} and {MAX_WINDOW_SIDE_PX} pixels, got {value}"
             )));
         }
     }
@@ -134,12 +145,15 @@ fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
     })
 }
 
-pub async fn existing_object(state: &AppState, id: i64) -> ApiResult<Object> {
-    state
-        .store
-        .object(id)
-        .await?
-        .ok_or_else(|| ApiError::not_found("object", id))
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/objects",
+            routing::post(create).get(list),
+        )
+        .route("/api/v1/objects/{object}", routing::get(get).delete(delete))
+        .route("/api/v1/objects/{object}/location", routing::get(location))
 }
 
 #[utoipa::path(operation_id = "objects_create", post, path = "/api/v1/sites/{site}/objects", tag = "objects", params(("site" = i64, Path)),
@@ -153,7 +167,7 @@ pub async fn create(
     Path(site_id): Path<i64>,
     Json(body): Json<CreateObject>,
 ) -> ApiResult<(StatusCode, Json<ObjectView>)> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     if body.tags.is_empty() {
         return Err(ApiError::invalid("tags must name at least one EPC"));
     }
@@ -175,8 +189,18 @@ pub async fn create(
     let object = NewObject {
         name: validate::name("name", &body.name)?,
         tags,
-        width_m: validate::in_range("width_m", body.width_m, 0.01, 100.0)?,
-        height_m: validate::in_range("height_m", body.height_m, 0.01, 100.0)?,
+        width_m: validate::in_range(
+            "width_m",
+            body.width_m,
+            MIN_OBJECT_SIDE_M,
+            MAX_OBJECT_SIDE_M,
+        )?,
+        height_m: validate::in_range(
+            "height_m",
+            body.height_m,
+            MIN_OBJECT_SIDE_M,
+            MAX_OBJECT_SIDE_M,
+        )?,
         window: check_window(body.window)?,
     };
     let object = state.store.create_object(site_id, &object).await?;
@@ -192,7 +216,7 @@ pub async fn list(
     Path(site_id): Path<i64>,
     Query(filter): Query<NameFilter>,
 ) -> ApiResult<Json<Vec<ObjectView>>> {
-    existing_site(&state, site_id).await?;
+    lookup::existing_site(&state, site_id).await?;
     let objects = state
         .store
         .list_objects(site_id, filter.name.as_deref())
@@ -212,7 +236,7 @@ pub async fn get(
     State(state): State<AppState>,
     Path(id): Path<i64>,
 ) -> ApiResult<Json<ObjectView>> {
-    let object = existing_object(&state, id).await?;
+    let object = lookup::existing_object(&state, id).await?;
     Ok(Json(object_view(&state, object)))
 }
 
@@ -220,7 +244,7 @@ pub async fn get(
     responses((status = 204, description = "Deleted"),
               (status = 404, description = "No such object", body = Problem)))]
 pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
-    let object = existing_object(&state, id).await?;
+    let object = lookup::existing_object(&state, id).await?;
     state.store.delete_object(id).await?;
     state.tracker.forget_object(object.site_id, id);
     Ok(StatusCode::NO_CONTENT)
@@ -235,7 +259,7 @@ pub async fn location(
     Path(id): Path<i64>,
     Query(from): Query<FromWhere>,
 ) -> ApiResult<Json<LocationView>> {
-    let object = existing_object(&state, id).await?;
+    let object = lookup::existing_object(&state, id).await?;
     let (fix, origin) = state.tracker.location(id).ok_or_else(|| {
         ApiError::NotFound(format!(
             "object {id} ({}) has not been located yet",

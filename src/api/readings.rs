@@ -1,7 +1,9 @@
 //! POST /api/v1/sites/{site}/readings: RSSI readings in tagsight's own JSON.
 
+use axum::Router;
 use axum::extract::State;
 use axum::http::StatusCode;
+use axum::routing;
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -9,8 +11,9 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::app::AppState;
-use crate::tracking::{IngestSummary, Reading, SiteRuntime};
+use crate::service::lookup;
+use crate::state::AppState;
+use crate::tracking::{IngestSummary, LiveReading, SiteRuntime};
 
 /// Most readings in one request; a reader doing 130 reads/s fills this in over a minute.
 pub const MAX_READINGS_PER_REQUEST: usize = 10_000;
@@ -53,7 +56,10 @@ impl From<IngestSummary> for ReadingsAccepted {
 }
 
 /// Checks every reading; one bad reading rejects the batch so that no partial batch lands.
-pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResult<Vec<Reading>> {
+pub fn check_readings(
+    runtime: &SiteRuntime,
+    inputs: &[ReadingInput],
+) -> ApiResult<Vec<LiveReading>> {
     if inputs.len() > MAX_READINGS_PER_REQUEST {
         return Err(ApiError::PayloadTooLarge(format!(
             "at most {MAX_READINGS_PER_REQUEST} readings per request, got {}",
@@ -72,7 +78,7 @@ pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResu
                 ))
             })?;
             let timestamp_ms = input.timestamp.map_or(now_ms, |t| t.timestamp_millis());
-            Ok(Reading {
+            Ok(LiveReading {
                 epc: validate::epc(&format!("readings[{i}].epc"), &input.epc)?,
                 reader,
                 rssi_dbm: validate::rssi(&format!("readings[{i}].rssi_dbm"), input.rssi_dbm)?,
@@ -84,6 +90,11 @@ pub fn check_readings(runtime: &SiteRuntime, inputs: &[ReadingInput]) -> ApiResu
             })
         })
         .collect()
+}
+
+/// This resource's routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/api/v1/sites/{site}/readings", routing::post(post))
 }
 
 #[utoipa::path(operation_id = "readings_post", post, path = "/api/v1/sites/{site}/readings", tag = "readings", params(("site" = i64, Path)),
@@ -98,7 +109,7 @@ pub async fn post(
     Path(site_id): Path<i64>,
     Json(body): Json<ReadingsBatch>,
 ) -> ApiResult<(StatusCode, Json<ReadingsAccepted>)> {
-    let runtime = state.runtime(site_id).await?;
+    let runtime = lookup::site_runtime(&state, site_id).await?;
     let readings = check_readings(&runtime, &body.readings)?;
     let summary = state.tracker.ingest(&runtime, &readings).await?;
     state.metrics.readings(summary.accepted as u64);

@@ -4,7 +4,6 @@ pub mod ground;
 pub mod guidance;
 pub mod location_state;
 pub mod pipeline;
-pub mod pool;
 pub mod tracker;
 
 pub use location_state::{FixSource, LocationFix};

@@ -7,6 +7,7 @@
 mod capture;
 pub mod devices;
 pub mod llrp;
+pub mod pool;
 mod runtime;
 pub mod vision;
 
@@ -23,7 +24,7 @@ use crate::rfid::{self, ReadingWindows};
 use crate::store::{Store, StoreError, StoredLocation};
 
 pub use capture::CaptureOutcome;
-pub use runtime::{PAPER_DELTA_M, SiteRuntime, TrackedObject, build_survey, site_params};
+pub use runtime::{SiteRuntime, TrackedObject};
 
 use capture::ActiveCapture;
 
@@ -37,9 +38,10 @@ pub fn is_future_dated(timestamp_ms: i64, now_ms: i64) -> bool {
     timestamp_ms > now_ms.saturating_add(MAX_CLOCK_AHEAD_MS)
 }
 
-/// One validated reading: the reader is an index into the runtime's readers.
+/// One validated live reading as it enters the tracker (from HTTP, LLRP or Impinj), before the
+/// rfid windows keep it: the reader is an index into the runtime's readers.
 #[derive(Debug, Clone)]
-pub struct Reading {
+pub struct LiveReading {
     pub epc: String,
     pub reader: usize,
     pub rssi_dbm: f64,
@@ -124,9 +126,6 @@ impl Tracker {
         let now_ms = Utc::now().timestamp_millis();
         for site in store.list_sites().await? {
             for stored in store.site_locations(site.id).await? {
-                let Some(source) = FixSource::parse(&stored.source) else {
-                    continue;
-                };
                 if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
                     // Saved before future dates were refused: it would outrank every real fix.
                     tracing::warn!(
@@ -141,7 +140,7 @@ impl Tracker {
                     y: stored.y,
                     z: stored.z,
                     error_m: stored.error_m,
-                    source,
+                    source: stored.source,
                     timestamp_ms: stored.timestamp.timestamp_millis(),
                 };
                 let origin = FixOrigin {
@@ -208,7 +207,7 @@ impl Tracker {
     pub async fn ingest(
         &self,
         runtime: &SiteRuntime,
-        readings: &[Reading],
+        readings: &[LiveReading],
     ) -> Result<IngestSummary, StoreError> {
         let mut summary = IngestSummary::default();
         let now_ms = Utc::now().timestamp_millis();
@@ -322,7 +321,7 @@ impl Tracker {
                 y: fix.y,
                 z: fix.z,
                 error_m: fix.error_m,
-                source: fix.source.as_str().to_owned(),
+                source: fix.source,
                 timestamp,
                 frame_id: origin.frame_id,
                 camera_id: origin.camera_id,
