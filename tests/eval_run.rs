@@ -3,6 +3,7 @@
 
 use tagsight::eval::{EvalOptions, Report, run};
 use tagsight::sim::samples::SamplePlan;
+use tagsight::vision::recipe::RecipeOptions;
 use tagsight::vision::{DetectorTrainOptions, TrainOptions};
 
 /// A few samples, two Table I positions, one Table II position in two directions.
@@ -14,13 +15,16 @@ fn tiny(seed: u64) -> EvalOptions {
             negatives: 6,
             ..SamplePlan::default()
         },
-        training: DetectorTrainOptions {
-            svm: TrainOptions {
-                c_grid: vec![0.1],
-                ..TrainOptions::default()
+        training: RecipeOptions {
+            training: DetectorTrainOptions {
+                svm: TrainOptions {
+                    c_grid: vec![0.1],
+                    ..TrainOptions::default()
+                },
+                windows_per_negative_scene: 4,
+                ..DetectorTrainOptions::default()
             },
-            windows_per_negative_scene: 4,
-            ..DetectorTrainOptions::default()
+            ..RecipeOptions::default()
         },
         table1_positions: vec![(1.4, 0.6), (3.0, 1.4)],
         table1_windows: 1,

@@ -1,7 +1,7 @@
-//! The detector's hit threshold, chosen on validation renders rather than OpenCV's fixed 0: the
-//! object at random placements (none of them Table II's), each located by its own simulated RFID
-//! reads and searched by the fused pipeline itself; the lowest threshold with the best F1 over
-//! those frames is kept. The test frames play no part in the choice.
+//! A check of the detector's hit threshold (chosen by `vision::recipe` on held-out samples) on
+//! validation renders: the object at random placements (none of them Table II's), each located
+//! by its own simulated RFID reads and searched by the fused pipeline itself. The test frames
+//! play no part in it.
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -20,12 +20,6 @@ use crate::vision::ImageRef;
 
 use super::localization::FrameError;
 
-/// Thresholds tried, in SVM score units: a grid over the margin band and a little beyond.
-const THRESHOLD_GRID: (f32, f32, f32) = (-1.0, 1.0, 0.05);
-
-/// The search collects every window scoring above this; all candidate thresholds are higher.
-const COLLECT_BELOW_GRID: f32 = 0.25;
-
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibrationPlan {
     pub frames: usize,
@@ -34,7 +28,7 @@ pub struct CalibrationPlan {
     pub y_range_m: (f64, f64),
 }
 
-/// The chosen threshold and how the fused pipeline did with it on the validation frames.
+/// The detector's threshold and how the fused pipeline did with it on the validation frames.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Calibration {
     pub hit_threshold: f32,
@@ -55,16 +49,13 @@ struct Best {
     observable: bool,
 }
 
-/// Picks the hit threshold for `setup.detector` on `plan.frames` validation renders seeded from
-/// `seed`, searched as Table II's frames are (the same site, survey, delta and RoS1 rule).
-pub fn calibrate_hit_threshold(
+/// How `setup.detector` does at its own hit threshold on `plan.frames` validation renders seeded
+/// from `seed`, searched as Table II's frames are (the same site, survey, delta and RoS1 rule).
+pub fn validate_hit_threshold(
     setup: &Table2Setup<'_>,
     plan: &CalibrationPlan,
     seed: u64,
 ) -> Result<Calibration, FrameError> {
-    let (lo, hi, step) = THRESHOLD_GRID;
-    let mut collecting = setup.detector.clone();
-    collecting.options.hit_threshold = lo - COLLECT_BELOW_GRID;
     let bests: Vec<Best> = (0..plan.frames)
         .into_par_iter()
         .map_init(Scratch::default, |scratch, index| {
@@ -100,7 +91,7 @@ pub fn calibrate_hit_threshold(
             let target = target_for(
                 fix.map(|f| RfidPrior::new(f.x, f.y, f.error_m)),
                 setup.delta_m,
-                &collecting,
+                setup.detector,
             );
             let outcome = process_frame(
                 &frame.camera,
@@ -127,28 +118,14 @@ pub fn calibrate_hit_threshold(
         })
         .collect::<Result<_, FrameError>>()?;
 
-    let steps = ((hi - lo) / step).round() as usize;
-    let scored: Vec<(f32, DetectionCounts)> = (0..=steps)
-        .map(|k| {
-            let threshold = lo + k as f32 * step;
-            (threshold, counts_at(&bests, threshold))
-        })
-        .collect();
-    let f1 = |c: &DetectionCounts| {
-        let denominator = 2 * c.true_positives + c.false_positives + c.false_negatives;
-        if denominator == 0 {
-            0.0
-        } else {
-            2.0 * c.true_positives as f64 / denominator as f64
-        }
+    let hit_threshold = setup.detector.options.hit_threshold;
+    let counts = counts_at(&bests, hit_threshold);
+    let denominator = 2 * counts.true_positives + counts.false_positives + counts.false_negatives;
+    let f1 = if denominator == 0 {
+        0.0
+    } else {
+        2.0 * counts.true_positives as f64 / denominator as f64
     };
-    let best_f1 = scored.iter().map(|(_, c)| f1(c)).fold(0.0, f64::max);
-    // The lowest threshold with the best F1: recall first, since in the fused pipeline the
-    // region of search is what keeps false positives out (the paper's argument).
-    let (hit_threshold, counts) = *scored
-        .iter()
-        .find(|(_, c)| f1(c) == best_f1)
-        .expect("the grid is not empty");
     Ok(Calibration {
         hit_threshold,
         frames: bests.len(),
@@ -156,7 +133,7 @@ pub fn calibrate_hit_threshold(
         counts,
         precision: counts.precision_percent(),
         recall: counts.recall_percent(),
-        f1: best_f1,
+        f1,
     })
 }
 

@@ -32,7 +32,9 @@ use crate::rfid::{self, LocateParams};
 use crate::sim::SimSite;
 use crate::sim::samples::{self, SampleError, SamplePlan};
 use crate::sim::scene::SceneConfig;
-use crate::vision::{DetectorTrainOptions, HogParams, TrainOptions, TrainedDetector, VisionError};
+use crate::vision::object_detector::PlattScaling;
+use crate::vision::recipe::{self, HeldOut, RecipeOptions};
+use crate::vision::{HogParams, TrainedDetector, VisionError};
 
 pub use crate::seed::stream_seed;
 pub use records::FrameRecord;
@@ -85,7 +87,7 @@ pub struct EvalOptions {
     pub seed: u64,
     pub scene: SceneConfig,
     pub samples: SamplePlan,
-    pub training: DetectorTrainOptions,
+    pub training: RecipeOptions,
     /// Matching used for every RFID fix (see [`rfid_cases::eval_locate_params`]).
     pub locate: LocateParams,
     pub table1_positions: Vec<(f64, f64)>,
@@ -93,7 +95,7 @@ pub struct EvalOptions {
     pub table1_windows: usize,
     pub table2_positions: Vec<(f64, f64)>,
     pub table2_orientations_deg: Vec<f64>,
-    /// Validation renders the detector's hit threshold is chosen on (see [`calibration`]).
+    /// Validation renders the detector's hit threshold is checked on (see [`calibration`]).
     pub calibration_frames: usize,
 }
 
@@ -111,7 +113,7 @@ impl EvalOptions {
             seed,
             scene: SceneConfig::default(),
             samples: SamplePlan::default(),
-            training: eval_training_options(),
+            training: RecipeOptions::default(),
             locate: rfid_cases::eval_locate_params(),
             table1_positions: rfid_cases::table1_positions(),
             table1_windows: 5,
@@ -151,21 +153,6 @@ impl EvalOptions {
     }
 }
 
-/// Hard-negative mining on (one round), and C chosen by 3-fold cross-validation over three
-/// decades: with hundreds of positives the choice is stable, and it costs a third of the
-/// library default's 5 x 5 grid.
-pub fn eval_training_options() -> DetectorTrainOptions {
-    DetectorTrainOptions {
-        svm: TrainOptions {
-            c_grid: vec![0.01, 0.1, 1.0],
-            folds: 3,
-            ..TrainOptions::default()
-        },
-        mining_rounds: 1,
-        ..DetectorTrainOptions::default()
-    }
-}
-
 /// The experiment's settings as the report records them.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Protocol {
@@ -195,6 +182,10 @@ pub struct TrainingSummary {
     pub side: ViewTraining,
     /// Mirror images added to the positives.
     pub mirrored: bool,
+    /// Precision and recall of the recipe's cross-validation, at the hit threshold it chose.
+    pub held_out: HeldOut,
+    /// The Platt calibration fitted on the held-out scores.
+    pub platt: Option<PlattScaling>,
     pub calibration: calibration::Calibration,
 }
 
@@ -353,8 +344,14 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
     let stage = Instant::now();
     tracing::info!("eval: training the frontal and side detectors");
     let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
-    let mut trained = samples::train_object_detector(&sample_sets, &params, &options.training)?;
-    let calibration = calibration::calibrate_hit_threshold(
+    let trained = recipe::train_object_detector(
+        &recipe::image_refs(&sample_sets.frontal),
+        &recipe::image_refs(&sample_sets.side),
+        &recipe::image_refs(&sample_sets.negatives),
+        &params,
+        &options.training,
+    )?;
+    let calibration = calibration::validate_hit_threshold(
         &localization::Table2Setup {
             scene: &options.scene,
             site: &today,
@@ -371,7 +368,6 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
         },
         seed,
     )?;
-    trained.detector.options.hit_threshold = calibration.hit_threshold;
     stages.training = stage.elapsed().as_secs_f64();
     let training = TrainingSummary {
         frontal_samples: sample_sets.frontal.len(),
@@ -379,10 +375,12 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
             as usize,
         side_samples: sample_sets.side.len(),
         negative_samples: sample_sets.negatives.len(),
-        part_negative_samples: sample_sets.part_negatives.len(),
+        part_negative_samples: trained.part_negatives,
         frontal: (&trained.frontal).into(),
         side: (&trained.side).into(),
         mirrored: true,
+        held_out: trained.held_out,
+        platt: trained.detector.calibration,
         calibration,
     };
     drop(sample_sets);

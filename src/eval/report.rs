@@ -559,8 +559,16 @@ pub fn markdown(report: &Report) -> String {
     let c = &tr.calibration;
     let _ = writeln!(
         out,
-        "\nEach positive also trains mirrored. Hit threshold {:.2} (OpenCV's default is 0), the lowest with the best F1 on {} validation renders at random placements ({} observable), each located by its own simulated reads and searched by the fused pipeline: precision {} / recall {} there.",
+        "\nEach positive also trains mirrored, and window-shaped crops of its halves train as negatives. Hit threshold {:.2} (OpenCV's default is 0), the lowest with the best F1 on the recipe's grouped cross-validation: held-out precision {:.1}% / recall {:.1}% over {} object and {} other windows; Platt calibration {}. On {} validation renders at random placements ({} observable), each located by its own simulated reads and searched by the fused pipeline: precision {} / recall {}.",
         c.hit_threshold,
+        100.0 * tr.held_out.precision,
+        100.0 * tr.held_out.recall,
+        tr.held_out.positives,
+        tr.held_out.negatives,
+        tr.platt.map_or("none (one class only)".into(), |p| format!(
+            "a = {:.3}, b = {:.3}",
+            p.a, p.b
+        )),
         c.frames,
         c.observable,
         pct(c.precision),

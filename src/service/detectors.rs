@@ -8,11 +8,12 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::{ServiceError, ServiceResult, TrainingError};
-use crate::fusion::pipeline::{ObjectDetector, default_detect_options};
+use crate::fusion::pipeline::ObjectDetector;
 use crate::state::AppState;
 use crate::store::{Object, SampleCounts, SampleLabel, TextEnum};
 use crate::vision::codec;
-use crate::vision::{DetectorTrainOptions, HogParams, ImageRef, TrainedDetector, train_detector};
+use crate::vision::recipe::{self, HeldOut, RecipeOptions};
+use crate::vision::{HogParams, ImageRef, TrainedDetector};
 
 /// Thinner samples carry no shape to learn from, whatever they are resized to.
 const MIN_SAMPLE_SIDE_PX: u32 = 4;
@@ -40,6 +41,19 @@ pub struct DetectorViews {
     pub side: DetectorViewSummary,
 }
 
+/// How the detector did on samples held out of its training (grouped cross-validation), at the
+/// hit threshold chosen there.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct HeldOutSummary {
+    /// Held-out object windows (mirror images included) and other windows (mined ones included).
+    pub positives: usize,
+    pub negatives: usize,
+    pub precision: f64,
+    pub recall: f64,
+    /// SVM score a window needs to count as a detection.
+    pub hit_threshold: f32,
+}
+
 /// A trained detector as shown, and as stored beside its model.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct DetectorSummary {
@@ -47,6 +61,9 @@ pub struct DetectorSummary {
     pub version: i64,
     pub window: [usize; 2],
     pub views: DetectorViews,
+    /// Absent for detectors trained before held-out scores were kept.
+    #[serde(default)]
+    pub held_out: Option<HeldOutSummary>,
     pub trained_at: chrono::DateTime<chrono::Utc>,
 }
 
@@ -59,6 +76,18 @@ impl From<&TrainedDetector> for DetectorViewSummary {
             c: trained.c,
             train_accuracy: trained.train_accuracy,
             cv_accuracy: trained.cv_accuracy,
+        }
+    }
+}
+
+impl HeldOutSummary {
+    fn new(held_out: &HeldOut, hit_threshold: f32) -> Self {
+        Self {
+            positives: held_out.positives,
+            negatives: held_out.negatives,
+            precision: held_out.precision,
+            recall: held_out.recall,
+            hit_threshold,
         }
     }
 }
@@ -113,8 +142,8 @@ pub async fn add_samples(
     Ok(state.store.sample_counts(object_id).await?)
 }
 
-/// Trains the object's frontal and side detectors on its samples in the worker pool, stores
-/// them as its newest version and caches it. `c` fixes the SVM cost instead of choosing it by
+/// Trains the object's detector on its samples with the one recipe (`vision::recipe`) in the
+/// worker pool, stores it as its newest version and caches it. `c` fixes the SVM cost instead of choosing it by
 /// cross-validation.
 pub async fn train(
     state: &AppState,
@@ -122,9 +151,9 @@ pub async fn train(
     c: Option<f64>,
 ) -> ServiceResult<DetectorSummary> {
     let object_id = object.id;
-    let mut options = DetectorTrainOptions::default();
+    let mut options = RecipeOptions::default();
     if let Some(c) = c {
-        options.svm.c_grid = vec![c];
+        options.training.svm.c_grid = vec![c];
     }
     let samples = state.store.samples(object_id).await?;
     for &label in SampleLabel::ALL {
@@ -137,7 +166,7 @@ pub async fn train(
     }
     let params =
         HogParams::with_window(object.window.width as usize, object.window.height as usize);
-    let work = move || -> Result<(ObjectDetector, DetectorViews), TrainingError> {
+    let work = move || -> Result<(ObjectDetector, DetectorViews, HeldOutSummary), TrainingError> {
         let decoded: Vec<(SampleLabel, image::RgbImage)> = samples
             .iter()
             .map(|s| {
@@ -160,21 +189,20 @@ pub async fn train(
                 })
                 .collect()
         };
-        let negatives = views(SampleLabel::Negative)?;
-        let frontal = train_detector(&views(SampleLabel::Frontal)?, &negatives, &params, &options)?;
-        let side = train_detector(&views(SampleLabel::Side)?, &negatives, &params, &options)?;
+        let trained = recipe::train_object_detector(
+            &views(SampleLabel::Frontal)?,
+            &views(SampleLabel::Side)?,
+            &views(SampleLabel::Negative)?,
+            &params,
+            &options,
+        )?;
         let summary = DetectorViews {
-            frontal: (&frontal).into(),
-            side: (&side).into(),
+            frontal: (&trained.frontal).into(),
+            side: (&trained.side).into(),
         };
-        let detector = ObjectDetector {
-            params,
-            frontal: frontal.svm,
-            side: side.svm,
-            options: default_detect_options(),
-            calibration: None,
-        };
-        Ok((detector, summary))
+        let held_out =
+            HeldOutSummary::new(&trained.held_out, trained.detector.options.hit_threshold);
+        Ok((trained.detector, summary, held_out))
     };
     let finished = state
         .vision
@@ -183,13 +211,14 @@ pub async fn train(
             detail: format!("{full}; retry in a few seconds"),
             retry_after_s: TRAINING_RETRY_AFTER_S,
         })?;
-    let (detector, views) = finished.await.map_err(ServiceError::internal)??;
+    let (detector, views, held_out) = finished.await.map_err(ServiceError::internal)??;
     let model_json = serde_json::to_string(&detector).expect("a detector serialises");
     let mut summary = DetectorSummary {
         object_id,
         version: 0,
         window: [params.window.0, params.window.1],
         views,
+        held_out: Some(held_out),
         trained_at: chrono::Utc::now(),
     };
     let summary_json = serde_json::to_string(&summary).expect("a summary serialises");
@@ -216,4 +245,45 @@ pub async fn summary(state: &AppState, object_id: i64) -> ServiceResult<Detector
         serde_json::from_str(&stored.summary_json).map_err(ServiceError::internal)?;
     summary.version = stored.version;
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vision::LinearSvm;
+
+    /// Rows stored before calibration and held-out scores existed still load: the detector
+    /// without a calibration (even odds at its threshold), the summary without held-out figures.
+    #[test]
+    fn detectors_stored_before_calibration_still_load() {
+        let params = HogParams::PAPER;
+        let svm = LinearSvm {
+            weights: vec![0.0; params.descriptor_len()],
+            bias: 0.0,
+        };
+        let mut options = crate::vision::default_detect_options();
+        options.hit_threshold = 0.3;
+        let detector = ObjectDetector {
+            params,
+            frontal: svm.clone(),
+            side: svm,
+            options,
+            calibration: None,
+        };
+        let mut old = serde_json::to_value(&detector).unwrap();
+        old.as_object_mut().unwrap().remove("calibration");
+        let loaded: ObjectDetector = serde_json::from_value(old).unwrap();
+        assert_eq!(loaded, detector);
+        assert!((loaded.probability(0.3) - 0.5).abs() < 1e-12);
+
+        let view = r#"{"positives": 1, "negatives": 2, "hard_negatives": 0, "c": 0.1,
+                       "train_accuracy": 1.0, "cv_accuracy": null}"#;
+        let old_summary = format!(
+            r#"{{"object_id": 1, "version": 1, "window": [32, 80],
+                 "views": {{"frontal": {view}, "side": {view}}},
+                 "trained_at": "2026-01-01T00:00:00Z"}}"#
+        );
+        let summary: DetectorSummary = serde_json::from_str(&old_summary).unwrap();
+        assert!(summary.held_out.is_none());
+    }
 }

@@ -1,6 +1,7 @@
 //! Training sets for the guitar's two view detectors, cut from simulated frames as the paper
-//! built its own (section III.E, Fig. 7): frontal and side positives cropped at the object's box
-//! and resized to the 32x80 window, and negatives from renders without the object.
+//! built its own (section III.E, Fig. 7): frontal and side positives cropped at the object's
+//! window-shaped box, and negatives from renders without the object. `vision::recipe` trains on
+//! them as it does on uploaded samples.
 //!
 //! Only the pixels a sample needs are rendered: a crop of a frame is the frame of a camera with
 //! the same pose and focal lengths, the crop's size, and its principal point moved by the crop's
@@ -20,11 +21,8 @@ use thiserror::Error;
 use super::scene::{Distractor, GroundTruth, GuitarPlacement, Scene, SceneConfig};
 use crate::geometry::PixelRect;
 use crate::seed::stream_seed;
-use crate::vision::pyramid::{ResizeScratch, resize_linear_exact};
-use crate::vision::{
-    DetectorTrainOptions, HogParams, ImageBuf, ImageRef, ObjectDetector, TrainedDetector,
-    VisionError, default_detect_options, train_detector,
-};
+use crate::vision::recipe::{POSITIVE_MARGIN_ABOVE, POSITIVE_MARGIN_BELOW, window_shaped};
+use crate::vision::{HogParams, ImageBuf, ImageRef};
 
 /// "We have built 168 frontal positive samples, 160 side positive samples and 600 negative
 /// samples" (paper, section III.E).
@@ -79,12 +77,8 @@ pub struct SamplePlan {
     /// no depth, so the window's bottom must be the foot.
     pub margin_above: f64,
     pub margin_below: f64,
-    /// Detector window (width, height) the positives are resized to.
+    /// Detector window (width, height): the positives are cut at its aspect.
     pub window: (usize, usize),
-    /// Also cut, from every positive's render, window-shaped boxes around the object's upper and
-    /// lower halves as negatives: a window on part of the object is a wrong answer (it fails
-    /// IoU 0.5), and without such examples the detector fires on the body alone.
-    pub part_negatives: bool,
 }
 
 impl Default for SamplePlan {
@@ -96,10 +90,9 @@ impl Default for SamplePlan {
             negatives: PAPER_NEGATIVES,
             back_share: 0.35,
             whole_frame_share: 0.1,
-            margin_above: 0.12,
-            margin_below: 0.0,
+            margin_above: POSITIVE_MARGIN_ABOVE,
+            margin_below: POSITIVE_MARGIN_BELOW,
             window: HogParams::PAPER.window,
-            part_negatives: true,
         }
     }
 }
@@ -135,22 +128,14 @@ impl SamplePlan {
     }
 }
 
-/// Positives at the window's size; negatives from object-free renders larger than it (scenes
-/// for hard-negative mining); part negatives at the window's size.
+/// Positives at the window's aspect, as rendered (the recipe resizes them and cuts its part
+/// negatives from them at full resolution); negatives from object-free renders larger than the
+/// window (scenes for hard-negative mining).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainingSamples {
     pub frontal: Vec<RgbImage>,
     pub side: Vec<RgbImage>,
     pub negatives: Vec<RgbImage>,
-    pub part_negatives: Vec<RgbImage>,
-}
-
-/// The frontal and side detectors trained on one sample set.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrainedObjectDetector {
-    pub detector: ObjectDetector,
-    pub frontal: TrainedDetector,
-    pub side: TrainedDetector,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,23 +143,6 @@ enum PositiveKind {
     Front,
     Back,
     Side,
-}
-
-/// The box of `rect` grown by `above` and `below` times its height at its top and bottom, and
-/// widened or narrowed about its centre to `aspect` (width over height): what a window-shaped
-/// detector fires on. Rounded to whole pixels.
-pub fn window_shaped(rect: &PixelRect, aspect: f64, above: f64, below: f64) -> PixelRect {
-    let object_h = f64::from(rect.h);
-    let top = f64::from(rect.y) - above * object_h;
-    let height = object_h * (1.0 + above + below);
-    let cx = f64::from(rect.x) + f64::from(rect.w) / 2.0;
-    let (w, h) = ((height * aspect).round() as i32, height.round() as i32);
-    PixelRect::new(
-        (cx - f64::from(w) / 2.0).round() as i32,
-        top.round() as i32,
-        w,
-        h,
-    )
 }
 
 /// Builds the sample sets of `plan` on the site of `config`.
@@ -201,7 +169,7 @@ pub fn generate(
                 index,
             )
         })
-        .collect::<Result<Vec<Cut>, _>>()?;
+        .collect::<Result<Vec<RgbImage>, _>>()?;
     let side = (0..plan.side)
         .into_par_iter()
         .map(|index| {
@@ -213,7 +181,7 @@ pub fn generate(
                 index,
             )
         })
-        .collect::<Result<Vec<Cut>, _>>()?;
+        .collect::<Result<Vec<RgbImage>, _>>()?;
     let whole_count = (plan.negatives as f64 * plan.whole_frame_share).round() as usize;
     let negatives = (0..plan.negatives)
         .into_par_iter()
@@ -226,78 +194,22 @@ pub fn generate(
             )
         })
         .collect();
-    let part_negatives = frontal
-        .iter()
-        .chain(&side)
-        .flat_map(|cut| cut.parts.iter().cloned())
-        .collect();
     Ok(TrainingSamples {
-        frontal: frontal.into_iter().map(|cut| cut.positive).collect(),
-        side: side.into_iter().map(|cut| cut.positive).collect(),
-        negatives,
-        part_negatives,
-    })
-}
-
-/// What one positive render gives: the positive and its part negatives.
-struct Cut {
-    positive: RgbImage,
-    parts: Vec<RgbImage>,
-}
-
-/// Trains the frontal and side detectors (each with the shared negatives and
-/// `options.mining_rounds` of hard-negative mining), with the pipeline's detection defaults.
-/// Every positive also trains mirrored left to right, as Dalal and Triggs trained on their
-/// people and their mirror images: a guitar's mirror image is a guitar, and a side view's is
-/// the other side's.
-pub fn train_object_detector(
-    samples: &TrainingSamples,
-    params: &HogParams,
-    options: &DetectorTrainOptions,
-) -> Result<TrainedObjectDetector, VisionError> {
-    let mut negatives = views(&samples.negatives);
-    negatives.extend(views(&samples.part_negatives));
-    let frontal = with_mirrors(&samples.frontal);
-    let side = with_mirrors(&samples.side);
-    let (frontal, side) = rayon::join(
-        || train_detector(&views(&frontal), &negatives, params, options),
-        || train_detector(&views(&side), &negatives, params, options),
-    );
-    let (frontal, side) = (frontal?, side?);
-    Ok(TrainedObjectDetector {
-        detector: ObjectDetector {
-            params: *params,
-            frontal: frontal.svm.clone(),
-            side: side.svm.clone(),
-            options: default_detect_options(),
-            calibration: None,
-        },
         frontal,
         side,
+        negatives,
     })
-}
-
-/// Each image followed by its left-right mirror image.
-fn with_mirrors(images: &[RgbImage]) -> Vec<RgbImage> {
-    images
-        .iter()
-        .flat_map(|image| [image.clone(), image::imageops::flip_horizontal(image)])
-        .collect()
-}
-
-fn views(images: &[RgbImage]) -> Vec<ImageRef<'_>> {
-    images.iter().map(ImageRef::from).collect()
 }
 
 /// One positive: a placement of the guitar seen as `kind`, unoccluded and whole in the frame,
-/// cropped at its window-shaped box and resized to the window.
+/// cropped at its window-shaped box.
 fn positive(
     config: &SceneConfig,
     plan: &SamplePlan,
     kind: PositiveKind,
     seed: u64,
     index: usize,
-) -> Result<Cut, SampleError> {
+) -> Result<RgbImage, SampleError> {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     let camera = config.camera();
     let eye = camera.pose.camera_centre_world();
@@ -351,27 +263,7 @@ fn positive(
         if cut.intersect(&crop_rect) != cut || cut.is_empty() {
             continue;
         }
-        let parts = if plan.part_negatives {
-            halves(&bbox)
-                .iter()
-                .map(|half| {
-                    window_shaped(
-                        half,
-                        plan.window_aspect(),
-                        plan.margin_above,
-                        plan.margin_below,
-                    )
-                })
-                .filter(|part| part.intersect(&crop_rect) == *part && !part.is_empty())
-                .map(|part| resized(&crop.rgb, part, plan.window))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        return Ok(Cut {
-            positive: resized(&crop.rgb, cut, plan.window),
-            parts,
-        });
+        return Ok(crop_of(&crop.rgb, cut));
     }
     Err(SampleError::NoPlacement {
         what: match kind {
@@ -382,15 +274,6 @@ fn positive(
         index,
         draws: MAX_DRAWS_PER_SAMPLE,
     })
-}
-
-/// The upper and lower halves of a box.
-fn halves(rect: &PixelRect) -> [PixelRect; 2] {
-    let upper = rect.h / 2;
-    [
-        PixelRect::new(rect.x, rect.y, rect.w, upper),
-        PixelRect::new(rect.x, rect.y + upper, rect.w, rect.h - upper),
-    ]
 }
 
 /// The guitar's visible box when it is unoccluded and whole in the crop.
@@ -510,21 +393,12 @@ fn union(a: &PixelRect, b: &PixelRect) -> PixelRect {
     )
 }
 
-/// `rect` of `image`, resized to `window` as the detector's pyramid resizes (OpenCV's
-/// INTER_LINEAR_EXACT), so training and detection see the object alike.
-fn resized(image: &RgbImage, rect: PixelRect, window: (usize, usize)) -> RgbImage {
+/// `rect` of `image`, at full resolution: the recipe resizes it to the window.
+fn crop_of(image: &RgbImage, rect: PixelRect) -> RgbImage {
     let mut crop = ImageBuf::default();
     crop.copy_from(ImageRef::from(image), rect);
-    let mut out = ImageBuf::default();
-    resize_linear_exact(
-        crop.view(),
-        window.0,
-        window.1,
-        &mut out,
-        &mut ResizeScratch::default(),
-    );
-    RgbImage::from_raw(window.0 as u32, window.1 as u32, out.view().data().to_vec())
-        .expect("window-sized RGB buffer")
+    RgbImage::from_raw(rect.w as u32, rect.h as u32, crop.view().data().to_vec())
+        .expect("crop-sized RGB buffer")
 }
 
 #[cfg(test)]
@@ -587,7 +461,7 @@ mod tests {
     }
 
     #[test]
-    fn samples_are_window_sized_deterministic_and_object_free_where_asked() {
+    fn samples_have_the_window_aspect_are_deterministic_and_object_free_where_asked() {
         let config = SceneConfig::default();
         let plan = SamplePlan {
             frontal: 3,
@@ -601,8 +475,10 @@ mod tests {
             (a.frontal.len(), a.side.len(), a.negatives.len()),
             (3, 2, 3)
         );
+        // At the window's aspect (0.4), within the rounding of the width.
         for image in a.frontal.iter().chain(&a.side) {
-            assert_eq!(image.dimensions(), (32, 80));
+            let (w, h) = image.dimensions();
+            assert!((f64::from(w) - 0.4 * f64::from(h)).abs() <= 1.0, "{w}x{h}");
         }
         // One whole frame (round(3 * 0.34) = 1), then crops at least 1.5 windows.
         assert_eq!(a.negatives[0].dimensions(), (640, 480));

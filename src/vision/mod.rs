@@ -18,6 +18,7 @@ pub mod hog;
 pub mod image;
 pub mod object_detector;
 pub mod pyramid;
+pub mod recipe;
 pub mod svm;
 pub mod training;
 

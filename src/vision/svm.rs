@@ -125,7 +125,7 @@ impl SampleSet {
         self.len() - self.positives()
     }
 
-    fn subset(&self, indices: &[usize]) -> SampleSet {
+    pub fn subset(&self, indices: &[usize]) -> SampleSet {
         let mut out = SampleSet::new(self.dim);
         for &i in indices {
             out.features.extend_from_slice(self.features(i));

@@ -12,6 +12,8 @@ use serde_json::{Value, json};
 use tagsight::geometry::PixelRect;
 use tagsight::sim::SimSite;
 use tagsight::sim::scene::{Frame, GuitarPlacement, Scene, SceneConfig, View};
+use tagsight::vision::recipe::{self, RecipeOptions};
+use tagsight::vision::{HogParams, ObjectDetector};
 use tokio_tungstenite::tungstenite::Message;
 
 use crate::helpers::{TestApp, assert_problem, spawn_app, spawn_app_with};
@@ -127,6 +129,44 @@ async fn upload_samples(app: &TestApp, object: i64, label: &str, images: Vec<Vec
     serde_json::from_str(&text).unwrap()
 }
 
+/// The detector the API stored for `object` is the one `vision::recipe` (the eval's recipe)
+/// trains on the same images: weights, threshold and calibration alike.
+async fn assert_same_detector_as_the_recipe(
+    app: &TestApp,
+    object: i64,
+    (frontal, side, negative): (Encoded, Encoded, Encoded),
+) {
+    let stored = app
+        .state()
+        .store
+        .latest_detector(object)
+        .await
+        .unwrap()
+        .expect("a stored detector");
+    let from_api: ObjectDetector = serde_json::from_str(&stored.model_json).unwrap();
+    let direct = tokio::task::spawn_blocking(move || {
+        let decode = |images: &Encoded| -> Vec<RgbImage> {
+            images
+                .iter()
+                .map(|bytes| image::load_from_memory(bytes).unwrap().to_rgb8())
+                .collect()
+        };
+        let (frontal, side, negative) = (decode(&frontal), decode(&side), decode(&negative));
+        recipe::train_object_detector(
+            &recipe::image_refs(&frontal),
+            &recipe::image_refs(&side),
+            &recipe::image_refs(&negative),
+            &HogParams::PAPER,
+            &RecipeOptions::default(),
+        )
+        .unwrap()
+    })
+    .await
+    .unwrap();
+    assert!(from_api.calibration.is_some(), "{from_api:?}");
+    assert_eq!(from_api, direct.detector);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_frame_finds_the_object_near_its_rfid_fix() {
     let app = spawn_app().await;
@@ -161,6 +201,7 @@ async fn a_frame_finds_the_object_near_its_rfid_fix() {
         side.len(),
         negative.len()
     );
+    let uploaded = (frontal.clone(), side.clone(), negative.clone());
     upload_samples(&app, object, "frontal", frontal).await;
     upload_samples(&app, object, "side", side).await;
     let counts = upload_samples(&app, object, "negative", negative).await;
@@ -178,6 +219,12 @@ async fn a_frame_finds_the_object_near_its_rfid_fix() {
         )
         .await;
     assert_eq!(trained["version"], 1);
+    let held_out = &trained["held_out"];
+    assert!(
+        held_out["precision"].as_f64().unwrap() > 0.8 && held_out["recall"].as_f64().unwrap() > 0.8,
+        "{trained}"
+    );
+    assert_same_detector_as_the_recipe(&app, object, uploaded).await;
     assert!(
         trained["views"]["frontal"]["train_accuracy"]
             .as_f64()
