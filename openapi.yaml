@@ -1756,6 +1756,11 @@ components:
       - views
       - trained_at
       properties:
+        held_out:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/HeldOutSummary'
+            description: Absent for detectors trained before held-out scores were kept.
         object_id:
           type: integer
           format: int64
@@ -2061,6 +2066,35 @@ components:
       properties:
         status:
           type: string
+    HeldOutSummary:
+      type: object
+      description: |-
+        How the detector did on samples held out of its training (grouped cross-validation), at the
+        hit threshold chosen there.
+      required:
+      - positives
+      - negatives
+      - precision
+      - recall
+      - hit_threshold
+      properties:
+        hit_threshold:
+          type: number
+          format: float
+          description: SVM score a window needs to count as a detection.
+        negatives:
+          type: integer
+          minimum: 0
+        positives:
+          type: integer
+          description: Held-out object windows (mirror images included) and other windows (mined ones included).
+          minimum: 0
+        precision:
+          type: number
+          format: double
+        recall:
+          type: number
+          format: double
     ImpinjAccepted:
       type: object
       required:
