@@ -1340,6 +1340,37 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/tune:
+    post:
+      tags:
+      - sites
+      operationId: sites_tune
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The best settings found, applied, with the error before and after
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TuneReport'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: No survey to tune on
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /healthz:
     get:
       tags:
@@ -1366,6 +1397,33 @@ paths:
                 type: string
 components:
   schemas:
+    AppliedSettings:
+      type: object
+      description: The settings `tune` applied.
+      required:
+      - method
+      - k
+      - weighting
+      - missing
+      - default_rssi_dbm
+      - change_db
+      properties:
+        change_db:
+          type: number
+          format: double
+          description: The tracker's RSSI change threshold, dB.
+        default_rssi_dbm:
+          type: number
+          format: double
+        k:
+          type: integer
+          format: int64
+        method:
+          $ref: '#/components/schemas/LocateMethod'
+        missing:
+          $ref: '#/components/schemas/MissingMode'
+        weighting:
+          $ref: '#/components/schemas/Weighting'
     Camera:
       type: object
       description: A calibrated RGB-D camera of a site.
@@ -1662,6 +1720,12 @@ components:
       - width_m
       - length_m
       properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The tracker's RSSI change threshold, dB; absent = the tracker's default.
         default_rssi_dbm:
           type:
           - number
@@ -1683,6 +1747,13 @@ components:
         length_m:
           type: number
           format: double
+        method:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LocateMethod'
+            description: |-
+              `wknn` (default: weighted k nearest reference points) or `field` (the interpolated
+              per-reader field, located by maximum likelihood on a fine grid).
         missing:
           oneOf:
           - type: 'null'
@@ -1714,17 +1785,29 @@ components:
       - error_m
       - source
       - score
+      - probability
+      - confidence
       - bbox
       - ros1
       properties:
         bbox:
           $ref: '#/components/schemas/RectView'
+        confidence:
+          type: number
+          format: double
+          description: |-
+            The probability that this fix is the object, given the detector, the RFID estimate and
+            the depth check.
         error_m:
           type: number
           format: double
         object_id:
           type: integer
           format: int64
+        probability:
+          type: number
+          format: double
+          description: The detector's calibrated probability that the box holds the object.
         ros1:
           $ref: '#/components/schemas/RectView'
         ros2:
@@ -2087,6 +2170,11 @@ components:
         imported:
           type: integer
           minimum: 0
+    LocateMethod:
+      type: string
+      enum:
+      - wknn
+      - field
     LocateRequest:
       type: object
       required:
@@ -2146,8 +2234,16 @@ components:
       - z
       - error_m
       - source
+      - state
+      - since
+      - confidence
       - timestamp
+      - age_s
       properties:
+        age_s:
+          type: number
+          format: double
+          description: Seconds since then, on the site's clock (the readings' own timestamps).
         bearing_deg:
           type:
           - number
@@ -2164,6 +2260,10 @@ components:
           - 'null'
           format: int32
           minimum: 0
+        confidence:
+          type: number
+          format: double
+          description: The probability that the object is within a metre of (x, y).
         distance_m:
           type:
           - number
@@ -2172,6 +2272,7 @@ components:
         error_m:
           type: number
           format: double
+          description: Radius that holds the object with probability 0.68.
         frame_id:
           type:
           - integer
@@ -2181,11 +2282,18 @@ components:
           type:
           - string
           - 'null'
+        since:
+          type: string
+          format: date-time
+          description: 'When the object''s current state began: for a still object, when it last stopped.'
         source:
           $ref: '#/components/schemas/FixSource'
+        state:
+          $ref: '#/components/schemas/MotionState'
         timestamp:
           type: string
           format: date-time
+          description: When the newest evidence behind the answer was taken.
         x:
           type: number
           format: double
@@ -2200,6 +2308,12 @@ components:
       enum:
       - penalty
       - fill
+    MotionState:
+      type: string
+      enum:
+      - unknown
+      - stationary
+      - moving
     NeighborView:
       type: object
       required:
@@ -2315,8 +2429,27 @@ components:
       - reader
       - rssi_dbm
       properties:
+        channel_index:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          description: The RF channel the reader hopped to (0-based), where it reports one.
+          minimum: 0
+        doppler_hz:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'The reader''s Doppler estimate, Hz: a moving tag shifts it, which ends stillness.'
         epc:
           type: string
+        phase_rad:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The backscatter phase, radians in [0, 2π), where the reader reports it.
         reader:
           type: string
           description: Reader name.
@@ -2343,7 +2476,7 @@ components:
           minimum: 0
         dropped:
           type: integer
-          description: Readings older than the tag's kept history, so not used.
+          description: 'Readings not used: late for a moving track''s window.'
           minimum: 0
         unknown_epc:
           type: integer
@@ -2396,6 +2529,29 @@ components:
         side:
           type: integer
           format: int64
+    ScoreView:
+      type: object
+      description: One setting's score on the site's surveys.
+      required:
+      - mean_m
+      - p50_m
+      - located
+      - total
+      properties:
+        located:
+          type: integer
+          minimum: 0
+        mean_m:
+          type: number
+          format: double
+          description: Mean error, an unlocated point counting as half the survey's extent, m.
+        p50_m:
+          type: number
+          format: double
+          description: Median error of the located points, m.
+        total:
+          type: integer
+          minimum: 0
     Site:
       type: object
       description: A surveyed floor. `delta_m` is the fixed RoS half-width, or null when derived from the survey.
@@ -2409,8 +2565,16 @@ components:
       - weighting
       - missing
       - window_ms
+      - method
+      - fill_from_survey
       - created_at
       properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The tracker's RSSI change threshold, dB; null = the tracker's default.
         created_at:
           type: string
           format: date-time
@@ -2422,6 +2586,11 @@ components:
           - number
           - 'null'
           format: double
+        fill_from_survey:
+          type: boolean
+          description: |-
+            Whether `default_rssi_dbm` follows the survey (set from it after each import) or was
+            set by a client.
         id:
           type: integer
           format: int64
@@ -2431,6 +2600,9 @@ components:
         length_m:
           type: number
           format: double
+        method:
+          $ref: '#/components/schemas/LocateMethod'
+          description: 'How live RSSI is matched: `wknn` or `field`.'
         missing:
           $ref: '#/components/schemas/MissingMode'
           description: How readers heard on one side only are compared.
@@ -2499,9 +2671,41 @@ components:
           format: double
           description: SVM cost; absent = chosen by 5-fold cross-validation.
       additionalProperties: false
+    TuneReport:
+      type: object
+      description: What `POST /sites/{site}/tune` answers.
+      required:
+      - applied
+      - before
+      - after
+      - validation
+      - candidates
+      properties:
+        after:
+          $ref: '#/components/schemas/ScoreView'
+        applied:
+          $ref: '#/components/schemas/AppliedSettings'
+        before:
+          $ref: '#/components/schemas/ScoreView'
+          description: The site's settings before, scored the same way.
+        candidates:
+          type: integer
+          description: How many settings were scored.
+          minimum: 0
+        validation:
+          type: string
+          description: |-
+            `cross_survey` (two or more surveys: train on one, test on the others) or
+            `leave_one_out`.
     UpdateSite:
       type: object
       properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: A number fixes the tracker's change threshold; `null` returns to the default.
         default_rssi_dbm:
           type:
           - number
@@ -2523,6 +2727,10 @@ components:
           - number
           - 'null'
           format: double
+        method:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LocateMethod'
         missing:
           oneOf:
           - type: 'null'

@@ -1,5 +1,6 @@
-//! locate() at the DESIGN 7 sizes (1k fingerprints x 4 readers: p50 <= 50 us; 20k x 520:
-//! p50 <= 2 ms, one thread), plus reading-window ingestion.
+//! locate() at the sizes docs/ARCHITECTURE.md sets targets for (1k fingerprints x 4 readers:
+//! p50 <= 50 us; 20k x 520: p50 <= 2 ms, one thread), the field model's locate (1k x 4:
+//! <= 200 us), plus reading-window ingestion.
 //!
 //!     cargo bench --bench rfid
 //!
@@ -12,7 +13,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use tagsight::rfid::{
-    LocateParams, MissingReaders, ReadingWindows, ReferencePoint, Survey, leave_one_out, locate,
+    FieldModel, LocateParams, MissingReaders, ReadingWindows, ReferencePoint, Survey,
+    leave_one_out, locate,
 };
 
 struct Site {
@@ -171,6 +173,31 @@ fn locate_benches(c: &mut Criterion) {
     );
 }
 
+fn field_benches(c: &mut Criterion) {
+    let mut rng = Pcg64::seed_from_u64(13);
+    let rfid = Site {
+        width_m: 16.0,
+        length_m: 10.0,
+        readers: vec![(0.0, 0.0), (16.0, 0.0), (0.0, 10.0), (16.0, 10.0)],
+        exponent: 2.2,
+        sensitivity_dbm: -100.0,
+    };
+    let survey = rfid.survey(&mut rng, 40, 25);
+    let queries = rfid.queries(&mut rng, 64);
+    let model = FieldModel::fit(&survey).expect("a survey to fit");
+    let params = LocateParams::default();
+    let mut next = 0;
+    c.bench_function("field/locate/1k_x_4", |b| {
+        b.iter(|| {
+            next = (next + 1) % queries.len();
+            black_box(model.locate(&queries[next], &params).ok())
+        })
+    });
+    c.bench_function("field/fit/1k_x_4", |b| {
+        b.iter(|| black_box(FieldModel::fit(&survey).ok()))
+    });
+}
+
 fn evaluation_benches(c: &mut Criterion) {
     let mut rng = Pcg64::seed_from_u64(11);
     let rfid = Site {
@@ -204,5 +231,11 @@ fn window_benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, locate_benches, evaluation_benches, window_benches);
+criterion_group!(
+    benches,
+    locate_benches,
+    field_benches,
+    evaluation_benches,
+    window_benches
+);
 criterion_main!(benches);

@@ -15,7 +15,7 @@ use super::problem::{ApiError, ApiResult, Problem};
 use super::settings::overridden_params;
 use super::validate;
 use crate::rfid::{self, Weighting};
-use crate::service::lookup;
+use crate::service::{lookup, tuning};
 use crate::state::AppState;
 use crate::store::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
 use crate::tracking::SiteRuntime;
@@ -288,6 +288,7 @@ pub async fn import(
         .insert_fingerprints(site_id, &fingerprints)
         .await?;
     state.tracker.invalidate(site_id);
+    tuning::fill_from_survey(&state, site_id).await?;
     Ok((
         StatusCode::CREATED,
         Json(ImportSummary {

@@ -90,6 +90,9 @@ pub async fn post(
                 tag.timestamp.timestamp_millis(),
                 now_ms,
             )?,
+            doppler_hz: None,
+            channel_index: None,
+            phase_rad: tag.phase_rad,
         });
         let counts = per_device.entry(device_id).or_default();
         counts.reads += 1;

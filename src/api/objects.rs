@@ -13,12 +13,13 @@ use utoipa::{IntoParams, ToSchema};
 use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
+use crate::fusion::FixSource;
 use crate::fusion::guidance;
-use crate::fusion::{FixSource, LocationFix};
+use crate::fusion::tracker::MotionState;
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::{NewObject, Object, Window};
-use crate::tracking::{FixOrigin, millis_to_datetime};
+use crate::tracking::{Answer, millis_to_datetime};
 
 /// The paper's detector window: 32 x 80 pixels, an upright guitar at a few metres.
 pub const DEFAULT_WINDOW: Window = Window {
@@ -59,9 +60,18 @@ pub struct LocationView {
     pub x: f64,
     pub y: f64,
     pub z: f64,
+    /// Radius that holds the object with probability 0.68.
     pub error_m: f64,
     pub source: FixSource,
+    pub state: MotionState,
+    /// When the object's current state began: for a still object, when it last stopped.
+    pub since: DateTime<Utc>,
+    /// The probability that the object is within a metre of (x, y).
+    pub confidence: f64,
+    /// When the newest evidence behind the answer was taken.
     pub timestamp: DateTime<Utc>,
+    /// Seconds since then, on the site's clock (the readings' own timestamps).
+    pub age_s: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame_id: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -98,16 +108,24 @@ pub struct FromWhere {
     pub heading_deg: Option<f64>,
 }
 
-fn location_view(fix: &LocationFix, origin: FixOrigin) -> LocationView {
+/// Milliseconds per second, for `age_s`.
+const MS_PER_S: f64 = 1_000.0;
+
+fn location_view(answer: &Answer, age_ms: i64) -> LocationView {
+    let fix = answer.fix();
     LocationView {
         x: fix.x,
         y: fix.y,
         z: fix.z,
         error_m: fix.error_m,
         source: fix.source,
+        state: answer.location.state,
+        since: millis_to_datetime(answer.location.since_ms),
+        confidence: answer.location.confidence,
         timestamp: millis_to_datetime(fix.timestamp_ms),
-        frame_id: origin.frame_id,
-        camera_id: origin.camera_id,
+        age_s: age_ms as f64 / MS_PER_S,
+        frame_id: answer.frame_id,
+        camera_id: answer.camera_id,
         distance_m: None,
         bearing_deg: None,
         clock: None,
@@ -119,7 +137,7 @@ fn object_view(state: &AppState, object: Object) -> ObjectView {
     let location = state
         .tracker
         .location(object.id)
-        .map(|(fix, origin)| location_view(&fix, origin));
+        .map(|(answer, age_ms)| location_view(&answer, age_ms));
     ObjectView { object, location }
 }
 
@@ -260,19 +278,19 @@ pub async fn location(
     Query(from): Query<FromWhere>,
 ) -> ApiResult<Json<LocationView>> {
     let object = lookup::existing_object(&state, id).await?;
-    let (fix, origin) = state.tracker.location(id).ok_or_else(|| {
+    let (answer, age_ms) = state.tracker.location(id).ok_or_else(|| {
         ApiError::NotFound(format!(
             "object {id} ({}) has not been located yet",
             object.name
         ))
     })?;
-    let mut view = location_view(&fix, origin);
+    let mut view = location_view(&answer, age_ms);
     match (from.from_x, from.from_y) {
         (Some(from_x), Some(from_y)) => {
             let from_x = validate::finite("from_x", from_x)?;
             let from_y = validate::finite("from_y", from_y)?;
             let heading = validate::finite("heading_deg", from.heading_deg.unwrap_or(0.0))?;
-            let g = guidance::guide(&object.name, fix.x, fix.y, from_x, from_y, heading);
+            let g = guidance::guide(&object.name, view.x, view.y, from_x, from_y, heading);
             view.distance_m = Some(g.distance_m);
             view.bearing_deg = Some(g.bearing_deg);
             view.clock = Some(g.clock);

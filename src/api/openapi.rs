@@ -12,7 +12,7 @@ use super::{
     info(title = "tagsight", description = "Finds RFID-tagged objects indoors: RSSI fingerprinting fused with RGB-D detection."),
     paths(
         health::healthz, health::metrics,
-        sites::create, sites::list, sites::get, sites::update, sites::delete,
+        sites::create, sites::list, sites::get, sites::update, sites::delete, sites::tune,
         readers::create, readers::list, readers::delete,
         fingerprints::create, fingerprints::import, fingerprints::list, fingerprints::delete, fingerprints::evaluation,
         locate::locate,

@@ -27,6 +27,12 @@ pub struct ReadingInput {
     pub rssi_dbm: f64,
     /// When the reader saw the tag (RFC 3339); defaults to arrival. Windows use this clock.
     pub timestamp: Option<DateTime<Utc>>,
+    /// The RF channel the reader hopped to (0-based), where it reports one.
+    pub channel_index: Option<u16>,
+    /// The backscatter phase, radians in [0, 2π), where the reader reports it.
+    pub phase_rad: Option<f64>,
+    /// The reader's Doppler estimate, Hz: a moving tag shifts it, which ends stillness.
+    pub doppler_hz: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, ToSchema)]
@@ -41,7 +47,7 @@ pub struct ReadingsAccepted {
     pub accepted: usize,
     /// Readings of tags that belong to no object (recorded only by survey captures).
     pub unknown_epc: usize,
-    /// Readings older than the tag's kept history, so not used.
+    /// Readings not used: late for a moving track's window.
     pub dropped: usize,
 }
 
@@ -87,6 +93,15 @@ pub fn check_readings(
                     timestamp_ms,
                     now_ms,
                 )?,
+                doppler_hz: input
+                    .doppler_hz
+                    .map(|d| validate::doppler(&format!("readings[{i}].doppler_hz"), d))
+                    .transpose()?,
+                channel_index: input.channel_index,
+                phase_rad: input
+                    .phase_rad
+                    .map(|p| validate::phase(&format!("readings[{i}].phase_rad"), p))
+                    .transpose()?,
             })
         })
         .collect()

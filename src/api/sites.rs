@@ -11,7 +11,8 @@ use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::settings::{MAX_K, MIN_K, parse_choice};
 use super::validate;
-use crate::rfid::Weighting;
+use crate::rfid::{LocateMethod, Weighting};
+use crate::service::tuning::{self, TuneReport};
 use crate::service::{lookup, sites};
 use crate::state::AppState;
 use crate::store::{MissingMode, NewSite, Site, SitePatch};
@@ -34,6 +35,10 @@ const DEFAULT_RSSI_DBM: f64 = -90.0;
 const DEFAULT_K: i64 = 4;
 /// Reading window unless given: the paper holds each reading window for 1 s.
 const DEFAULT_WINDOW_MS: i64 = 1000;
+/// The tracker's RSSI change threshold bounds, dB: below 0.5 dB every read is motion, above
+/// 30 dB nothing short of leaving the room is.
+const MIN_CHANGE_DB: f64 = 0.5;
+const MAX_CHANGE_DB: f64 = 30.0;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -54,6 +59,12 @@ pub struct CreateSite {
     pub window_ms: Option<i64>,
     /// Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
     pub delta_m: Option<f64>,
+    /// `wknn` (default: weighted k nearest reference points) or `field` (the interpolated
+    /// per-reader field, located by maximum likelihood on a fine grid).
+    #[schema(value_type = Option<LocateMethod>)]
+    pub method: Option<String>,
+    /// The tracker's RSSI change threshold, dB; absent = the tracker's default.
+    pub change_db: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, ToSchema)]
@@ -73,6 +84,12 @@ pub struct UpdateSite {
     #[serde(default, deserialize_with = "validate::double_option")]
     #[schema(value_type = Option<f64>)]
     pub delta_m: Option<Option<f64>>,
+    #[schema(value_type = Option<LocateMethod>)]
+    pub method: Option<String>,
+    /// A number fixes the tracker's change threshold; `null` returns to the default.
+    #[serde(default, deserialize_with = "validate::double_option")]
+    #[schema(value_type = Option<f64>)]
+    pub change_db: Option<Option<f64>>,
 }
 
 /// A site with the RoS half-width in force.
@@ -97,6 +114,9 @@ fn check_site(site: &Site) -> ApiResult<()> {
     if let Some(delta) = site.delta_m {
         validate::in_range("delta_m", delta, MIN_DELTA_M, MAX_SIDE_M)?;
     }
+    if let Some(change) = site.change_db {
+        validate::in_range("change_db", change, MIN_CHANGE_DB, MAX_CHANGE_DB)?;
+    }
     Ok(())
 }
 
@@ -117,6 +137,7 @@ pub fn router() -> Router<AppState> {
             "/api/v1/sites/{site}",
             routing::get(get).patch(update).delete(delete),
         )
+        .route("/api/v1/sites/{site}/tune", routing::post(tune))
 }
 
 #[utoipa::path(operation_id = "sites_create", post, path = "/api/v1/sites", tag = "sites", request_body = CreateSite,
@@ -137,6 +158,9 @@ pub async fn create(
         missing: parse_choice("missing", body.missing.as_deref())?.unwrap_or_default(),
         window_ms: body.window_ms.unwrap_or(DEFAULT_WINDOW_MS),
         delta_m: body.delta_m,
+        method: parse_choice("method", body.method.as_deref())?.unwrap_or_default(),
+        change_db: body.change_db,
+        fill_from_survey: body.default_rssi_dbm.is_none(),
     };
     let candidate = Site {
         id: 0,
@@ -149,6 +173,9 @@ pub async fn create(
         missing: new.missing,
         window_ms: new.window_ms,
         delta_m: new.delta_m,
+        method: new.method,
+        change_db: new.change_db,
+        fill_from_survey: new.fill_from_survey,
         created_at: chrono::Utc::now(),
     };
     check_site(&candidate)?;
@@ -195,6 +222,8 @@ pub async fn update(
         missing: parse_choice("missing", body.missing.as_deref())?,
         window_ms: body.window_ms,
         delta_m: body.delta_m,
+        method: parse_choice("method", body.method.as_deref())?,
+        change_db: body.change_db,
     };
     patch.apply(&mut site);
     check_site(&site)?;
@@ -219,4 +248,15 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
     }
     state.tracker.forget_site(id, &objects);
     Ok(StatusCode::NO_CONTENT)
+}
+
+#[utoipa::path(operation_id = "sites_tune", post, path = "/api/v1/sites/{site}/tune", tag = "sites", params(("site" = i64, Path)),
+    responses((status = 200, description = "The best settings found, applied, with the error before and after", body = TuneReport),
+              (status = 404, description = "No such site", body = Problem),
+              (status = 422, description = "No survey to tune on", body = Problem)))]
+pub async fn tune(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<TuneReport>> {
+    Ok(Json(tuning::tune(&state, id).await?))
 }

@@ -83,6 +83,18 @@ pub fn rssi(field: &str, value: f64) -> Result<f64, ApiError> {
     }
 }
 
+/// The widest Doppler shift readers report, Hz: Impinj's 16-bit field in 1/16 Hz steps.
+pub const MAX_DOPPLER_HZ: f64 = 2048.0;
+
+pub fn doppler(field: &str, value: f64) -> Result<f64, ApiError> {
+    in_range(field, value, -MAX_DOPPLER_HZ, MAX_DOPPLER_HZ)
+}
+
+/// A backscatter phase, radians in [0, 2π].
+pub fn phase(field: &str, value: f64) -> Result<f64, ApiError> {
+    in_range(field, value, 0.0, std::f64::consts::TAU)
+}
+
 pub fn one_of<'a>(field: &str, value: &'a str, allowed: &[&str]) -> Result<&'a str, ApiError> {
     if allowed.contains(&value) {
         Ok(value)

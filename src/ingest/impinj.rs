@@ -28,6 +28,8 @@ pub struct TagEvent {
     pub epc: String,
     pub rssi_dbm: f64,
     pub timestamp: DateTime<Utc>,
+    /// `phaseAngle`, converted from degrees to radians in [0, 2π).
+    pub phase_rad: Option<f64>,
 }
 
 /// What a body held.
@@ -62,6 +64,7 @@ struct TagInventory {
     antenna_port: Option<u16>,
     peak_rssi_cdbm: Option<i32>,
     last_seen_time: Option<DateTime<Utc>>,
+    phase_angle: Option<f64>,
 }
 
 fn tag_event(value: serde_json::Value) -> Option<TagEvent> {
@@ -81,6 +84,10 @@ fn tag_event(value: serde_json::Value) -> Option<TagEvent> {
         epc,
         rssi_dbm: f64::from(tag.peak_rssi_cdbm?) / CENTI_DBM_PER_DBM,
         timestamp: tag.last_seen_time.or(event.timestamp)?,
+        phase_rad: tag
+            .phase_angle
+            .filter(|degrees| degrees.is_finite())
+            .map(|degrees| degrees.to_radians().rem_euclid(std::f64::consts::TAU)),
     })
 }
 

@@ -137,16 +137,8 @@ pub fn survey_change_db(survey: &Survey, floor_db: f64) -> f64 {
 /// The candidates searched: both methods, k from 1 to 8, two weightings, penalty with one or two
 /// shared readers, and fills from the survey's own floor.
 pub fn candidates(fill_dbm: f64) -> Vec<MatchSettings> {
-    let mut missing = vec![
-        MissingReaders::Penalty {
-            penalty_db: super::DEFAULT_PENALTY_DB,
-            min_shared: 1,
-        },
-        MissingReaders::Penalty {
-            penalty_db: super::DEFAULT_PENALTY_DB,
-            min_shared: 2,
-        },
-    ];
+    // The penalty mode as a site stores it, and fills stepping down from the survey's floor.
+    let mut missing = vec![MissingReaders::default()];
     missing.extend((0..3).map(|i| MissingReaders::Fill {
         rssi_dbm: fill_dbm - FILL_STEP_DB * f64::from(i),
     }));

@@ -52,6 +52,11 @@ pub struct DetectionView {
     /// `depth` or `rgb`: a frame's fixes are never `rfid`.
     pub source: FixSource,
     pub score: f32,
+    /// The detector's calibrated probability that the box holds the object.
+    pub probability: f64,
+    /// The probability that this fix is the object, given the detector, the RFID estimate and
+    /// the depth check.
+    pub confidence: f64,
     pub bbox: RectView,
     pub ros1: RectView,
     pub ros2: Option<RectView>,
@@ -143,6 +148,8 @@ impl FrameResult {
                     error_m: f.error_m,
                     source: f.source,
                     score: f.score,
+                    probability: f.probability,
+                    confidence: f.confidence,
                     bbox: f.bbox.into(),
                     ros1: f.ros1.into(),
                     ros2: f.ros2.map(Into::into),
@@ -317,7 +324,13 @@ impl PendingFrame {
             };
             state
                 .tracker
-                .offer(&self.runtime, found.object_id, fix, origin)
+                .offer_vision(
+                    &self.runtime,
+                    found.object_id,
+                    fix,
+                    found.confidence,
+                    origin,
+                )
                 .await?;
         }
         let event = FrameEvent {

@@ -9,5 +9,6 @@ mod error;
 pub mod frames;
 pub mod lookup;
 pub mod sites;
+pub mod tuning;
 
 pub use error::{ServiceError, ServiceResult, TrainingError};

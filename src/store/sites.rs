@@ -6,7 +6,7 @@ use utoipa::ToSchema;
 
 use super::text::decode_text;
 use super::{Store, StoreResult};
-use crate::rfid::Weighting;
+use crate::rfid::{LocateMethod, Weighting};
 
 /// How a reader heard on one side of a comparison only (the query or the fingerprint) counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -43,6 +43,13 @@ pub struct Site {
     pub missing: MissingMode,
     pub window_ms: i64,
     pub delta_m: Option<f64>,
+    /// How live RSSI is matched: `wknn` or `field`.
+    pub method: LocateMethod,
+    /// The tracker's RSSI change threshold, dB; null = the tracker's default.
+    pub change_db: Option<f64>,
+    /// Whether `default_rssi_dbm` follows the survey (set from it after each import) or was
+    /// set by a client.
+    pub fill_from_survey: bool,
     pub created_at: DateTime<Utc>,
 }
 
@@ -59,6 +66,9 @@ struct SiteRow {
     missing: String,
     window_ms: i64,
     delta_m: Option<f64>,
+    method: String,
+    change_db: Option<f64>,
+    fill_from_survey: bool,
     created_at: DateTime<Utc>,
 }
 
@@ -77,6 +87,9 @@ impl TryFrom<SiteRow> for Site {
             missing: decode_text("sites", "missing", row.missing)?,
             window_ms: row.window_ms,
             delta_m: row.delta_m,
+            method: decode_text("sites", "method", row.method)?,
+            change_db: row.change_db,
+            fill_from_survey: row.fill_from_survey,
             created_at: row.created_at,
         })
     }
@@ -94,6 +107,9 @@ pub struct NewSite {
     pub missing: MissingMode,
     pub window_ms: i64,
     pub delta_m: Option<f64>,
+    pub method: LocateMethod,
+    pub change_db: Option<f64>,
+    pub fill_from_survey: bool,
 }
 
 /// Fields a PATCH may change; `None` leaves a field as it is. `delta_m: Some(None)` clears it.
@@ -108,6 +124,8 @@ pub struct SitePatch {
     pub missing: Option<MissingMode>,
     pub window_ms: Option<i64>,
     pub delta_m: Option<Option<f64>>,
+    pub method: Option<LocateMethod>,
+    pub change_db: Option<Option<f64>>,
 }
 
 impl SitePatch {
@@ -122,6 +140,8 @@ impl SitePatch {
             missing,
             window_ms,
             delta_m,
+            method,
+            change_db,
         } = self;
         if let Some(v) = name {
             site.name = v;
@@ -134,6 +154,7 @@ impl SitePatch {
         }
         if let Some(v) = default_rssi_dbm {
             site.default_rssi_dbm = v;
+            site.fill_from_survey = false;
         }
         if let Some(v) = k {
             site.k = v;
@@ -150,16 +171,22 @@ impl SitePatch {
         if let Some(v) = delta_m {
             site.delta_m = v;
         }
+        if let Some(v) = method {
+            site.method = v;
+        }
+        if let Some(v) = change_db {
+            site.change_db = v;
+        }
     }
 }
 
-const SITE_COLUMNS: &str = "id, name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at";
+const SITE_COLUMNS: &str = "id, name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, method, change_db, fill_from_survey, created_at";
 
 impl Store {
     pub async fn create_site(&self, site: &NewSite) -> StoreResult<Site> {
         let row = sqlx::query_as::<_, SiteRow>(&format!(
-            "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, created_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10) RETURNING {SITE_COLUMNS}"
+            "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, method, change_db, fill_from_survey, created_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) RETURNING {SITE_COLUMNS}"
         ))
         .bind(&site.name)
         .bind(site.width_m)
@@ -170,6 +197,9 @@ impl Store {
         .bind(site.missing)
         .bind(site.window_ms)
         .bind(site.delta_m)
+        .bind(site.method)
+        .bind(site.change_db)
+        .bind(site.fill_from_survey)
         .bind(Utc::now())
         .fetch_one(&self.pool)
         .await?;
@@ -198,7 +228,8 @@ impl Store {
     pub async fn update_site(&self, site: &Site) -> StoreResult<Site> {
         let row = sqlx::query_as::<_, SiteRow>(&format!(
             "UPDATE sites SET name = $2, width_m = $3, length_m = $4, default_rssi_dbm = $5, k = $6,
-                 weighting = $7, missing = $8, window_ms = $9, delta_m = $10
+                 weighting = $7, missing = $8, window_ms = $9, delta_m = $10, method = $11,
+                 change_db = $12, fill_from_survey = $13
              WHERE id = $1 RETURNING {SITE_COLUMNS}"
         ))
         .bind(site.id)
@@ -211,6 +242,9 @@ impl Store {
         .bind(site.missing)
         .bind(site.window_ms)
         .bind(site.delta_m)
+        .bind(site.method)
+        .bind(site.change_db)
+        .bind(site.fill_from_survey)
         .fetch_one(&self.pool)
         .await?;
         row.try_into()

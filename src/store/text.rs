@@ -12,7 +12,8 @@ use sqlx::sqlite::{SqliteArgumentValue, SqliteTypeInfo};
 use super::{StoreError, StoreResult};
 use crate::fusion::FixSource;
 use crate::fusion::pipeline::Mode;
-use crate::rfid::Weighting;
+use crate::fusion::tracker::MotionState;
+use crate::rfid::{LocateMethod, Weighting};
 
 /// An enumeration with one text spelling per value.
 pub trait TextEnum: Copy + 'static {
@@ -117,6 +118,20 @@ text_enum!(
     FixSource,
     "FixSource",
     [FixSource::Rfid, FixSource::Depth, FixSource::Rgb]
+);
+text_enum!(
+    LocateMethod,
+    "LocateMethod",
+    [LocateMethod::Wknn, LocateMethod::Field]
+);
+text_enum!(
+    MotionState,
+    "MotionState",
+    [
+        MotionState::Unknown,
+        MotionState::Stationary,
+        MotionState::Moving
+    ]
 );
 text_enum!(
     super::MissingMode,

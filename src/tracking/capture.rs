@@ -56,12 +56,7 @@ impl Tracker {
     /// Starts collecting the capture's tag readings. The caller spawns [`Tracker::run_capture`].
     pub fn begin_capture(&self, site_id: i64, capture: &Capture) {
         let mut live = lock(&self.live);
-        let site = live.entry(site_id).or_insert_with(|| LiveSite {
-            reader_ids: Vec::new(),
-            window_ms: 0,
-            windows: crate::rfid::ReadingWindows::new(0),
-            captures: Vec::new(),
-        });
+        let site = live.entry(site_id).or_insert_with(LiveSite::new);
         site.captures.push(ActiveCapture {
             id: capture.id,
             epc: capture.epc.clone(),

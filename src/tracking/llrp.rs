@@ -472,6 +472,9 @@ fn to_readings(batch: &[DeviceRead], index: &BTreeMap<u16, usize>) -> (Vec<LiveR
                 reader,
                 rssi_dbm: read.rssi_dbm,
                 timestamp_ms: read.timestamp.timestamp_millis(),
+                doppler_hz: read.doppler_hz,
+                channel_index: read.channel_index,
+                phase_rad: read.phase_rad,
             })
         })
         .collect();
@@ -521,6 +524,9 @@ mod tests {
             antenna_id,
             rssi_dbm,
             timestamp: DateTime::from_timestamp_millis(timestamp_ms).unwrap(),
+            channel_index: None,
+            phase_rad: None,
+            doppler_hz: None,
         }
     }
 
@@ -633,6 +639,9 @@ mod tests {
                 missing: crate::store::MissingMode::Penalty,
                 window_ms: 1000,
                 delta_m: None,
+                method: crate::rfid::LocateMethod::Wknn,
+                change_db: None,
+                fill_from_survey: false,
             })
             .await
             .unwrap();
@@ -815,8 +824,8 @@ mod tests {
                 invalid_rssi: 0
             })
         );
-        let (fix, _) = fx.tracker.location(fx.object_id).expect("a fix");
-        assert_eq!((fix.x, fix.y), (4.0, 0.0));
+        let (answer, _) = fx.tracker.location(fx.object_id).expect("a fix");
+        assert_eq!((answer.fix().x, answer.fix().y), (4.0, 0.0));
 
         // STOP_ROSPEC goes unanswered: the teardown is cut at STOP_LIMIT, not the 5 s timeout.
         let started = Instant::now();

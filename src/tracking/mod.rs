@@ -1,32 +1,35 @@
 //! Live object tracking: readings into per-site windows, RFID fixes, survey captures, and each
 //! object's location state, persisted and published as events.
 //!
-//! This is the imperative shell around `rfid` and `fusion::location_state`: it owns the locks,
-//! the store and the event bus, and keeps the math in the core.
+//! This is the imperative shell around `rfid` and `fusion::tracker`: it owns the locks, the
+//! store and the event bus, and keeps the math in the core.
 
 mod capture;
 pub mod devices;
 pub mod llrp;
 pub mod pool;
 mod runtime;
+mod tracks;
 pub mod vision;
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use chrono::{DateTime, TimeZone, Utc};
 use serde::Serialize;
 
 use crate::events::EventBus;
-use crate::fusion::{FixSource, LocationFix, location_state};
+use crate::fusion::tracker::{MotionState, TagRead, TrackerParams, VisionFix};
+use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::Position;
-use crate::rfid::{self, ReadingWindows};
 use crate::store::{Store, StoreError, StoredLocation};
 
 pub use capture::CaptureOutcome;
-pub use runtime::{SiteRuntime, TrackedObject};
+pub use runtime::{SiteRuntime, TrackedObject, build_survey};
+pub use tracks::Answer;
 
 use capture::ActiveCapture;
+use tracks::{ObjectTrack, SiteClock};
 
 /// How far ahead of the server's clock a reading or frame may be dated. Reader clocks drift by
 /// seconds; anything further ahead is a wrong clock, and a fix dated in the future would never
@@ -46,6 +49,12 @@ pub struct LiveReading {
     pub reader: usize,
     pub rssi_dbm: f64,
     pub timestamp_ms: i64,
+    /// The reader's Doppler estimate, where it sends one (Impinj extensions): motion evidence.
+    pub doppler_hz: Option<f64>,
+    /// The RF channel and backscatter phase, where the reader sends them; kept with the read
+    /// for captures and exports, the tracker does not use them yet.
+    pub channel_index: Option<u16>,
+    pub phase_rad: Option<f64>,
 }
 
 /// What became of a batch of readings.
@@ -55,7 +64,8 @@ pub struct IngestSummary {
     pub accepted: usize,
     /// Readings of tags that belong to no object: counted, and recorded only by a capture.
     pub unknown_epc: usize,
-    /// Readings not used: dated too far in the future, or older than the tag's kept history.
+    /// Readings not used: dated too far in the future, late for a moving track's window, or
+    /// without a finite RSSI.
     pub dropped: usize,
 }
 
@@ -72,6 +82,11 @@ pub struct LocationEvent<'a> {
     pub position: Position,
     pub error_m: f64,
     pub source: FixSource,
+    pub state: MotionState,
+    /// When the object's current state began: for a still object, when it last stopped.
+    pub since: DateTime<Utc>,
+    /// The probability that the object is within a metre of (x, y).
+    pub confidence: f64,
     pub timestamp: DateTime<Utc>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame_id: Option<i64>,
@@ -84,23 +99,44 @@ pub struct FixOrigin {
     pub camera_id: Option<i64>,
 }
 
-/// Readings, windows and captures of one site, reset when its readers or window change.
+/// The live state of one site: its captures and its clock.
 struct LiveSite {
-    reader_ids: Vec<i64>,
-    window_ms: i64,
-    windows: ReadingWindows,
     captures: Vec<ActiveCapture>,
+    clock: SiteClock,
+}
+
+impl LiveSite {
+    /// Until a reading or frame sets it, the site's clock reads the server's.
+    fn new() -> Self {
+        Self {
+            captures: Vec::new(),
+            clock: SiteClock::new(Utc::now().timestamp_millis()),
+        }
+    }
+}
+
+/// An object's location as stored before a restart: served until a live track answers.
+#[derive(Debug, Clone, Copy)]
+struct Restored {
+    site_id: i64,
+    fix: LocationFix,
+    origin: FixOrigin,
+}
+
+/// What is known of every object: live tracks, and stored answers not yet replaced by one.
+#[derive(Default)]
+struct Known {
+    tracks: HashMap<i64, ObjectTrack>,
+    restored: HashMap<i64, Restored>,
 }
 
 pub struct Tracker {
     store: Store,
     events: EventBus,
+    params: TrackerParams,
     runtimes: Mutex<HashMap<i64, Arc<SiteRuntime>>>,
     live: Mutex<HashMap<i64, LiveSite>>,
-    locations: Mutex<HashMap<i64, (LocationFix, FixOrigin)>>,
-    /// The newest RFID fix of each object, whether or not it became the location: frames
-    /// search around it.
-    rfid_fixes: Mutex<HashMap<i64, LocationFix>>,
+    objects: Mutex<Known>,
 }
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -122,7 +158,7 @@ impl Tracker {
     /// against what was known before it.
     pub async fn new(store: Store, events: EventBus) -> Result<Self, StoreError> {
         store.fail_interrupted_captures().await?;
-        let mut locations = HashMap::new();
+        let mut restored = HashMap::new();
         let now_ms = Utc::now().timestamp_millis();
         for site in store.list_sites().await? {
             for stored in store.site_locations(site.id).await? {
@@ -147,16 +183,24 @@ impl Tracker {
                     frame_id: stored.frame_id,
                     camera_id: stored.camera_id,
                 };
-                locations.insert(stored.object_id, (fix, origin));
+                let known = Restored {
+                    site_id: site.id,
+                    fix,
+                    origin,
+                };
+                restored.insert(stored.object_id, known);
             }
         }
         Ok(Self {
             store,
             events,
+            params: TrackerParams::default(),
             runtimes: Mutex::default(),
             live: Mutex::default(),
-            locations: Mutex::new(locations),
-            rfid_fixes: Mutex::default(),
+            objects: Mutex::new(Known {
+                tracks: HashMap::new(),
+                restored,
+            }),
         })
     }
 
@@ -190,20 +234,22 @@ impl Tracker {
     pub fn forget_site(&self, site_id: i64, object_ids: &[i64]) {
         self.invalidate(site_id);
         lock(&self.live).remove(&site_id);
-        let mut locations = lock(&self.locations);
+        let mut objects = lock(&self.objects);
         for id in object_ids {
-            locations.remove(id);
+            objects.tracks.remove(id);
+            objects.restored.remove(id);
         }
     }
 
     pub fn forget_object(&self, site_id: i64, object_id: i64) {
         self.invalidate(site_id);
-        lock(&self.locations).remove(&object_id);
-        lock(&self.rfid_fixes).remove(&object_id);
+        let mut objects = lock(&self.objects);
+        objects.tracks.remove(&object_id);
+        objects.restored.remove(&object_id);
     }
 
-    /// Adds readings to the site's windows and captures, then re-locates every object whose
-    /// tags were heard.
+    /// Adds readings to the site's captures and to the tracks of the objects whose tags were
+    /// heard, then publishes every answer that changed.
     pub async fn ingest(
         &self,
         runtime: &SiteRuntime,
@@ -211,8 +257,8 @@ impl Tracker {
     ) -> Result<IngestSummary, StoreError> {
         let mut summary = IngestSummary::default();
         let now_ms = Utc::now().timestamp_millis();
-        let mut touched = BTreeSet::new();
-        let fixes = {
+        let mut reads: BTreeMap<i64, Vec<(&str, usize, TagRead)>> = BTreeMap::new();
+        let site_now_ms = {
             let mut live = lock(&self.live);
             let site = Self::live_site(&mut live, runtime);
             for reading in readings {
@@ -220,6 +266,7 @@ impl Tracker {
                     summary.dropped += 1;
                     continue;
                 }
+                site.clock.advance(reading.timestamp_ms);
                 for capture in site.captures.iter_mut().filter(|c| c.epc == reading.epc) {
                     capture.record(
                         runtime.readers[reading.reader].name.clone(),
@@ -228,91 +275,141 @@ impl Tracker {
                 }
                 let Some(object_id) = runtime.owner_of(&reading.epc) else {
                     // An unknown tag is never located, so its readings are counted but not
-                    // windowed (captures keep their own): new EPCs must not grow memory.
+                    // kept (captures keep their own): new EPCs must not grow memory.
                     summary.unknown_epc += 1;
                     continue;
                 };
-                let kept = site.windows.push(
-                    &reading.epc,
-                    reading.reader,
-                    reading.rssi_dbm,
-                    reading.timestamp_ms,
-                );
-                if kept {
-                    summary.accepted += 1;
-                    touched.insert(object_id);
-                } else {
-                    summary.dropped += 1;
+                let read = TagRead {
+                    channel: 0,
+                    rssi_dbm: reading.rssi_dbm,
+                    timestamp_ms: reading.timestamp_ms,
+                    doppler_hz: reading.doppler_hz,
+                };
+                reads
+                    .entry(object_id)
+                    .or_default()
+                    .push((&reading.epc, reading.reader, read));
+            }
+            site.clock.now_ms()
+        };
+        let mut changed = Vec::new();
+        {
+            let mut objects = lock(&self.objects);
+            for (object_id, object_reads) in reads {
+                let track = self.track(&mut objects, runtime, object_id);
+                let batch: Vec<TagRead> = object_reads
+                    .iter()
+                    .filter_map(|&(epc, reader, read)| {
+                        let channel = track.channel(epc, reader)?;
+                        Some(TagRead { channel, ..read })
+                    })
+                    .collect();
+                let used = track.observe(&batch, runtime);
+                summary.accepted += used;
+                summary.dropped += object_reads.len() - used;
+                if let Some(answer) = Self::take_news(track, site_now_ms) {
+                    changed.push((object_id, answer));
                 }
             }
-            touched
-                .iter()
-                .filter_map(|&object_id| {
-                    let object = runtime.objects.get(&object_id)?;
-                    Some((object_id, Self::rfid_fix(runtime, &site.windows, object)?))
-                })
-                .collect::<Vec<_>>()
-        };
-        {
-            let mut rfid_fixes = lock(&self.rfid_fixes);
-            for (object_id, fix) in &fixes {
-                rfid_fixes.insert(*object_id, *fix);
-            }
         }
-        for (object_id, fix) in fixes {
-            self.offer(runtime, object_id, fix, FixOrigin::default())
-                .await?;
+        for (object_id, answer) in changed {
+            self.publish(runtime, object_id, &answer).await?;
         }
         Ok(summary)
     }
 
-    /// The mean of the fixes of the object's tags heard in the current window (the paper's
-    /// case 3 for several tags), or `None` when no tag can be located.
-    fn rfid_fix(
-        runtime: &SiteRuntime,
-        windows: &ReadingWindows,
-        object: &TrackedObject,
-    ) -> Option<LocationFix> {
-        let mut newest_ms = i64::MIN;
-        let fixes: Vec<rfid::Fix> = object
-            .tags
-            .iter()
-            .filter_map(|epc| {
-                let (rssi, newest) = windows.mean_rssi(epc, runtime.readers.len())?;
-                let fix = rfid::locate(&runtime.survey, &rssi, &runtime.params).ok()?;
-                newest_ms = newest_ms.max(newest);
-                Some(fix)
-            })
-            .collect();
-        let fix = rfid::mean_fix(&fixes)?;
-        Some(LocationFix {
-            x: fix.x,
-            y: fix.y,
-            z: fix.z,
-            error_m: fix.error_m,
-            source: FixSource::Rfid,
-            timestamp_ms: newest_ms,
-        })
-    }
-
-    /// Applies the location-state rule to a new fix; when it wins, persists and publishes it.
-    /// Returns whether the object's location changed.
-    pub async fn offer(
+    /// Folds a camera's fix of an object into its track; publishes the answer if it changed.
+    /// Returns whether it did.
+    pub async fn offer_vision(
         &self,
         runtime: &SiteRuntime,
         object_id: i64,
         fix: LocationFix,
+        probability: f64,
         origin: FixOrigin,
     ) -> Result<bool, StoreError> {
-        let delta_m = runtime.delta_m_or_default();
-        {
-            let mut locations = lock(&self.locations);
-            let current = locations.get(&object_id).map(|(fix, _)| fix);
-            if !location_state::replaces(current, &fix, delta_m) {
-                return Ok(false);
+        let site_now_ms = {
+            let mut live = lock(&self.live);
+            let site = Self::live_site(&mut live, runtime);
+            site.clock.advance(fix.timestamp_ms);
+            site.clock.now_ms()
+        };
+        let news = {
+            let mut objects = lock(&self.objects);
+            let track = self.track(&mut objects, runtime, object_id);
+            track.note_vision_origin(origin.frame_id, origin.camera_id);
+            track.tracker.observe_vision(VisionFix {
+                estimate: crate::fusion::tracker::Estimate {
+                    x: fix.x,
+                    y: fix.y,
+                    z: fix.z,
+                    error_m: fix.error_m,
+                },
+                source: fix.source,
+                probability,
+                timestamp_ms: fix.timestamp_ms,
+            });
+            Self::take_news(track, site_now_ms)
+        };
+        match news {
+            Some(answer) => {
+                self.publish(runtime, object_id, &answer).await?;
+                Ok(true)
             }
-            locations.insert(object_id, (fix, origin));
+            None => Ok(false),
         }
+    }
+
+    /// The object's track, created (or started over after its tags, the readers or the window
+    /// changed). A live track replaces a restored answer.
+    fn track<'a>(
+        &self,
+        objects: &'a mut Known,
+        runtime: &SiteRuntime,
+        object_id: i64,
+    ) -> &'a mut ObjectTrack {
+        let tags = runtime
+            .objects
+            .get(&object_id)
+            .map(|o| o.tags.clone())
+            .unwrap_or_default();
+        let readers = runtime.readers.len();
+        let params = TrackerParams {
+            window_ms: runtime.site.window_ms,
+            change_db: runtime.site.change_db.unwrap_or(self.params.change_db),
+            ..self.params
+        };
+        objects.restored.remove(&object_id);
+        let track = objects
+            .tracks
+            .entry(object_id)
+            .or_insert_with(|| ObjectTrack::new(runtime.site.id, tags.clone(), readers, params));
+        if !track.fits(&tags, readers, &params) {
+            *track = ObjectTrack::new(runtime.site.id, tags, readers, params);
+        }
+        track
+    }
+
+    /// The track's answer if it says something new, remembered as published.
+    fn take_news(track: &mut ObjectTrack, now_ms: i64) -> Option<Answer> {
+        let answer = track.answer(now_ms)?;
+        let news = track
+            .published
+            .is_none_or(|published| published.differs_from(&answer));
+        if news {
+            track.published = Some(answer);
+        }
+        news.then_some(answer)
+    }
+
+    /// Persists an answer and sends it to the site's stream.
+    async fn publish(
+        &self,
+        runtime: &SiteRuntime,
+        object_id: i64,
+        answer: &Answer,
+    ) -> Result<(), StoreError> {
+        let fix = answer.fix();
         let timestamp = millis_to_datetime(fix.timestamp_ms);
         self.store
             .save_location(&StoredLocation {
@@ -323,8 +420,8 @@ impl Tracker {
                 error_m: fix.error_m,
                 source: fix.source,
                 timestamp,
-                frame_id: origin.frame_id,
-                camera_id: origin.camera_id,
+                frame_id: answer.frame_id,
+                camera_id: answer.camera_id,
             })
             .await?;
         let name = runtime
@@ -338,44 +435,62 @@ impl Tracker {
             position: fix.position(),
             error_m: fix.error_m,
             source: fix.source,
+            state: answer.location.state,
+            since: millis_to_datetime(answer.location.since_ms),
+            confidence: answer.location.confidence,
             timestamp,
-            frame_id: origin.frame_id,
+            frame_id: answer.frame_id,
         };
         self.events
             .publish(runtime.site.id, vec![object_id], &event);
-        Ok(true)
+        Ok(())
     }
 
-    /// The newest RFID estimate of the object.
+    /// The object's RFID estimate of the moment, whatever its answer's source: where a camera
+    /// should look for it.
     pub fn latest_rfid_fix(&self, object_id: i64) -> Option<LocationFix> {
-        lock(&self.rfid_fixes).get(&object_id).copied()
+        let objects = lock(&self.objects);
+        let track = objects.tracks.get(&object_id)?;
+        let e = track.tracker.rfid_estimate()?;
+        Some(LocationFix {
+            x: e.x,
+            y: e.y,
+            z: e.z,
+            error_m: e.error_m,
+            source: FixSource::Rfid,
+            timestamp_ms: track.tracker.last_heard_ms()?,
+        })
     }
 
-    /// The object's current location as the tracker holds it.
-    pub fn location(&self, object_id: i64) -> Option<(LocationFix, FixOrigin)> {
-        lock(&self.locations).get(&object_id).copied()
+    /// The object's current answer, dated by its site's clock, with its age in ms.
+    pub fn location(&self, object_id: i64) -> Option<(Answer, i64)> {
+        let objects = lock(&self.objects);
+        let track = objects.tracks.get(&object_id);
+        let restored = objects.restored.get(&object_id);
+        let site_id = track.map(|t| t.site_id).or(restored.map(|r| r.site_id))?;
+        let now_ms = lock(&self.live)
+            .get(&site_id)
+            .map_or_else(|| Utc::now().timestamp_millis(), |site| site.clock.now_ms());
+        let answer = match (track, restored) {
+            (Some(track), _) => track.answer(now_ms)?,
+            (None, Some(r)) => tracks::restored_answer(
+                &r.fix,
+                r.origin.frame_id,
+                r.origin.camera_id,
+                now_ms,
+                &self.params,
+            ),
+            (None, None) => return None,
+        };
+        Some((answer, (now_ms - answer.location.timestamp_ms).max(0)))
     }
 
-    /// The site's live state, created or reset to match the runtime's readers and window.
+    /// The site's live state, created on first use.
     fn live_site<'a>(
         live: &'a mut HashMap<i64, LiveSite>,
         runtime: &SiteRuntime,
     ) -> &'a mut LiveSite {
-        let reader_ids: Vec<i64> = runtime.readers.iter().map(|r| r.id).collect();
-        let window_ms = runtime.site.window_ms;
-        let site = live.entry(runtime.site.id).or_insert_with(|| LiveSite {
-            reader_ids: reader_ids.clone(),
-            window_ms,
-            windows: ReadingWindows::new(window_ms),
-            captures: Vec::new(),
-        });
-        if site.reader_ids != reader_ids || site.window_ms != window_ms {
-            // Window vectors are indexed by reader position, which a reader change shifts.
-            site.reader_ids = reader_ids;
-            site.window_ms = window_ms;
-            site.windows = ReadingWindows::new(window_ms);
-        }
-        site
+        live.entry(runtime.site.id).or_insert_with(LiveSite::new)
     }
 }
 
@@ -392,12 +507,15 @@ mod tests {
             position: Position::new(1.5, 2.0, 0.25),
             error_m: 0.1,
             source: FixSource::Depth,
+            state: MotionState::Stationary,
+            since: millis_to_datetime(0),
+            confidence: 0.5,
             timestamp: millis_to_datetime(0),
             frame_id: Some(3),
         };
         assert_eq!(
             serde_json::to_string(&event).unwrap(),
-            r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","timestamp":"1970-01-01T00:00:00Z","frame_id":3}"#
+            r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","state":"stationary","since":"1970-01-01T00:00:00Z","confidence":0.5,"timestamp":"1970-01-01T00:00:00Z","frame_id":3}"#
         );
     }
 }

@@ -3,7 +3,9 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
-use crate::rfid::{self, LocateParams, MissingReaders, ReferencePoint, Survey};
+use crate::rfid::{
+    self, FieldModel, LocateMethod, LocateParams, MissingReaders, ReferencePoint, Survey,
+};
 use crate::store::{Fingerprint, MissingMode, Reader, Site, Store, StoreError};
 
 /// The RoS half-width used until a survey is large enough to derive one: the paper's
@@ -30,6 +32,8 @@ pub struct SiteRuntime {
     pub objects: HashMap<i64, TrackedObject>,
     tag_owner: HashMap<String, i64>,
     derived_delta_m: OnceLock<Option<f64>>,
+    /// Fitted on first use by a `field` site; `None` when the survey cannot be fitted.
+    field: OnceLock<Option<FieldModel>>,
 }
 
 /// The locate parameters a site's settings stand for; a stored k below one is corrupt data.
@@ -56,7 +60,7 @@ fn site_params(site: &Site) -> Result<LocateParams, StoreError> {
 }
 
 /// The survey of `fingerprints` over `readers`; a reader a fingerprint does not name was not heard.
-fn build_survey(readers: &[Reader], fingerprints: &[Fingerprint]) -> Survey {
+pub fn build_survey(readers: &[Reader], fingerprints: &[Fingerprint]) -> Survey {
     let mut survey = Survey::new(readers.iter().map(|r| r.name.clone()).collect());
     for fp in fingerprints {
         let rssi_dbm = readers
@@ -120,7 +124,22 @@ impl SiteRuntime {
             objects,
             tag_owner,
             derived_delta_m: OnceLock::new(),
+            field: OnceLock::new(),
         }))
+    }
+
+    /// Where an RSSI vector (one value per reader, NaN = not heard) puts a tag, by the site's
+    /// method; `None` when the survey cannot place it.
+    pub fn locate(&self, rssi_dbm: &[f32]) -> Option<rfid::Fix> {
+        match self.site.method {
+            LocateMethod::Wknn => rfid::locate(&self.survey, rssi_dbm, &self.params).ok(),
+            LocateMethod::Field => self
+                .field
+                .get_or_init(|| FieldModel::fit(&self.survey).ok())
+                .as_ref()?
+                .locate(rssi_dbm, &self.params)
+                .ok(),
+        }
     }
 
     pub fn reader_index(&self, name: &str) -> Option<usize> {

@@ -98,13 +98,11 @@ async fn impinj_events_locate_objects() {
     let location = app
         .get_ok(&format!("/api/v1/objects/{object}/location"))
         .await;
-    assert_eq!(
-        (
-            location["x"].as_f64().unwrap(),
-            location["y"].as_f64().unwrap()
-        ),
-        (0.0, 0.0)
+    let (x, y) = (
+        location["x"].as_f64().unwrap(),
+        location["y"].as_f64().unwrap(),
     );
+    assert!(x.hypot(y) < 0.1, "the tracker follows the move: {location}");
 
     let status = app
         .get_ok(&format!("/api/v1/devices/{}", device["id"]))

@@ -16,3 +16,4 @@ mod readings;
 mod restart;
 mod sites;
 mod stream;
+mod tracking;

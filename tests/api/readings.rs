@@ -42,14 +42,16 @@ async fn readings_locate_the_object() {
     assert_eq!(listed[0]["location"]["x"], 2.0);
 }
 
+/// The tracker runs on the readings' clock: a tag heard elsewhere five seconds later (by its
+/// timestamps, not by when they arrive) is followed in the next answer.
 #[tokio::test]
-async fn windows_follow_reading_timestamps() {
+async fn a_move_shows_in_the_next_answer_on_the_readings_clock() {
     let app = spawn_app().await;
     let site = app.surveyed_site("lab").await;
     let object = app.create_object(site, "guitar", &["E1"]).await;
     app.post_readings(site, at_two_zero("E1", "2026-01-01T10:00:00Z"))
         .await;
-    // Five seconds later by the readings' clock, the tag sits at (0,0): the old window is gone.
+    // Five seconds later by the readings' clock, the tag sits at (0,0).
     let readings = json!([
         {"epc": "E1", "reader": "r1", "rssi_dbm": -40.0, "timestamp": "2026-01-01T10:00:05Z"},
         {"epc": "E1", "reader": "r2", "rssi_dbm": -80.0, "timestamp": "2026-01-01T10:00:05Z"},
@@ -58,13 +60,12 @@ async fn windows_follow_reading_timestamps() {
     let location = app
         .get_ok(&format!("/api/v1/objects/{object}/location"))
         .await;
-    assert_eq!(
-        (
-            location["x"].as_f64().unwrap(),
-            location["y"].as_f64().unwrap()
-        ),
-        (0.0, 0.0)
+    let (x, y) = (
+        location["x"].as_f64().unwrap(),
+        location["y"].as_f64().unwrap(),
     );
+    assert!(x.hypot(y) < 0.1, "{location}");
+    assert_ne!(location["state"], "stationary", "{location}");
 }
 
 #[tokio::test]

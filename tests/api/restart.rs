@@ -46,11 +46,14 @@ async fn data_survives_a_restart() {
         app.get_ok(&format!("/api/v1/objects/{object}")).await["tags"],
         json!(["E1"])
     );
-    assert_eq!(
-        app.get_ok(&format!("/api/v1/objects/{object}/location"))
-            .await,
-        before
-    );
+    // The stored fix comes back; what it knows of motion and freshness starts over.
+    let after = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+    for key in ["x", "y", "z", "error_m", "source", "timestamp"] {
+        assert_eq!(after[key], before[key], "{key}: {after} vs {before}");
+    }
+    assert_eq!(after["state"], "unknown", "{after}");
     // and it still locates
     let fix = app
         .post_ok(

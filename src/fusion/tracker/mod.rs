@@ -250,17 +250,32 @@ impl ObjectTracker {
         &self.params
     }
 
-    /// Folds in a batch of reads (any order within a window) and refreshes the RFID estimate.
-    pub fn observe(&mut self, reads: &[TagRead], locator: &impl Locator) {
-        for read in reads {
-            self.observe_one(read, locator);
-        }
-        self.refresh_rfid(locator);
+    /// When a read of the object was last heard, ms.
+    pub fn last_heard_ms(&self) -> Option<i64> {
+        self.last_heard_ms
     }
 
-    fn observe_one(&mut self, read: &TagRead, locator: &impl Locator) {
+    /// The RFID estimate of the moment (a still object's pooled reads, else the open window):
+    /// where a camera should look, whatever the answer's source.
+    pub fn rfid_estimate(&self) -> Option<Estimate> {
+        self.rfid
+    }
+
+    /// Folds in a batch of reads (any order within a window) and refreshes the RFID estimate.
+    /// Returns how many reads were used: a moving track drops reads older than its window, and
+    /// reads on unknown channels or without a finite RSSI are dropped.
+    pub fn observe(&mut self, reads: &[TagRead], locator: &impl Locator) -> usize {
+        let used = reads
+            .iter()
+            .filter(|read| self.observe_one(read, locator))
+            .count();
+        self.refresh_rfid(locator);
+        used
+    }
+
+    fn observe_one(&mut self, read: &TagRead, locator: &impl Locator) -> bool {
         if read.channel >= self.channels || !read.rssi_dbm.is_finite() {
-            return;
+            return false;
         }
         let gap = self
             .last_heard_ms
@@ -280,8 +295,9 @@ impl ObjectTracker {
             // Late for its window: still tags keep it, a moving track has moved on.
             if self.state == MotionState::Stationary {
                 self.still[read.channel].push(read.rssi_dbm);
+                return true;
             }
-            return;
+            return false;
         }
         if read.timestamp_ms >= start_ms + window_ms {
             self.close_window(locator);
@@ -297,6 +313,7 @@ impl ObjectTracker {
             self.last_heard_ms
                 .map_or(read.timestamp_ms, |t| t.max(read.timestamp_ms)),
         );
+        true
     }
 
     fn open_window(&self, start_ms: i64) -> OpenWindow {
@@ -350,10 +367,18 @@ impl ObjectTracker {
             }
             MotionState::Moving | MotionState::Unknown => {
                 self.track_window(&window, end_ms, locator);
-                let quiet = !doppler
-                    && self.previous.as_ref().is_some_and(|previous| {
-                        !test.moved(&test.shift(previous, &window.moments))
-                    });
+                let moved = self
+                    .previous
+                    .as_ref()
+                    .is_some_and(|previous| test.moved(&test.shift(previous, &window.moments)));
+                let quiet = !doppler && self.previous.is_some() && !moved;
+                if (doppler || moved) && self.anchor.is_some() {
+                    // A camera fix taken before the track settled holds until the tag moves.
+                    self.start_moving(window.start_ms);
+                    self.track_window(&window, end_ms, locator);
+                    self.previous = Some(window.moments);
+                    return;
+                }
                 if quiet {
                     if self.quiet_windows == 0 {
                         let previous = self.previous.as_ref().expect("quiet needs a previous");
@@ -405,10 +430,12 @@ impl ObjectTracker {
         self.quiet_windows = 0;
         self.previous = None;
         self.kalman = None;
-        self.anchor = self
-            .last_vision
-            .filter(|v| v.timestamp_ms >= self.settle_start_ms)
-            .map(anchor_of);
+        // A fix held since the unknown period began, else one seen while settling.
+        self.anchor = self.anchor.or_else(|| {
+            self.last_vision
+                .filter(|v| v.timestamp_ms >= self.settle_start_ms)
+                .map(anchor_of)
+        });
     }
 
     /// A moving track's per-window fix.
@@ -455,7 +482,9 @@ impl ObjectTracker {
         }
         self.last_vision = Some(fix);
         match self.state {
-            MotionState::Stationary => match self.anchor {
+            // Unknown: nothing says the object moves, so a camera fix holds as it does for a
+            // still one, until the RSSI, Doppler or a far fix says otherwise.
+            MotionState::Stationary | MotionState::Unknown => match self.anchor {
                 None => self.anchor = Some(anchor_of(fix)),
                 Some(anchor) => {
                     let far = (anchor.x - fix.estimate.x).hypot(anchor.y - fix.estimate.y)
@@ -474,7 +503,7 @@ impl ObjectTracker {
                     }
                 }
             },
-            MotionState::Moving | MotionState::Unknown => {
+            MotionState::Moving => {
                 let params = self.params;
                 let sigma = sigma_of(fix.estimate.error_m);
                 match &mut self.kalman {
@@ -505,10 +534,23 @@ impl ObjectTracker {
                 error_m: anchor.variance.sqrt() * coverage_radius_per_sigma(),
             });
         }
-        if let Some(kalman) = self
+        if let Some(mut kalman) = self
             .kalman
             .filter(|_| self.state != MotionState::Stationary)
         {
+            // A moving track answers with the open window too, tentatively: the filter is
+            // only committed when the window closes, but the answer should not lag a window.
+            let open_window_heard = self
+                .window
+                .as_ref()
+                .is_some_and(|w| w.moments.iter().any(|m| m.n > 0));
+            if let (true, Some(fix), Some(heard_ms)) =
+                (open_window_heard, self.rfid, self.last_heard_ms)
+            {
+                let params = self.params;
+                kalman.predict(heard_ms, params.accel_mps2, params.max_speed_mps);
+                kalman.update(fix.x, fix.y, sigma_of(fix.error_m));
+            }
             let (x, y) = kalman.position();
             // position_sigma_m is sqrt(var x + var y): per axis it is that over sqrt 2.
             let sigma = kalman.position_sigma_m() / std::f64::consts::SQRT_2;
@@ -547,11 +589,6 @@ impl ObjectTracker {
         .into_iter()
         .flatten()
         .max()?;
-        let sigma = sigma_of(estimate.error_m).max(1e-6);
-        let within =
-            1.0 - (-(CONFIDENCE_RADIUS_M * CONFIDENCE_RADIUS_M) / (2.0 * sigma * sigma)).exp();
-        let age_ms = (now_ms - evidence_ms).max(0) as f64;
-        let fresh = 0.5f64.powf(age_ms / self.params.stale_half_life_ms.max(1) as f64);
         Some(TrackedLocation {
             estimate,
             source,
@@ -562,9 +599,26 @@ impl ObjectTracker {
                 self.since_ms
             },
             timestamp_ms: evidence_ms,
-            confidence: (identity * within * fresh).clamp(0.0, 1.0),
+            confidence: confidence(
+                estimate.error_m,
+                now_ms - evidence_ms,
+                identity,
+                &self.params,
+            ),
         })
     }
+}
+
+/// The probability that the object is within [`CONFIDENCE_RADIUS_M`] of an answer claiming
+/// `error_m`, resting on evidence `age_ms` old whose identity (that it is this object at all)
+/// holds with probability `identity`: the Rayleigh mass inside the radius, halved every
+/// `stale_half_life_ms`.
+pub fn confidence(error_m: f64, age_ms: i64, identity: f64, params: &TrackerParams) -> f64 {
+    let sigma = sigma_of(error_m).max(1e-6);
+    let within = 1.0 - (-(CONFIDENCE_RADIUS_M * CONFIDENCE_RADIUS_M) / (2.0 * sigma * sigma)).exp();
+    let age_ms = age_ms.max(0) as f64;
+    let fresh = 0.5f64.powf(age_ms / params.stale_half_life_ms.max(1) as f64);
+    (identity * within * fresh).clamp(0.0, 1.0)
 }
 
 fn anchor_of(fix: VisionFix) -> Anchor {

@@ -158,6 +158,37 @@ fn a_camera_fix_holds_while_only_rfid_is_heard() {
 }
 
 #[test]
+fn a_camera_fix_before_the_first_reading_holds_once_the_tag_is_heard() {
+    // After a restart or on a new object the camera may see it before RFID has settled.
+    let mut noise = Noise(29);
+    let mut tracker = tracker();
+    tracker.observe_vision(VisionFix {
+        estimate: Estimate {
+            x: 1.1,
+            y: 2.3,
+            z: 0.5,
+            error_m: 0.1,
+        },
+        source: FixSource::Rgb,
+        probability: 0.9,
+        timestamp_ms: 0,
+    });
+    let answers = stream(&mut tracker, (1.2, 2.0), 0..60, &mut noise);
+    for answer in &answers {
+        assert!(distance(answer, 1.1, 2.3) < 0.2, "{answer:?}");
+        assert_eq!(answer.source, FixSource::Rgb);
+    }
+    assert_eq!(answers.last().unwrap().state, MotionState::Stationary);
+    // And a real move still ends it.
+    let moved = stream(&mut tracker, (3.4, 0.4), 60..70, &mut noise);
+    assert!(
+        distance(moved.last().unwrap(), 3.4, 0.4) < 0.6,
+        "{:?}",
+        moved.last()
+    );
+}
+
+#[test]
 fn a_move_is_followed_within_three_windows_and_then_the_tag_is_still_again() {
     let mut noise = Noise(3);
     let mut tracker = tracker();

@@ -305,6 +305,9 @@ mod tests {
             antenna_id: 2,
             rssi_dbm: -61.25,
             timestamp: DateTime::from_timestamp_millis(1_700_000_000_123).unwrap(),
+            channel_index: None,
+            phase_rad: None,
+            doppler_hz: None,
         };
         // 1_700_000_000 s is 2023-11-14T22:13:20Z.
         assert_eq!(
@@ -320,6 +323,9 @@ mod tests {
             antenna_id,
             rssi_dbm,
             timestamp: DateTime::from_timestamp_millis(0).unwrap(),
+            channel_index: None,
+            phase_rad: None,
+            doppler_hz: None,
         };
         let mut tally = Tally::default();
         for r in [

@@ -134,6 +134,11 @@ pub struct DeviceRead {
     pub rssi_dbm: f64,
     /// The reader's timestamp, or the time of arrival when it sent none.
     pub timestamp: DateTime<Utc>,
+    /// The hop channel the tag was seen on (LLRP ChannelIndex), when reported.
+    pub channel_index: Option<u16>,
+    /// Impinj's RF phase angle and Doppler estimate, when the reader sends them.
+    pub phase_rad: Option<f64>,
+    pub doppler_hz: Option<f64>,
 }
 
 #[derive(Debug, Error)]
@@ -357,6 +362,9 @@ impl Sink<'_> {
                 antenna_id: read.antenna_id,
                 rssi_dbm: read.rssi_dbm,
                 timestamp,
+                channel_index: read.channel_index,
+                phase_rad: None,
+                doppler_hz: None,
             };
             reads.send(device_read).await.map_err(|_| ReceiverGone)?;
             delivered += 1;
