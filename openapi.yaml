@@ -26,16 +26,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -52,16 +46,10 @@ paths:
       responses:
         '204':
           description: Deleted with its frames
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/cameras/{camera}/frames:
@@ -115,37 +103,37 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Wrong image size, 8-bit depth, truncated image, bad mode
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full; retry after the Retry-After seconds
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/cameras/{camera}/frames/{frame}:
@@ -173,16 +161,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/FrameResult'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera or frame
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/cameras/{camera}/frames/{frame}/rgb:
@@ -208,16 +190,10 @@ paths:
           description: The uploaded image of one of the camera's latest frames
           content:
             image/png: {}
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such frame, or no longer kept
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/devices/{device}:
@@ -239,16 +215,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -265,16 +235,10 @@ paths:
       responses:
         '204':
           description: Deleted; its connection is closed
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}:
@@ -296,16 +260,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -322,16 +280,10 @@ paths:
       responses:
         '204':
           description: Deleted
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/detector:
@@ -353,16 +305,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or not trained yet
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/detector/train:
@@ -390,40 +336,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Samples missing for a view, or invalid C
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/location:
@@ -447,8 +375,6 @@ paths:
           - number
           - 'null'
           format: double
-          maximum: 10000
-          minimum: -10000
       - name: from_y
         in: query
         required: false
@@ -457,8 +383,6 @@ paths:
           - number
           - 'null'
           format: double
-          maximum: 10000
-          minimum: -10000
       - name: heading_deg
         in: query
         description: 'Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.'
@@ -468,8 +392,6 @@ paths:
           - number
           - 'null'
           format: double
-          maximum: 360
-          minimum: -360
       responses:
         '200':
           description: The object's freshest location, with directions when from_x and from_y are given
@@ -477,22 +399,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocationView'
-        '400':
-          description: A path parameter does not parse; A query parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or never located
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/objects/{object}/samples:
@@ -524,25 +440,25 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Missing or unknown label, no image, corrupt image
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites:
@@ -576,82 +492,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
-        '400':
-          description: Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-  /api/v1/sites/import:
-    post:
-      tags:
-      - sites
-      operationId: sites_import
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/SiteDocument'
-        required: true
-      responses:
-        '201':
-          description: A new site made from the document
-          content:
             application/json:
-              schema:
-                $ref: '#/components/schemas/ImportedView'
-        '400':
-          description: Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: A site of this name exists; nothing was imported
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: An invalid item, named by its path; nothing was imported
-          content:
-            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}:
@@ -673,16 +523,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     delete:
@@ -699,16 +543,10 @@ paths:
       responses:
         '204':
           description: Deleted with everything in it
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     patch:
@@ -735,40 +573,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/cameras:
@@ -792,16 +612,10 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Camera'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -828,40 +642,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid intrinsics, rotation or size
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/captures:
@@ -889,34 +685,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/captures/{capture}:
@@ -944,16 +722,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or capture
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/devices:
@@ -977,16 +749,10 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/DeviceView'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -1013,71 +779,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid kind, host, antenna or unknown reader
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-  /api/v1/sites/{site}/export:
-    get:
-      tags:
-      - sites
-      operationId: sites_export
-      parameters:
-      - name: site
-        in: path
-        required: true
-        schema:
-          type: integer
-          format: int64
-      responses:
-        '200':
-          description: The site and everything in it, as POST /api/v1/sites/import takes it
-          content:
             application/json:
-              schema:
-                $ref: '#/components/schemas/SiteDocument'
-        '400':
-          description: The site id is not an integer
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such site
-          content:
-            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints:
@@ -1102,26 +819,17 @@ paths:
           - 'null'
       responses:
         '200':
-          description: 'The survey: JSON, or with `Accept: text/csv` the CSV that the import takes back; both import as they are'
+          description: The survey
           content:
             application/json:
               schema:
                 type: array
                 items:
                   $ref: '#/components/schemas/Fingerprint'
-            text/csv:
-              schema:
-                type: string
-        '400':
-          description: A path parameter does not parse; A query parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -1148,34 +856,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Fingerprint'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field or unknown reader
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints/evaluation:
@@ -1198,8 +888,7 @@ paths:
           type:
           - integer
           - 'null'
-          maximum: 100
-          minimum: 1
+          minimum: 0
       - name: weighting
         in: query
         description: '`idw`, `uniform` or `paper`; defaults to the site''s.'
@@ -1215,22 +904,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/EvaluationView'
-        '400':
-          description: A path parameter does not parse; A query parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid parameter or too few positions
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints/import:
@@ -1250,7 +933,9 @@ paths:
         content:
           application/json:
             schema:
-              $ref: '#/components/schemas/FingerprintRows'
+              type: array
+              items:
+                $ref: '#/components/schemas/FingerprintInput'
           text/csv:
             schema:
               type: string
@@ -1265,31 +950,31 @@ paths:
         '400':
           description: Malformed body
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Neither JSON nor CSV
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: A row is invalid; nothing was imported
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/fingerprints/{fingerprint}:
@@ -1313,16 +998,10 @@ paths:
       responses:
         '204':
           description: Deleted
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or fingerprint
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/locate:
@@ -1350,34 +1029,16 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocateResponse'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid RSSI, unknown reader, or location unknown
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/objects:
@@ -1409,16 +1070,10 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/ObjectView'
-        '400':
-          description: A path parameter does not parse; A query parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -1445,40 +1100,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name or tag taken in the site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readers:
@@ -1502,16 +1139,10 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Reader'
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
     post:
@@ -1538,40 +1169,22 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Reader'
-        '400':
-          description: A path parameter does not parse; Malformed JSON
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body too large
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readers/{reader}:
@@ -1595,16 +1208,10 @@ paths:
       responses:
         '204':
           description: Deleted; fingerprints keep their values but the survey ignores them
-        '400':
-          description: A path parameter does not parse
-          content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or reader
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readings:
@@ -1635,31 +1242,25 @@ paths:
         '400':
           description: Malformed JSON
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Too many readings
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/readings/impinj:
@@ -1675,12 +1276,9 @@ paths:
           type: integer
           format: int64
       requestBody:
-        description: A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)
+        description: A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)
         content:
           application/json:
-            schema:
-              $ref: '#/components/schemas/ImpinjEvents'
-          application/x-ndjson:
             schema:
               type: string
         required: true
@@ -1694,31 +1292,25 @@ paths:
         '400':
           description: Not JSON / NDJSON
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not application/json
-          content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: An invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /api/v1/sites/{site}/stream:
@@ -1739,13 +1331,44 @@ paths:
         '400':
           description: Not a WebSocket upgrade
           content:
-            application/problem+json:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/problem+json:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /api/v1/sites/{site}/tune:
+    post:
+      tags:
+      - sites
+      operationId: sites_tune
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The best settings found, applied, with the error before and after
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TuneReport'
+        '404':
+          description: No such site
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: No survey to tune on
+          content:
+            application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
   /healthz:
@@ -1774,6 +1397,33 @@ paths:
                 type: string
 components:
   schemas:
+    AppliedSettings:
+      type: object
+      description: The settings `tune` applied.
+      required:
+      - method
+      - k
+      - weighting
+      - missing
+      - default_rssi_dbm
+      - change_db
+      properties:
+        change_db:
+          type: number
+          format: double
+          description: The tracker's RSSI change threshold, dB.
+        default_rssi_dbm:
+          type: number
+          format: double
+        k:
+          type: integer
+          format: int64
+        method:
+          $ref: '#/components/schemas/LocateMethod'
+        missing:
+          $ref: '#/components/schemas/MissingMode'
+        weighting:
+          $ref: '#/components/schemas/Weighting'
     Camera:
       type: object
       description: A calibrated RGB-D camera of a site.
@@ -1815,38 +1465,6 @@ components:
           minimum: 0
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
-    CameraDocument:
-      type: object
-      required:
-      - name
-      - width
-      - height
-      - intrinsics
-      - world_to_camera
-      - depth_scale_m
-      properties:
-        depth_scale_m:
-          type: number
-          format: double
-          maximum: 1
-          minimum: 1e-6
-        height:
-          type: integer
-          format: int32
-          maximum: 4096
-          minimum: 16
-        intrinsics:
-          $ref: '#/components/schemas/CameraIntrinsics'
-        name:
-          $ref: '#/components/schemas/Name'
-        width:
-          type: integer
-          format: int32
-          maximum: 4096
-          minimum: 16
-        world_to_camera:
-          $ref: '#/components/schemas/WorldToCamera'
-      additionalProperties: false
     CameraIntrinsics:
       type: object
       description: Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
@@ -1869,17 +1487,12 @@ components:
           items:
             type: number
             format: double
-          description: '[k1, k2, p1, p2, k3].'
-          maxItems: 5
-          minItems: 5
         fx:
           type: number
           format: double
-          exclusiveMinimum: 0
         fy:
           type: number
           format: double
-          exclusiveMinimum: 0
       additionalProperties: false
     Capture:
       type: object
@@ -1973,22 +1586,18 @@ components:
           - number
           - 'null'
           format: double
-          maximum: 1
-          minimum: 1e-6
         height:
           type: integer
           format: int32
-          maximum: 4096
-          minimum: 16
+          minimum: 0
         intrinsics:
           $ref: '#/components/schemas/CameraIntrinsics'
         name:
-          $ref: '#/components/schemas/Name'
+          type: string
         width:
           type: integer
           format: int32
-          maximum: 4096
-          minimum: 16
+          minimum: 0
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
       additionalProperties: false
@@ -2004,24 +1613,18 @@ components:
           - integer
           - 'null'
           format: int64
-          maximum: 60000
-          minimum: 10
         epc:
-          $ref: '#/components/schemas/Epc'
+          type: string
         survey:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/Name'
+          type:
+          - string
+          - 'null'
         x:
           type: number
           format: double
-          maximum: 10000.001
-          minimum: -0.001
         y:
           type: number
           format: double
-          maximum: 10000.001
-          minimum: -0.001
         z:
           type:
           - number
@@ -2047,16 +1650,15 @@ components:
           - boolean
           - 'null'
         host:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/Name'
-            description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+          type:
+          - string
+          - 'null'
+          description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
         kind:
           type: string
           description: '`llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).'
-          pattern: ^(llrp|impinj-iot)$
         name:
-          $ref: '#/components/schemas/Name'
+          type: string
         port:
           type:
           - integer
@@ -2075,21 +1677,16 @@ components:
         height_m:
           type: number
           format: double
-          maximum: 100
-          minimum: 0.01
         name:
-          $ref: '#/components/schemas/Name'
+          type: string
         tags:
           type: array
           items:
-            $ref: '#/components/schemas/Epc'
-          minItems: 1
-          uniqueItems: true
+            type: string
+          description: EPCs of the tags the object carries (one or more).
         width_m:
           type: number
           format: double
-          maximum: 100
-          minimum: 0.01
         window:
           oneOf:
           - type: 'null'
@@ -2104,7 +1701,7 @@ components:
       - z
       properties:
         name:
-          $ref: '#/components/schemas/Name'
+          type: string
           description: Unique in the site; readings and fingerprints name readers by it.
         x:
           type: number
@@ -2123,42 +1720,47 @@ components:
       - width_m
       - length_m
       properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The tracker's RSSI change threshold, dB; absent = the tracker's default.
         default_rssi_dbm:
           type:
           - number
           - 'null'
           format: double
           description: RSSI standing for "not heard" in `fill` mode (the paper's -90 dBm).
-          maximum: 0
-          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
-          maximum: 10000
-          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
           description: Neighbours averaged by WKNN.
-          maximum: 100
-          minimum: 1
         length_m:
           type: number
           format: double
-          maximum: 10000
-          minimum: 0.1
+        method:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LocateMethod'
+            description: |-
+              `wknn` (default: weighted k nearest reference points) or `field` (the interpolated
+              per-reader field, located by maximum likelihood on a fine grid).
         missing:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
             description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
         name:
-          $ref: '#/components/schemas/Name'
+          type: string
         weighting:
           oneOf:
           - type: 'null'
@@ -2167,15 +1769,11 @@ components:
         width_m:
           type: number
           format: double
-          maximum: 10000
-          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
-          maximum: 600000
-          minimum: 1
       additionalProperties: false
     DetectionView:
       type: object
@@ -2187,17 +1785,29 @@ components:
       - error_m
       - source
       - score
+      - probability
+      - confidence
       - bbox
       - ros1
       properties:
         bbox:
           $ref: '#/components/schemas/RectView'
+        confidence:
+          type: number
+          format: double
+          description: |-
+            The probability that this fix is the object, given the detector, the RFID estimate and
+            the depth check.
         error_m:
           type: number
           format: double
         object_id:
           type: integer
           format: int64
+        probability:
+          type: number
+          format: double
+          description: The detector's calibrated probability that the box holds the object.
         ros1:
           $ref: '#/components/schemas/RectView'
         ros2:
@@ -2219,22 +1829,6 @@ components:
         z:
           type: number
           format: double
-    DetectorDocument:
-      type: object
-      description: 'An object''s newest trained detector: the model as the detector service stores it.'
-      required:
-      - object
-      - model
-      - summary
-      properties:
-        model:
-          type: object
-        object:
-          type: string
-          description: The name of the object in `objects` it detects.
-        summary:
-          type: object
-      additionalProperties: false
     DetectorSummary:
       type: object
       description: A trained detector as shown, and as stored beside its model.
@@ -2245,11 +1839,6 @@ components:
       - views
       - trained_at
       properties:
-        held_out:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/HeldOutSummary'
-            description: Absent for detectors trained before held-out scores were kept.
         object_id:
           type: integer
           format: int64
@@ -2266,40 +1855,6 @@ components:
           items:
             type: integer
             minimum: 0
-    DeviceDocument:
-      type: object
-      description: 'A device as exported: what it is and where, never a credential.'
-      required:
-      - name
-      - kind
-      - port
-      - antennas
-      - enabled
-      properties:
-        antennas:
-          type: object
-          description: Antenna id -> reader name.
-          additionalProperties:
-            type: string
-          propertyNames:
-            type: string
-        enabled:
-          type: boolean
-        host:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/Name'
-        kind:
-          type: string
-          pattern: ^(llrp|impinj-iot)$
-        name:
-          $ref: '#/components/schemas/Name'
-        port:
-          type: integer
-          format: int32
-          maximum: 65535
-          minimum: 1
-      additionalProperties: false
     DeviceStatus:
       type: object
       required:
@@ -2376,9 +1931,6 @@ components:
           site_id:
             type: integer
             format: int64
-    Epc:
-      type: string
-      pattern: '^[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*(?:[-: \t]*[0-9A-Fa-f]){1,128}[-: \t]*[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*$'
     EvaluationView:
       type: object
       description: |-
@@ -2474,56 +2026,6 @@ components:
         z:
           type: number
           format: double
-    FingerprintDocument:
-      type: object
-      required:
-      - x
-      - y
-      - z
-      - survey
-      - rssi
-      properties:
-        rssi:
-          type: object
-          additionalProperties:
-            type:
-            - number
-            - 'null'
-            maximum: 0
-            minimum: -120
-        rssi_std:
-          type:
-          - object
-          - 'null'
-          additionalProperties:
-            type:
-            - number
-            - 'null'
-            maximum: 120
-            minimum: 0
-        samples:
-          type:
-          - integer
-          - 'null'
-          format: int64
-          maximum: 4294967295
-          minimum: 0
-        survey:
-          $ref: '#/components/schemas/Name'
-        x:
-          type: number
-          format: double
-          maximum: 10000.001
-          minimum: -0.001
-        y:
-          type: number
-          format: double
-          maximum: 10000.001
-          minimum: -0.001
-        z:
-          type: number
-          format: double
-      additionalProperties: false
     FingerprintInput:
       type: object
       required:
@@ -2533,12 +2035,14 @@ components:
       properties:
         rssi:
           type: object
+          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            maximum: 0
-            minimum: -120
+            format: double
+          propertyNames:
+            type: string
         rssi_std:
           type:
           - object
@@ -2547,41 +2051,31 @@ components:
             type:
             - number
             - 'null'
-            maximum: 120
-            minimum: 0
+            format: double
+          propertyNames:
+            type: string
         samples:
           type:
           - integer
           - 'null'
           format: int64
-          maximum: 4294967295
-          minimum: 0
         survey:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/Name'
-            description: Several surveys of one site (e.g. one per tag orientation) are matched together.
+          type:
+          - string
+          - 'null'
+          description: Several surveys of one site (e.g. one per tag orientation) are matched together.
         x:
           type: number
           format: double
-          maximum: 10000.001
-          minimum: -0.001
         y:
           type: number
           format: double
-          maximum: 10000.001
-          minimum: -0.001
         z:
           type:
           - number
           - 'null'
           format: double
       additionalProperties: false
-    FingerprintRows:
-      type: array
-      items:
-        $ref: '#/components/schemas/ImportedFingerprint'
-      minItems: 1
     FixSource:
       type: string
       enum:
@@ -2650,35 +2144,6 @@ components:
       properties:
         status:
           type: string
-    HeldOutSummary:
-      type: object
-      description: |-
-        How the detector did on samples held out of its training (grouped cross-validation), at the
-        hit threshold chosen there.
-      required:
-      - positives
-      - negatives
-      - precision
-      - recall
-      - hit_threshold
-      properties:
-        hit_threshold:
-          type: number
-          format: float
-          description: SVM score a window needs to count as a detection.
-        negatives:
-          type: integer
-          minimum: 0
-        positives:
-          type: integer
-          description: Held-out object windows (mirror images included) and other windows (mined ones included).
-          minimum: 0
-        precision:
-          type: number
-          format: double
-        recall:
-          type: number
-          format: double
     ImpinjAccepted:
       type: object
       required:
@@ -2697,9 +2162,6 @@ components:
           type: integer
           description: Tag events whose hostname or antenna maps to no reader of the site (see its devices).
           minimum: 0
-    ImpinjEvents:
-      type: array
-      items: {}
     ImportSummary:
       type: object
       required:
@@ -2708,115 +2170,11 @@ components:
         imported:
           type: integer
           minimum: 0
-    ImportedFingerprint:
-      type: object
-      description: |-
-        A fingerprint as the import takes it: `FingerprintInput`'s fields, and the `id`, `site_id`
-        and `created_at` of a listing, which are ignored, so that a listing imports as it is.
-      required:
-      - x
-      - y
-      - rssi
-      properties:
-        created_at:
-          type:
-          - string
-          - 'null'
-          format: date-time
-          description: Ignored.
-        id:
-          type:
-          - integer
-          - 'null'
-          format: int64
-          description: Ignored.
-        rssi:
-          type: object
-          additionalProperties:
-            type:
-            - number
-            - 'null'
-            maximum: 0
-            minimum: -120
-        rssi_std:
-          type:
-          - object
-          - 'null'
-          additionalProperties:
-            type:
-            - number
-            - 'null'
-            maximum: 120
-            minimum: 0
-        samples:
-          type:
-          - integer
-          - 'null'
-          format: int64
-          maximum: 4294967295
-          minimum: 0
-        site_id:
-          type:
-          - integer
-          - 'null'
-          format: int64
-          description: 'Ignored: the fingerprint goes to the site of the URL.'
-        survey:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/Name'
-        x:
-          type: number
-          format: double
-          maximum: 10000.001
-          minimum: -0.001
-        y:
-          type: number
-          format: double
-          maximum: 10000.001
-          minimum: -0.001
-        z:
-          type:
-          - number
-          - 'null'
-          format: double
-      additionalProperties: false
-    ImportedView:
-      type: object
-      description: The site an import made.
-      required:
-      - id
-      - name
-      - readers
-      - fingerprints
-      - objects
-      - cameras
-      - devices
-      - detectors
-      properties:
-        cameras:
-          type: integer
-          minimum: 0
-        detectors:
-          type: integer
-          minimum: 0
-        devices:
-          type: integer
-          minimum: 0
-        fingerprints:
-          type: integer
-          minimum: 0
-        id:
-          type: integer
-          format: int64
-        name:
-          type: string
-        objects:
-          type: integer
-          minimum: 0
-        readers:
-          type: integer
-          minimum: 0
+    LocateMethod:
+      type: string
+      enum:
+      - wknn
+      - field
     LocateRequest:
       type: object
       required:
@@ -2826,16 +2184,17 @@ components:
           type:
           - integer
           - 'null'
-          maximum: 100
-          minimum: 1
+          minimum: 0
         rssi:
           type: object
+          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            maximum: 0
-            minimum: -120
+            format: double
+          propertyNames:
+            type: string
         weighting:
           oneOf:
           - type: 'null'
@@ -2875,8 +2234,16 @@ components:
       - z
       - error_m
       - source
+      - state
+      - since
+      - confidence
       - timestamp
+      - age_s
       properties:
+        age_s:
+          type: number
+          format: double
+          description: Seconds since then, on the site's clock (the readings' own timestamps).
         bearing_deg:
           type:
           - number
@@ -2893,6 +2260,10 @@ components:
           - 'null'
           format: int32
           minimum: 0
+        confidence:
+          type: number
+          format: double
+          description: The probability that the object is within a metre of (x, y).
         distance_m:
           type:
           - number
@@ -2901,6 +2272,7 @@ components:
         error_m:
           type: number
           format: double
+          description: Radius that holds the object with probability 0.68.
         frame_id:
           type:
           - integer
@@ -2910,11 +2282,18 @@ components:
           type:
           - string
           - 'null'
+        since:
+          type: string
+          format: date-time
+          description: 'When the object''s current state began: for a still object, when it last stopped.'
         source:
           $ref: '#/components/schemas/FixSource'
+        state:
+          $ref: '#/components/schemas/MotionState'
         timestamp:
           type: string
           format: date-time
+          description: When the newest evidence behind the answer was taken.
         x:
           type: number
           format: double
@@ -2929,10 +2308,12 @@ components:
       enum:
       - penalty
       - fill
-    Name:
+    MotionState:
       type: string
-      maxLength: 128
-      pattern: ^[^\u0000-\u001F\u007F-\u009F]*[^\u0000-\u001F\u007F-\u009F\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000][^\u0000-\u001F\u007F-\u009F]*$
+      enum:
+      - unknown
+      - stationary
+      - moving
     NeighborView:
       type: object
       required:
@@ -2957,36 +2338,6 @@ components:
         y:
           type: number
           format: double
-    ObjectDocument:
-      type: object
-      required:
-      - name
-      - tags
-      - width_m
-      - height_m
-      - window
-      properties:
-        height_m:
-          type: number
-          format: double
-          maximum: 100
-          minimum: 0.01
-        name:
-          $ref: '#/components/schemas/Name'
-        tags:
-          type: array
-          items:
-            $ref: '#/components/schemas/Epc'
-          minItems: 1
-          uniqueItems: true
-        width_m:
-          type: number
-          format: double
-          maximum: 100
-          minimum: 0.01
-        window:
-          $ref: '#/components/schemas/WindowDocument'
-      additionalProperties: false
     ObjectView:
       allOf:
       - type: object
@@ -3071,26 +2422,6 @@ components:
         z:
           type: number
           format: double
-    ReaderDocument:
-      type: object
-      required:
-      - name
-      - x
-      - y
-      - z
-      properties:
-        name:
-          $ref: '#/components/schemas/Name'
-        x:
-          type: number
-          format: double
-        y:
-          type: number
-          format: double
-        z:
-          type: number
-          format: double
-      additionalProperties: false
     ReadingInput:
       type: object
       required:
@@ -3098,16 +2429,33 @@ components:
       - reader
       - rssi_dbm
       properties:
+        channel_index:
+          type:
+          - integer
+          - 'null'
+          format: int32
+          description: The RF channel the reader hopped to (0-based), where it reports one.
+          minimum: 0
+        doppler_hz:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: 'The reader''s Doppler estimate, Hz: a moving tag shifts it, which ends stillness.'
         epc:
-          $ref: '#/components/schemas/Epc'
+          type: string
+        phase_rad:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The backscatter phase, radians in [0, 2π), where the reader reports it.
         reader:
           type: string
           description: Reader name.
         rssi_dbm:
           type: number
           format: double
-          maximum: 0
-          minimum: -120
         timestamp:
           type:
           - string
@@ -3128,7 +2476,7 @@ components:
           minimum: 0
         dropped:
           type: integer
-          description: Readings older than the tag's kept history, so not used.
+          description: 'Readings not used: late for a moving track''s window.'
           minimum: 0
         unknown_epc:
           type: integer
@@ -3143,7 +2491,6 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/ReadingInput'
-          maxItems: 10000
       additionalProperties: false
     RectView:
       type: object
@@ -3182,6 +2529,29 @@ components:
         side:
           type: integer
           format: int64
+    ScoreView:
+      type: object
+      description: One setting's score on the site's surveys.
+      required:
+      - mean_m
+      - p50_m
+      - located
+      - total
+      properties:
+        located:
+          type: integer
+          minimum: 0
+        mean_m:
+          type: number
+          format: double
+          description: Mean error, an unlocated point counting as half the survey's extent, m.
+        p50_m:
+          type: number
+          format: double
+          description: Median error of the located points, m.
+        total:
+          type: integer
+          minimum: 0
     Site:
       type: object
       description: A surveyed floor. `delta_m` is the fixed RoS half-width, or null when derived from the survey.
@@ -3195,8 +2565,16 @@ components:
       - weighting
       - missing
       - window_ms
+      - method
+      - fill_from_survey
       - created_at
       properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The tracker's RSSI change threshold, dB; null = the tracker's default.
         created_at:
           type: string
           format: date-time
@@ -3208,6 +2586,11 @@ components:
           - number
           - 'null'
           format: double
+        fill_from_survey:
+          type: boolean
+          description: |-
+            Whether `default_rssi_dbm` follows the survey (set from it after each import) or was
+            set by a client.
         id:
           type: integer
           format: int64
@@ -3217,6 +2600,9 @@ components:
         length_m:
           type: number
           format: double
+        method:
+          $ref: '#/components/schemas/LocateMethod'
+          description: 'How live RSSI is matched: `wknn` or `field`.'
         missing:
           $ref: '#/components/schemas/MissingMode'
           description: How readers heard on one side only are compared.
@@ -3231,102 +2617,6 @@ components:
         window_ms:
           type: integer
           format: int64
-    SiteDocument:
-      type: object
-      description: 'One site and everything in it. Training images are not included: the trained detectors are.'
-      required:
-      - format
-      - version
-      - site
-      properties:
-        cameras:
-          type: array
-          items:
-            $ref: '#/components/schemas/CameraDocument'
-        detectors:
-          type: array
-          items:
-            $ref: '#/components/schemas/DetectorDocument'
-        devices:
-          type: array
-          items:
-            $ref: '#/components/schemas/DeviceDocument'
-        fingerprints:
-          type: array
-          items:
-            $ref: '#/components/schemas/FingerprintDocument'
-        format:
-          type: string
-          description: Always `tagsight-site`.
-          pattern: ^tagsight-site$
-        objects:
-          type: array
-          items:
-            $ref: '#/components/schemas/ObjectDocument'
-        readers:
-          type: array
-          items:
-            $ref: '#/components/schemas/ReaderDocument'
-        site:
-          $ref: '#/components/schemas/SiteSettings'
-        version:
-          type: integer
-          format: int32
-          maximum: 1
-          minimum: 1
-      additionalProperties: false
-    SiteSettings:
-      type: object
-      description: A site's settings as exported.
-      required:
-      - name
-      - width_m
-      - length_m
-      - default_rssi_dbm
-      - k
-      - weighting
-      - missing
-      - window_ms
-      properties:
-        default_rssi_dbm:
-          type: number
-          format: double
-          maximum: 0
-          minimum: -120
-        delta_m:
-          type:
-          - number
-          - 'null'
-          format: double
-          maximum: 10000
-          minimum: 0.01
-        k:
-          type: integer
-          format: int64
-          maximum: 100
-          minimum: 1
-        length_m:
-          type: number
-          format: double
-          maximum: 10000
-          minimum: 0.1
-        missing:
-          $ref: '#/components/schemas/MissingMode'
-        name:
-          $ref: '#/components/schemas/Name'
-        weighting:
-          $ref: '#/components/schemas/Weighting'
-        width_m:
-          type: number
-          format: double
-          maximum: 10000
-          minimum: 0.1
-        window_ms:
-          type: integer
-          format: int64
-          maximum: 600000
-          minimum: 1
-      additionalProperties: false
     SiteView:
       allOf:
       - $ref: '#/components/schemas/Site'
@@ -3380,55 +2670,75 @@ components:
           - 'null'
           format: double
           description: SVM cost; absent = chosen by 5-fold cross-validation.
-          maximum: 1000000
-          minimum: 1e-6
       additionalProperties: false
-    Triple:
-      type: array
-      items:
-        type: number
-      maxItems: 3
-      minItems: 3
+    TuneReport:
+      type: object
+      description: What `POST /sites/{site}/tune` answers.
+      required:
+      - applied
+      - before
+      - after
+      - validation
+      - candidates
+      properties:
+        after:
+          $ref: '#/components/schemas/ScoreView'
+        applied:
+          $ref: '#/components/schemas/AppliedSettings'
+        before:
+          $ref: '#/components/schemas/ScoreView'
+          description: The site's settings before, scored the same way.
+        candidates:
+          type: integer
+          description: How many settings were scored.
+          minimum: 0
+        validation:
+          type: string
+          description: |-
+            `cross_survey` (two or more surveys: train on one, test on the others) or
+            `leave_one_out`.
     UpdateSite:
       type: object
       properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: A number fixes the tracker's change threshold; `null` returns to the default.
         default_rssi_dbm:
           type:
           - number
           - 'null'
           format: double
-          maximum: 0
-          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: A number fixes delta; `null` returns to the derived value.
-          maximum: 10000
-          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
-          maximum: 100
-          minimum: 1
         length_m:
           type:
           - number
           - 'null'
           format: double
-          maximum: 10000
-          minimum: 0.1
+        method:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LocateMethod'
         missing:
           oneOf:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
         name:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/Name'
+          type:
+          - string
+          - 'null'
         weighting:
           oneOf:
           - type: 'null'
@@ -3438,15 +2748,11 @@ components:
           - number
           - 'null'
           format: double
-          maximum: 10000
-          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
-          maximum: 600000
-          minimum: 1
       additionalProperties: false
     ViewSummary:
       type: object
@@ -3495,25 +2801,6 @@ components:
       - idw
       - uniform
       - paper
-    WindowDocument:
-      type: object
-      required:
-      - width
-      - height
-      properties:
-        height:
-          type: integer
-          format: int32
-          multipleOf: 8
-          maximum: 512
-          minimum: 16
-        width:
-          type: integer
-          format: int32
-          multipleOf: 8
-          maximum: 512
-          minimum: 16
-      additionalProperties: false
     WindowInput:
       type: object
       required:
@@ -3523,15 +2810,11 @@ components:
         height:
           type: integer
           format: int32
-          multipleOf: 8
-          maximum: 512
-          minimum: 16
+          minimum: 0
         width:
           type: integer
           format: int32
-          multipleOf: 8
-          maximum: 512
-          minimum: 16
+          minimum: 0
       additionalProperties: false
     WorldToCamera:
       type: object
@@ -3543,12 +2826,15 @@ components:
         rotation:
           type: array
           items:
-            $ref: '#/components/schemas/Triple'
-          description: Three rows of an orthonormal matrix with determinant +1.
-          maxItems: 3
-          minItems: 3
+            type: array
+            items:
+              type: number
+              format: double
         translation:
-          $ref: '#/components/schemas/Triple'
+          type: array
+          items:
+            type: number
+            format: double
       additionalProperties: false
 tags:
 - name: sites

@@ -25,10 +25,10 @@ use crate::metrics::Metrics;
 pub use crate::state::AppState;
 use crate::state::Guard;
 use crate::store::{Store, StoreError};
+use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::llrp::LlrpDevices;
 use crate::tracking::vision::{QUEUE_PER_WORKER, VisionWorkers};
-use crate::tracking::{EVICT_EVERY, Evictor, Tracker};
 
 /// Where the web pages live: static/ beside the crate, compiled in as a path.
 pub fn static_dir() -> &'static Path {
@@ -245,7 +245,6 @@ pub async fn serve(
             return Err(std::io::Error::other(error));
         }
     }
-    let evictor = tokio::spawn(evict_stale(state.tracker.clone(), state.shutdown.clone()));
     let app = router(state).into_make_service_with_connect_info::<Peer>();
     let result = axum::serve(listener, app)
         .with_graceful_shutdown(async move {
@@ -253,23 +252,9 @@ pub async fn serve(
             let _ = stopping.send(true);
         })
         .await;
-    evictor.abort();
     llrp.shutdown().await;
     store.close().await;
     result
-}
-
-/// Drops the readings of tags gone silent, every `EVICT_EVERY`, until the server stops.
-async fn evict_stale(tracker: Arc<Tracker>, mut shutdown: watch::Receiver<bool>) {
-    let mut tick = tokio::time::interval(EVICT_EVERY);
-    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    let mut evictor = Evictor::default();
-    loop {
-        tokio::select! {
-            _ = tick.tick() => evictor.run(&tracker, std::time::Instant::now()),
-            _ = shutdown.wait_for(|stopping| *stopping) => break,
-        }
-    }
 }
 
 /// Refuses to expose a database without tokens beyond this machine: with no token every route

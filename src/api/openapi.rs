@@ -15,11 +15,10 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
 
 #[derive(OpenApi)]
 #[openapi(
-    modifiers(&SecurityDocs),
     info(title = "tagsight", description = "Finds RFID-tagged objects indoors: RSSI fingerprinting fused with RGB-D detection."),
     paths(
         health::healthz, health::metrics,
-        sites::create, sites::list, sites::get, sites::update, sites::delete,
+        sites::create, sites::list, sites::get, sites::update, sites::delete, sites::tune,
         transfer::export, transfer::import,
         readers::create, readers::list, readers::delete,
         fingerprints::create, fingerprints::import, fingerprints::list, fingerprints::delete, fingerprints::evaluation,
@@ -33,7 +32,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
         objects::create, objects::list, objects::get, objects::delete, objects::location,
         stream::stream,
     ),
-    modifiers(&ProblemResponses),
+    modifiers(&ProblemResponses, &SecurityDocs),
     tags(
         (name = "sites", description = "Floors and their localisation settings"),
         (name = "readers", description = "Antennas: the dimensions of a fingerprint"),

@@ -61,6 +61,11 @@ pub const MAX_RSSI_STD_DB: f64 = 120.0;
 pub const EDGE_TOLERANCE_M: f64 = 0.001;
 
 /// A site's settings, all of them.
+/// The tracker's RSSI change threshold bounds, dB: below 0.5 dB every read is motion, above
+/// 30 dB nothing short of leaving the room is.
+pub const MIN_CHANGE_DB: f64 = 0.5;
+pub const MAX_CHANGE_DB: f64 = 30.0;
+
 pub fn check_site(site: &Site) -> ApiResult<()> {
     validate::name("name", &site.name)?;
     validate::in_range("width_m", site.width_m, MIN_SIDE_M, MAX_SIDE_M)?;
@@ -70,6 +75,9 @@ pub fn check_site(site: &Site) -> ApiResult<()> {
     validate::int_in_range("window_ms", site.window_ms, MIN_WINDOW_MS, MAX_WINDOW_MS)?;
     if let Some(delta) = site.delta_m {
         validate::in_range("delta_m", delta, MIN_DELTA_M, MAX_SIDE_M)?;
+    }
+    if let Some(change) = site.change_db {
+        validate::in_range("change_db", change, MIN_CHANGE_DB, MAX_CHANGE_DB)?;
     }
     Ok(())
 }

@@ -12,7 +12,8 @@ use super::problem::{ApiError, ApiResult, Problem};
 use super::rules::{self, DEFAULT_K, DEFAULT_RSSI_DBM, DEFAULT_WINDOW_MS};
 use super::settings::parse_choice;
 use super::validate;
-use crate::rfid::Weighting;
+use crate::rfid::{LocateMethod, Weighting};
+use crate::service::tuning::{self, TuneReport};
 use crate::service::{lookup, sites};
 use crate::state::AppState;
 use crate::store::{MissingMode, NewSite, Site, SitePatch};
@@ -45,6 +46,12 @@ pub struct CreateSite {
     /// Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
     #[schema(minimum = 0.01, maximum = 10000.0)]
     pub delta_m: Option<f64>,
+    /// `wknn` (default: weighted k nearest reference points) or `field` (the interpolated
+    /// per-reader field, located by maximum likelihood on a fine grid).
+    #[schema(value_type = Option<LocateMethod>)]
+    pub method: Option<String>,
+    /// The tracker's RSSI change threshold, dB; absent = the tracker's default.
+    pub change_db: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize, ToSchema)]
@@ -72,6 +79,12 @@ pub struct UpdateSite {
     #[serde(default, deserialize_with = "validate::double_option")]
     #[schema(value_type = Option<f64>, minimum = 0.01, maximum = 10000.0)]
     pub delta_m: Option<Option<f64>>,
+    #[schema(value_type = Option<LocateMethod>)]
+    pub method: Option<String>,
+    /// A number fixes the tracker's change threshold; `null` returns to the default.
+    #[serde(default, deserialize_with = "validate::double_option")]
+    #[schema(value_type = Option<f64>)]
+    pub change_db: Option<Option<f64>>,
 }
 
 /// A site with the RoS half-width in force.
@@ -103,6 +116,7 @@ pub fn router() -> Router<AppState> {
             "/api/v1/sites/{site}",
             routing::get(get).patch(update).delete(delete),
         )
+        .route("/api/v1/sites/{site}/tune", routing::post(tune))
 }
 
 #[utoipa::path(operation_id = "sites_create", post, path = "/api/v1/sites", tag = "sites", request_body = CreateSite,
@@ -123,6 +137,9 @@ pub async fn create(
         missing: parse_choice("missing", body.missing.as_deref())?.unwrap_or_default(),
         window_ms: body.window_ms.unwrap_or(DEFAULT_WINDOW_MS),
         delta_m: body.delta_m,
+        method: parse_choice("method", body.method.as_deref())?.unwrap_or_default(),
+        change_db: body.change_db,
+        fill_from_survey: body.default_rssi_dbm.is_none(),
     };
     let candidate = Site {
         id: 0,
@@ -135,6 +152,9 @@ pub async fn create(
         missing: new.missing,
         window_ms: new.window_ms,
         delta_m: new.delta_m,
+        method: new.method,
+        change_db: new.change_db,
+        fill_from_survey: new.fill_from_survey,
         created_at: chrono::Utc::now(),
     };
     rules::check_site(&candidate)?;
@@ -181,6 +201,8 @@ pub async fn update(
         missing: parse_choice("missing", body.missing.as_deref())?,
         window_ms: body.window_ms,
         delta_m: body.delta_m,
+        method: parse_choice("method", body.method.as_deref())?,
+        change_db: body.change_db,
     };
     patch.apply(&mut site);
     rules::check_site(&site)?;
@@ -205,4 +227,15 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
     }
     state.tracker.forget_site(id, &objects);
     Ok(StatusCode::NO_CONTENT)
+}
+
+#[utoipa::path(operation_id = "sites_tune", post, path = "/api/v1/sites/{site}/tune", tag = "sites", params(("site" = i64, Path)),
+    responses((status = 200, description = "The best settings found, applied, with the error before and after", body = TuneReport),
+              (status = 404, description = "No such site", body = Problem),
+              (status = 422, description = "No survey to tune on", body = Problem)))]
+pub async fn tune(
+    State(state): State<AppState>,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<TuneReport>> {
+    Ok(Json(tuning::tune(&state, id).await?))
 }

@@ -14,7 +14,7 @@ use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::rules;
 use super::validate;
-use crate::rfid::Weighting;
+use crate::rfid::{LocateMethod, Weighting};
 use crate::service::transfer::{self, SiteSnapshot};
 use crate::state::AppState;
 use crate::store::{
@@ -53,6 +53,13 @@ pub struct SiteSettings {
     pub window_ms: i64,
     #[schema(minimum = 0.01, maximum = 10000.0)]
     pub delta_m: Option<f64>,
+    /// Absent in documents exported before sites had a method: `wknn`.
+    #[serde(default)]
+    #[schema(value_type = Option<LocateMethod>)]
+    pub method: LocateMethod,
+    #[schema(minimum = 0.5, maximum = 30.0)]
+    #[serde(default)]
+    pub change_db: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
@@ -221,6 +228,8 @@ fn document(snapshot: SiteSnapshot) -> ApiResult<SiteDocument> {
             missing: site.missing,
             window_ms: site.window_ms,
             delta_m: site.delta_m,
+            method: site.method,
+            change_db: site.change_db,
         },
         readers: readers
             .into_iter()
@@ -318,6 +327,10 @@ fn check_site(settings: SiteSettings) -> ApiResult<NewSite> {
         missing: settings.missing,
         window_ms: settings.window_ms,
         delta_m: settings.delta_m,
+        method: settings.method,
+        change_db: settings.change_db,
+        // The document carries the fill it was exported with.
+        fill_from_survey: false,
         created_at: chrono::Utc::now(),
     };
     rules::check_site(&site).map_err(|e| ApiError::invalid(format!("site.{e}")))?;
@@ -331,6 +344,9 @@ fn check_site(settings: SiteSettings) -> ApiResult<NewSite> {
         missing: site.missing,
         window_ms: site.window_ms,
         delta_m: site.delta_m,
+        method: site.method,
+        change_db: site.change_db,
+        fill_from_survey: site.fill_from_survey,
     })
 }
 

@@ -13,5 +13,6 @@ pub mod lookup;
 pub mod sites;
 pub mod tokens;
 pub mod transfer;
+pub mod tuning;
 
 pub use error::{ServiceError, ServiceResult, TrainingError};

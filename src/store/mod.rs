@@ -150,6 +150,9 @@ mod tests {
             missing: MissingMode::default(),
             window_ms: 1000,
             delta_m: None,
+            method: crate::rfid::LocateMethod::Wknn,
+            change_db: None,
+            fill_from_survey: false,
         };
         assert_eq!(store.create_site(&site).await.unwrap().id, 3);
         assert!(store.delete_site(1).await.unwrap());

@@ -19,4 +19,5 @@ mod readings;
 mod restart;
 mod sites;
 mod stream;
+mod tracking;
 mod transfer;

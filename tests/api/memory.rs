@@ -72,7 +72,7 @@ async fn a_flood_of_unknown_epcs_keeps_memory_bounded() {
         UNKNOWN_EPCS * READERS,
         "every reading counted"
     );
-    assert_eq!(app.state().tracker.windowed_tags(), 0, "none windowed");
+    assert_eq!(app.state().tracker.tracked_objects(), 0, "none tracked");
     let growth = after - before;
     println!(
         "{} readings of {UNKNOWN_EPCS} unknown EPCs: RSS {before:.1} MB -> {after:.1} MB (+{growth:.1} MB)",
