@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Times OpenCV 4.14's HOG detector and tagsight's on the same image and parameters, in one run,
-and prints the ratios against the targets of DESIGN section 7.
+and prints the ratios against the targets of docs/ARCHITECTURE.md.
 
     pip install opencv-python-headless==4.14.0.94 numpy
     python3 benches/compare_opencv.py            # runs `cargo bench --bench vision` too

@@ -1,4 +1,4 @@
-//! HOG-SVM detection speed on the paper's 640x480 frame (DESIGN section 7), one thread.
+//! HOG-SVM detection speed on the paper's 640x480 frame (docs/ARCHITECTURE.md), one thread.
 //!
 //! Run with `cargo bench --bench vision`; `python3 benches/compare_opencv.py` runs this and
 //! OpenCV 4.14 on the same image and parameters and prints the ratios.

@@ -107,7 +107,7 @@ fn fill_at_the_radiomap_floor_reproduces_the_reference_figures() {
 #[test]
 fn penalty_mode_beats_the_fill_on_the_real_survey() {
     // Comparing only shared transmitters, with the default penalty for one-sided ones, is what
-    // DESIGN 4 asks for; on this survey it cuts the K=3 mean error by about a third
+    // docs/ARCHITECTURE.md asks for; on this survey it cuts the K=3 mean error by about a third
     // (3.61 m -> 2.39 m; a numpy prototype of the same rule, run when the default was chosen, gave
     // 2.390 m).
     let survey = load_survey();

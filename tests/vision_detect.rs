@@ -13,7 +13,7 @@ use tagsight::vision::{
 };
 
 /// Window scores may differ from OpenCV's by this much: features differ by up to ~4e-4
-/// (OpenCV's polynomial atan2, DESIGN section 6); measured worst is 4.4e-3 with |w|_1 ~ 780.
+/// (OpenCV's polynomial atan2, docs/ARCHITECTURE.md); measured worst is 4.4e-3 with |w|_1 ~ 780.
 const MAX_SCORE_DIFF: f64 = 0.01;
 /// The acceptance level for grouped boxes: 95% matched at IoU >= 0.9, both ways.
 const MIN_GROUPED_MATCH: f64 = 0.95;

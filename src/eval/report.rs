@@ -279,7 +279,7 @@ pub fn markdown(report: &Report) -> String {
         report.seed
     );
 
-    let _ = writeln!(out, "## Targets (DESIGN section 7)\n");
+    let _ = writeln!(out, "## Targets\n");
     let _ = writeln!(out, "| what | target | this run | met |\n|---|---|---|---|");
     for t in &report.targets {
         let _ = writeln!(

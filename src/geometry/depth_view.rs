@@ -1,12 +1,12 @@
-//! A borrowed, validated view of a 16-bit depth map (DESIGN §2: raw * scale = Z_cam metres,
+//! A borrowed, validated view of a 16-bit depth map (docs/ARCHITECTURE.md: raw * scale = Z_cam metres,
 //! 0 = no measurement), so a decoded PNG buffer can be used without copying.
 
 use super::error::GeometryError;
 
-/// Kinect SDK depth unit: millimetres (DESIGN §2).
+/// Kinect SDK depth unit: millimetres (docs/ARCHITECTURE.md).
 pub const DEFAULT_DEPTH_SCALE_M: f64 = 0.001;
 
-/// Kinect v1 axial depth noise: sigma_z = this * Z^2 (DESIGN §4; Khoshelham and Elberink,
+/// Kinect v1 axial depth noise: sigma_z = this * Z^2 (docs/ARCHITECTURE.md; Khoshelham and Elberink,
 /// "Accuracy and resolution of Kinect depth data", Sensors 2012: ~1.5 mm at 1 m, 4 cm at 5 m).
 pub const KINECT_V1_DEPTH_NOISE_PER_M: f64 = 1.5e-3;
 

@@ -1,6 +1,6 @@
 //! Pinhole intrinsics with Brown–Conrady lens distortion, in OpenCV's conventions.
 //!
-//! Normalised coordinates are `(X/Z, Y/Z)` of a camera-frame point; pixels follow DESIGN §2
+//! Normalised coordinates are `(X/Z, Y/Z)` of a camera-frame point; pixels follow docs/ARCHITECTURE.md
 //! (origin top-left, pixel centres at integer coordinates).
 
 use nalgebra::{Point2, Vector2};
@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::error::GeometryError;
 
 /// Kinect v1 RGB camera, 640 x 480: Nicolas Burrus' calibration (the paper's reference [10]),
-/// as quoted in DESIGN §2. Burrus gives no distortion worth modelling at this resolution.
+/// as quoted in docs/ARCHITECTURE.md. Burrus gives no distortion worth modelling at this resolution.
 pub const KINECT_V1_RGB: Intrinsics = Intrinsics {
     fx: 529.215,
     fy: 525.564,

@@ -1,5 +1,5 @@
 //! RoS1: the image region where an object located by RFID at floor point (Xc, Yc) with error
-//! delta can appear (DESIGN §1.3 and §4).
+//! delta can appear (docs/ARCHITECTURE.md).
 //!
 //! Corners behind the camera are handled by clipping the square (or box) against the near
 //! plane Z_cam = [`NEAR_PLANE_M`] before projecting: the clipped shape's vertices are the
@@ -20,7 +20,7 @@ use super::rect::PixelRect;
 pub enum Ros1Rule {
     /// The paper's rule: the projected delta-square's width, extended upwards twice that width.
     PaperSquare,
-    /// The bounding box of the projected object volume over the delta-square (DESIGN §4).
+    /// The bounding box of the projected object volume over the delta-square (docs/ARCHITECTURE.md).
     #[default]
     ObjectVolume,
 }
@@ -96,7 +96,7 @@ impl Camera {
         }
     }
 
-    /// The paper's RoS1 (DESIGN §1.3): from the projected square's xmin, xmax and ymax,
+    /// The paper's RoS1 (docs/ARCHITECTURE.md): from the projected square's xmin, xmax and ymax,
     /// `[xmin, ymax - 2 (xmax - xmin)] .. [xmax, ymax]`, clipped to the image.
     pub fn ros1_square(&self, square: &FloorSquare) -> PixelRect {
         let corners = self.corners_in_camera(&square.corners(0.0));
@@ -110,7 +110,7 @@ impl Camera {
         self.covering_rect(x_min, top, x_max, y_max)
     }
 
-    /// RoS1 from the object's volume (DESIGN §4): the bounding box of the projected box
+    /// RoS1 from the object's volume (docs/ARCHITECTURE.md): the bounding box of the projected box
     /// `[Xc ± delta] x [Yc ± delta] x [0, height_m]`, clipped to the image.
     pub fn ros1_volume(&self, square: &FloorSquare, height_m: f64) -> PixelRect {
         let [b0, b1, b2, b3] = square.corners(0.0);

@@ -8,7 +8,7 @@ use thiserror::Error;
 
 use super::LocateError;
 
-/// How the K nearest reference points are averaged (DESIGN 1.2).
+/// How the K nearest reference points are averaged (docs/ARCHITECTURE.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Weighting {
@@ -65,7 +65,7 @@ pub const DEFAULT_PENALTY_DB: f64 = 10.0;
 /// that can place it, and the paper's site has exactly two antennas.
 pub const DEFAULT_MIN_SHARED_READERS: usize = 2;
 
-/// What a reader that heard nothing means (DESIGN 4).
+/// What a reader that heard nothing means (docs/ARCHITECTURE.md).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "mode", rename_all = "lowercase")]
 pub enum MissingReaders {
@@ -97,7 +97,7 @@ pub struct LocateParams {
 }
 
 impl Default for LocateParams {
-    /// k = 4 is the API's default (DESIGN 3).
+    /// k = 4 is the API's default (docs/ARCHITECTURE.md).
     fn default() -> Self {
         LocateParams {
             k: 4,

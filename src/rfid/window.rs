@@ -1,6 +1,6 @@
 //! Per-tag reading windows: the live RSSI vector of a tag is each reader's mean over the last
 //! `window_ms` of that tag's own reading timestamps, so a recorded session replays identically
-//! (DESIGN 4).
+//! (docs/ARCHITECTURE.md).
 
 use std::collections::{BTreeMap, HashMap, VecDeque};
 

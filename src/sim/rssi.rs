@@ -7,7 +7,7 @@
 //! carrier and backscatters it to the same antenna, so both the antenna pattern and the tag
 //! pattern are crossed twice (the radar equation) and count twice in dB.
 //!
-//! Geometry is in world coordinates (DESIGN section 2): metres, z up, the floor is z = 0.
+//! Geometry is in world coordinates (docs/ARCHITECTURE.md): metres, z up, the floor is z = 0.
 
 use std::f64::consts::TAU;
 

@@ -6,7 +6,7 @@ use serde_json::json;
 use crate::helpers::spawn_app;
 
 const SURVEY_CSV: &str = include_str!("../fixtures/anyplace-hotelpitt/floor0-fingerprints.csv");
-/// Independent reference (../shared/data/README.md): K=3 inverse distance, leave-one-out mean.
+/// Independent reference (the data set's published evaluation): K=3 inverse distance, leave-one-out mean.
 const REFERENCE_MEAN_M: f64 = 3.61;
 
 #[tokio::test]

@@ -10,7 +10,7 @@ import { lookAtCamera, scenePng } from './scene.mjs';
 
 const OBJECT_EPC = 'E28011606000020AFEEDBEEF';
 // Fingerprints far apart in signal space, so a live vector equal to one of them is an exact
-// match and WKNN returns that point as is (DESIGN section 1.2).
+// match and WKNN returns that point as is (docs/ARCHITECTURE.md).
 const REFERENCE_POINTS = [
   { x: 0.8, y: 0.8, rssi: { A: -45, B: -72, C: -66 } },
   { x: 4.0, y: 1.6, rssi: { A: -74, B: -47, C: -58 } },

@@ -1,5 +1,5 @@
 // The camera footprint drawn on the dashboard (static/js/geometry.js), checked against hand
-// computations with the Kinect v1 intrinsics of DESIGN section 2.
+// computations with the Kinect v1 intrinsics of docs/ARCHITECTURE.md.
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';

@@ -1,7 +1,7 @@
-// Camera poses for the tests, built the way DESIGN section 2 defines them: OpenCV axes
+// Camera poses for the tests, built the way docs/ARCHITECTURE.md defines them: OpenCV axes
 // (x right, y down, z forward) and X_cam = R * X_world + t.
 
-/** Kinect v1 RGB intrinsics (Burrus calibration, DESIGN section 2). */
+/** Kinect v1 RGB intrinsics (Burrus calibration, docs/ARCHITECTURE.md). */
 export const KINECT_V1 = { fx: 529.215, fy: 525.564, cx: 328.943, cy: 267.481, width: 640, height: 480 };
 
 const sub = (a, b) => a.map((v, i) => v - b[i]);
