@@ -31,10 +31,13 @@ pub struct ReadingInput {
     /// When the reader saw the tag (RFC 3339); defaults to arrival. Windows use this clock.
     pub timestamp: Option<DateTime<Utc>>,
     /// The RF channel the reader hopped to (0-based), where it reports one.
+    #[schema(minimum = 0, maximum = 65535)]
     pub channel_index: Option<u16>,
-    /// The backscatter phase, radians in [0, 2π), where the reader reports it.
+    /// The backscatter phase, radians in [0, 2π], where the reader reports it.
+    #[schema(minimum = 0.0, maximum = 6.283185307179586)]
     pub phase_rad: Option<f64>,
     /// The reader's Doppler estimate, Hz: a moving tag shifts it, which ends stillness.
+    #[schema(minimum = -2048.0, maximum = 2048.0)]
     pub doppler_hz: Option<f64>,
 }
 

@@ -51,6 +51,7 @@ pub struct CreateSite {
     #[schema(value_type = Option<LocateMethod>)]
     pub method: Option<String>,
     /// The tracker's RSSI change threshold, dB; absent = the tracker's default.
+    #[schema(minimum = 0.5, maximum = 30.0)]
     pub change_db: Option<f64>,
 }
 
@@ -83,7 +84,7 @@ pub struct UpdateSite {
     pub method: Option<String>,
     /// A number fixes the tracker's change threshold; `null` returns to the default.
     #[serde(default, deserialize_with = "validate::double_option")]
-    #[schema(value_type = Option<f64>)]
+    #[schema(value_type = Option<f64>, minimum = 0.5, maximum = 30.0)]
     pub change_db: Option<Option<f64>>,
 }
 

@@ -544,9 +544,15 @@ impl ObjectTracker {
                 .window
                 .as_ref()
                 .is_some_and(|w| w.moments.iter().any(|m| m.n > 0));
-            if let (true, Some(fix), Some(heard_ms)) =
-                (open_window_heard, self.rfid, self.last_heard_ms)
-            {
+            let newer_than_filter = self
+                .last_heard_ms
+                .is_some_and(|heard| heard > kalman.timestamp_ms());
+            if let (true, true, Some(fix), Some(heard_ms)) = (
+                open_window_heard,
+                newer_than_filter,
+                self.rfid,
+                self.last_heard_ms,
+            ) {
                 let params = self.params;
                 kalman.predict(heard_ms, params.accel_mps2, params.max_speed_mps);
                 kalman.update(fix.x, fix.y, sigma_of(fix.error_m));
