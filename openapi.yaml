@@ -26,12 +26,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - cameras
@@ -46,12 +72,38 @@ paths:
       responses:
         '204':
           description: Deleted with its frames
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames:
     post:
       tags:
@@ -103,39 +155,59 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Wrong image size, 8-bit depth, truncated image, bad mode
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full; retry after the Retry-After seconds
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}:
     get:
       tags:
@@ -161,12 +233,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/FrameResult'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such camera or frame
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}/rgb:
     get:
       tags:
@@ -190,12 +288,38 @@ paths:
           description: The uploaded image of one of the camera's latest frames
           content:
             image/png: {}
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such frame, or no longer kept
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/devices/{device}:
     get:
       tags:
@@ -215,12 +339,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - devices
@@ -235,12 +385,38 @@ paths:
       responses:
         '204':
           description: Deleted; its connection is closed
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such device
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}:
     get:
       tags:
@@ -260,12 +436,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - objects
@@ -280,12 +482,38 @@ paths:
       responses:
         '204':
           description: Deleted
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/detector:
     get:
       tags:
@@ -305,12 +533,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or not trained yet
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/detector/train:
     post:
       tags:
@@ -336,24 +590,62 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DetectorSummary'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Samples missing for a view, or invalid C
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '503':
           description: The worker queue is full
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/location:
     get:
       tags:
@@ -375,6 +667,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: -10000
       - name: from_y
         in: query
         required: false
@@ -383,6 +677,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: -10000
       - name: heading_deg
         in: query
         description: 'Where the person faces: 0 = +y, 90 = +x, clockwise. Defaults to 0.'
@@ -392,6 +688,8 @@ paths:
           - number
           - 'null'
           format: double
+          maximum: 360
+          minimum: -360
       responses:
         '200':
           description: The object's freshest location, with directions when from_x and from_y are given
@@ -399,18 +697,44 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocationView'
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such object, or never located
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}/samples:
     post:
       tags:
@@ -440,27 +764,47 @@ paths:
         '400':
           description: Malformed multipart body
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such object
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Not multipart, or an image neither PNG nor JPEG
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Missing or unknown label, no image, corrupt image
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites:
     get:
       tags:
@@ -475,6 +819,26 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/SiteView'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - sites
@@ -492,18 +856,124 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sites/import:
+    post:
+      tags:
+      - sites
+      operationId: sites_import
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SiteDocument'
+        required: true
+      responses:
+        '201':
+          description: A new site made from the document
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImportedView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A site of this name exists; nothing was imported
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: An invalid item, named by its path; nothing was imported
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}:
     get:
       tags:
@@ -523,12 +993,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     delete:
       tags:
       - sites
@@ -543,12 +1039,38 @@ paths:
       responses:
         '204':
           description: Deleted with everything in it
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     patch:
       tags:
       - sites
@@ -573,24 +1095,62 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/SiteView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/cameras:
     get:
       tags:
@@ -612,12 +1172,38 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Camera'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - cameras
@@ -642,24 +1228,62 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Camera'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid intrinsics, rotation or size
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/captures:
     post:
       tags:
@@ -685,18 +1309,56 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/captures/{capture}:
     get:
       tags:
@@ -722,12 +1384,38 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CaptureView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or capture
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/devices:
     get:
       tags:
@@ -749,12 +1437,38 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/DeviceView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - devices
@@ -779,24 +1493,113 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DeviceView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid kind, host, antenna or unknown reader
+          description: Invalid kind, host, antenna or unknown reader; an LLRP host outside the allowed device networks; too many devices
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sites/{site}/export:
+    get:
+      tags:
+      - sites
+      operationId: sites_export
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The site and everything in it, as POST /api/v1/sites/import takes it
           content:
             application/json:
               schema:
+                $ref: '#/components/schemas/SiteDocument'
+        '400':
+          description: The site id is not an integer
+          content:
+            application/problem+json:
+              schema:
                 $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints:
     get:
       tags:
@@ -819,19 +1622,48 @@ paths:
           - 'null'
       responses:
         '200':
-          description: The survey
+          description: 'The survey: JSON, or with `Accept: text/csv` the CSV that the import takes back; both import as they are'
           content:
             application/json:
               schema:
                 type: array
                 items:
                   $ref: '#/components/schemas/Fingerprint'
+            text/csv:
+              schema:
+                type: string
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - fingerprints
@@ -856,18 +1688,56 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Fingerprint'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field or unknown reader
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints/evaluation:
     get:
       tags:
@@ -888,7 +1758,8 @@ paths:
           type:
           - integer
           - 'null'
-          minimum: 0
+          maximum: 100
+          minimum: 1
       - name: weighting
         in: query
         description: '`idw`, `uniform` or `paper`; defaults to the site''s.'
@@ -904,18 +1775,44 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/EvaluationView'
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid parameter or too few positions
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints/import:
     post:
       tags:
@@ -933,9 +1830,7 @@ paths:
         content:
           application/json:
             schema:
-              type: array
-              items:
-                $ref: '#/components/schemas/FingerprintInput'
+              $ref: '#/components/schemas/FingerprintRows'
           text/csv:
             schema:
               type: string
@@ -950,33 +1845,53 @@ paths:
         '400':
           description: Malformed body
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '415':
           description: Neither JSON nor CSV
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: A row is invalid; nothing was imported
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/fingerprints/{fingerprint}:
     delete:
       tags:
@@ -998,12 +1913,38 @@ paths:
       responses:
         '204':
           description: Deleted
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or fingerprint
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/locate:
     post:
       tags:
@@ -1029,18 +1970,56 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/LocateResponse'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid RSSI, unknown reader, or location unknown
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/objects:
     get:
       tags:
@@ -1070,12 +2049,38 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A path parameter does not parse; A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - objects
@@ -1100,24 +2105,62 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name or tag taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readers:
     get:
       tags:
@@ -1139,12 +2182,38 @@ paths:
                 type: array
                 items:
                   $ref: '#/components/schemas/Reader'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - readers
@@ -1169,24 +2238,62 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Reader'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Name taken in the site
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid field
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readers/{reader}:
     delete:
       tags:
@@ -1208,12 +2315,38 @@ paths:
       responses:
         '204':
           description: Deleted; fingerprints keep their values but the survey ignores them
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site or reader
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readings:
     post:
       tags:
@@ -1242,27 +2375,53 @@ paths:
         '400':
           description: Malformed JSON
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Too many readings
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/readings/impinj:
     post:
       tags:
@@ -1276,9 +2435,12 @@ paths:
           type: integer
           format: int64
       requestBody:
-        description: A JSON array of Impinj IoT events (webhook) or NDJSON (HTTP stream)
+        description: A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)
         content:
           application/json:
+            schema:
+              $ref: '#/components/schemas/ImpinjEvents'
+          application/x-ndjson:
             schema:
               type: string
         required: true
@@ -1292,27 +2454,53 @@ paths:
         '400':
           description: Not JSON / NDJSON
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '413':
           description: Body too large
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: An invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/stream:
     get:
       tags:
@@ -1331,15 +2519,41 @@ paths:
         '400':
           description: Not a WebSocket upgrade
           content:
-            application/json:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: This address has as many streams open as it may
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The server has as many streams open as it serves
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/tune:
     post:
       tags:
@@ -1359,18 +2573,44 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/TuneReport'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '404':
           description: No such site
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: No survey to tune on
           content:
-            application/json:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /healthz:
     get:
       tags:
@@ -1395,6 +2635,26 @@ paths:
             text/plain:
               schema:
                 type: string
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
 components:
   schemas:
     AppliedSettings:
@@ -1465,6 +2725,38 @@ components:
           minimum: 0
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
+    CameraDocument:
+      type: object
+      required:
+      - name
+      - width
+      - height
+      - intrinsics
+      - world_to_camera
+      - depth_scale_m
+      properties:
+        depth_scale_m:
+          type: number
+          format: double
+          maximum: 1
+          minimum: 1e-6
+        height:
+          type: integer
+          format: int32
+          maximum: 4096
+          minimum: 16
+        intrinsics:
+          $ref: '#/components/schemas/CameraIntrinsics'
+        name:
+          $ref: '#/components/schemas/Name'
+        width:
+          type: integer
+          format: int32
+          maximum: 4096
+          minimum: 16
+        world_to_camera:
+          $ref: '#/components/schemas/WorldToCamera'
+      additionalProperties: false
     CameraIntrinsics:
       type: object
       description: Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
@@ -1487,12 +2779,17 @@ components:
           items:
             type: number
             format: double
+          description: '[k1, k2, p1, p2, k3].'
+          maxItems: 5
+          minItems: 5
         fx:
           type: number
           format: double
+          exclusiveMinimum: 0
         fy:
           type: number
           format: double
+          exclusiveMinimum: 0
       additionalProperties: false
     Capture:
       type: object
@@ -1586,18 +2883,22 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 1
+          minimum: 1e-6
         height:
           type: integer
           format: int32
-          minimum: 0
+          maximum: 4096
+          minimum: 16
         intrinsics:
           $ref: '#/components/schemas/CameraIntrinsics'
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         width:
           type: integer
           format: int32
-          minimum: 0
+          maximum: 4096
+          minimum: 16
         world_to_camera:
           $ref: '#/components/schemas/WorldToCamera'
       additionalProperties: false
@@ -1613,18 +2914,24 @@ components:
           - integer
           - 'null'
           format: int64
+          maximum: 60000
+          minimum: 10
         epc:
-          type: string
+          $ref: '#/components/schemas/Epc'
         survey:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
         x:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         y:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         z:
           type:
           - number
@@ -1650,15 +2957,16 @@ components:
           - boolean
           - 'null'
         host:
-          type:
-          - string
-          - 'null'
-          description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+            description: The reader's address; for `impinj-iot`, the `hostname` its events carry (defaults to the name).
         kind:
           type: string
           description: '`llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).'
+          pattern: ^(llrp|impinj-iot)$
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         port:
           type:
           - integer
@@ -1677,16 +2985,21 @@ components:
         height_m:
           type: number
           format: double
+          maximum: 100
+          minimum: 0.01
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         tags:
           type: array
           items:
-            type: string
-          description: EPCs of the tags the object carries (one or more).
+            $ref: '#/components/schemas/Epc'
+          minItems: 1
+          uniqueItems: true
         width_m:
           type: number
           format: double
+          maximum: 100
+          minimum: 0.01
         window:
           oneOf:
           - type: 'null'
@@ -1701,7 +3014,7 @@ components:
       - z
       properties:
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
           description: Unique in the site; readings and fingerprints name readers by it.
         x:
           type: number
@@ -1726,27 +3039,37 @@ components:
           - 'null'
           format: double
           description: The tracker's RSSI change threshold, dB; absent = the tracker's default.
+          maximum: 30
+          minimum: 0.5
         default_rssi_dbm:
           type:
           - number
           - 'null'
           format: double
           description: RSSI standing for "not heard" in `fill` mode (the paper's -90 dBm).
+          maximum: 0
+          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: Fixed RoS half-width; null or absent = derived from the survey by leave-one-out.
+          maximum: 10000
+          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
           description: Neighbours averaged by WKNN.
+          maximum: 100
+          minimum: 1
         length_m:
           type: number
           format: double
+          maximum: 10000
+          minimum: 0.1
         method:
           oneOf:
           - type: 'null'
@@ -1760,7 +3083,7 @@ components:
           - $ref: '#/components/schemas/MissingMode'
             description: '`penalty` (default: compare shared readers, penalise one-sided ones) or `fill`.'
         name:
-          type: string
+          $ref: '#/components/schemas/Name'
         weighting:
           oneOf:
           - type: 'null'
@@ -1769,11 +3092,15 @@ components:
         width_m:
           type: number
           format: double
+          maximum: 10000
+          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 600000
+          minimum: 1
       additionalProperties: false
     DetectionView:
       type: object
@@ -1829,6 +3156,22 @@ components:
         z:
           type: number
           format: double
+    DetectorDocument:
+      type: object
+      description: 'An object''s newest trained detector: the model as the detector service stores it.'
+      required:
+      - object
+      - model
+      - summary
+      properties:
+        model:
+          type: object
+        object:
+          type: string
+          description: The name of the object in `objects` it detects.
+        summary:
+          type: object
+      additionalProperties: false
     DetectorSummary:
       type: object
       description: A trained detector as shown, and as stored beside its model.
@@ -1839,6 +3182,11 @@ components:
       - views
       - trained_at
       properties:
+        held_out:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/HeldOutSummary'
+            description: Absent for detectors trained before held-out scores were kept.
         object_id:
           type: integer
           format: int64
@@ -1855,6 +3203,40 @@ components:
           items:
             type: integer
             minimum: 0
+    DeviceDocument:
+      type: object
+      description: 'A device as exported: what it is and where, never a credential.'
+      required:
+      - name
+      - kind
+      - port
+      - antennas
+      - enabled
+      properties:
+        antennas:
+          type: object
+          description: Antenna id -> reader name.
+          additionalProperties:
+            type: string
+          propertyNames:
+            type: string
+        enabled:
+          type: boolean
+        host:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+        kind:
+          type: string
+          pattern: ^(llrp|impinj-iot)$
+        name:
+          $ref: '#/components/schemas/Name'
+        port:
+          type: integer
+          format: int32
+          maximum: 65535
+          minimum: 1
+      additionalProperties: false
     DeviceStatus:
       type: object
       required:
@@ -1931,6 +3313,9 @@ components:
           site_id:
             type: integer
             format: int64
+    Epc:
+      type: string
+      pattern: '^[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*(?:[-: \t]*[0-9A-Fa-f]){1,128}[-: \t]*[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*$'
     EvaluationView:
       type: object
       description: |-
@@ -2026,6 +3411,56 @@ components:
         z:
           type: number
           format: double
+    FingerprintDocument:
+      type: object
+      required:
+      - x
+      - y
+      - z
+      - survey
+      - rssi
+      properties:
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 0
+            minimum: -120
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 120
+            minimum: 0
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          maximum: 4294967295
+          minimum: 0
+        survey:
+          $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        y:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        z:
+          type: number
+          format: double
+      additionalProperties: false
     FingerprintInput:
       type: object
       required:
@@ -2035,14 +3470,12 @@ components:
       properties:
         rssi:
           type: object
-          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 0
+            minimum: -120
         rssi_std:
           type:
           - object
@@ -2051,31 +3484,41 @@ components:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 120
+            minimum: 0
         samples:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 4294967295
+          minimum: 0
         survey:
-          type:
-          - string
-          - 'null'
-          description: Several surveys of one site (e.g. one per tag orientation) are matched together.
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+            description: Several surveys of one site (e.g. one per tag orientation) are matched together.
         x:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         y:
           type: number
           format: double
+          maximum: 10000.001
+          minimum: -0.001
         z:
           type:
           - number
           - 'null'
           format: double
       additionalProperties: false
+    FingerprintRows:
+      type: array
+      items:
+        $ref: '#/components/schemas/ImportedFingerprint'
+      minItems: 1
     FixSource:
       type: string
       enum:
@@ -2144,6 +3587,35 @@ components:
       properties:
         status:
           type: string
+    HeldOutSummary:
+      type: object
+      description: |-
+        How the detector did on samples held out of its training (grouped cross-validation), at the
+        hit threshold chosen there.
+      required:
+      - positives
+      - negatives
+      - precision
+      - recall
+      - hit_threshold
+      properties:
+        hit_threshold:
+          type: number
+          format: float
+          description: SVM score a window needs to count as a detection.
+        negatives:
+          type: integer
+          minimum: 0
+        positives:
+          type: integer
+          description: Held-out object windows (mirror images included) and other windows (mined ones included).
+          minimum: 0
+        precision:
+          type: number
+          format: double
+        recall:
+          type: number
+          format: double
     ImpinjAccepted:
       type: object
       required:
@@ -2162,12 +3634,124 @@ components:
           type: integer
           description: Tag events whose hostname or antenna maps to no reader of the site (see its devices).
           minimum: 0
+    ImpinjEvents:
+      type: array
+      items: {}
     ImportSummary:
       type: object
       required:
       - imported
       properties:
         imported:
+          type: integer
+          minimum: 0
+    ImportedFingerprint:
+      type: object
+      description: |-
+        A fingerprint as the import takes it: `FingerprintInput`'s fields, and the `id`, `site_id`
+        and `created_at` of a listing, which are ignored, so that a listing imports as it is.
+      required:
+      - x
+      - y
+      - rssi
+      properties:
+        created_at:
+          type:
+          - string
+          - 'null'
+          format: date-time
+          description: Ignored.
+        id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: Ignored.
+        rssi:
+          type: object
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 0
+            minimum: -120
+        rssi_std:
+          type:
+          - object
+          - 'null'
+          additionalProperties:
+            type:
+            - number
+            - 'null'
+            maximum: 120
+            minimum: 0
+        samples:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          maximum: 4294967295
+          minimum: 0
+        site_id:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: 'Ignored: the fingerprint goes to the site of the URL.'
+        survey:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        y:
+          type: number
+          format: double
+          maximum: 10000.001
+          minimum: -0.001
+        z:
+          type:
+          - number
+          - 'null'
+          format: double
+      additionalProperties: false
+    ImportedView:
+      type: object
+      description: The site an import made.
+      required:
+      - id
+      - name
+      - readers
+      - fingerprints
+      - objects
+      - cameras
+      - devices
+      - detectors
+      properties:
+        cameras:
+          type: integer
+          minimum: 0
+        detectors:
+          type: integer
+          minimum: 0
+        devices:
+          type: integer
+          minimum: 0
+        fingerprints:
+          type: integer
+          minimum: 0
+        id:
+          type: integer
+          format: int64
+        name:
+          type: string
+        objects:
+          type: integer
+          minimum: 0
+        readers:
           type: integer
           minimum: 0
     LocateMethod:
@@ -2184,17 +3768,16 @@ components:
           type:
           - integer
           - 'null'
-          minimum: 0
+          maximum: 100
+          minimum: 1
         rssi:
           type: object
-          description: Mean RSSI in dBm per reader name; null or absent = not heard.
           additionalProperties:
             type:
             - number
             - 'null'
-            format: double
-          propertyNames:
-            type: string
+            maximum: 0
+            minimum: -120
         weighting:
           oneOf:
           - type: 'null'
@@ -2314,6 +3897,10 @@ components:
       - unknown
       - stationary
       - moving
+    Name:
+      type: string
+      maxLength: 128
+      pattern: ^[^\u0000-\u001F\u007F-\u009F]*[^\u0000-\u001F\u007F-\u009F\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000][^\u0000-\u001F\u007F-\u009F]*$
     NeighborView:
       type: object
       required:
@@ -2338,6 +3925,36 @@ components:
         y:
           type: number
           format: double
+    ObjectDocument:
+      type: object
+      required:
+      - name
+      - tags
+      - width_m
+      - height_m
+      - window
+      properties:
+        height_m:
+          type: number
+          format: double
+          maximum: 100
+          minimum: 0.01
+        name:
+          $ref: '#/components/schemas/Name'
+        tags:
+          type: array
+          items:
+            $ref: '#/components/schemas/Epc'
+          minItems: 1
+          uniqueItems: true
+        width_m:
+          type: number
+          format: double
+          maximum: 100
+          minimum: 0.01
+        window:
+          $ref: '#/components/schemas/WindowDocument'
+      additionalProperties: false
     ObjectView:
       allOf:
       - type: object
@@ -2422,6 +4039,26 @@ components:
         z:
           type: number
           format: double
+    ReaderDocument:
+      type: object
+      required:
+      - name
+      - x
+      - y
+      - z
+      properties:
+        name:
+          $ref: '#/components/schemas/Name'
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+        z:
+          type: number
+          format: double
+      additionalProperties: false
     ReadingInput:
       type: object
       required:
@@ -2435,6 +4072,7 @@ components:
           - 'null'
           format: int32
           description: The RF channel the reader hopped to (0-based), where it reports one.
+          maximum: 65535
           minimum: 0
         doppler_hz:
           type:
@@ -2442,20 +4080,26 @@ components:
           - 'null'
           format: double
           description: 'The reader''s Doppler estimate, Hz: a moving tag shifts it, which ends stillness.'
+          maximum: 2048
+          minimum: -2048
         epc:
-          type: string
+          $ref: '#/components/schemas/Epc'
         phase_rad:
           type:
           - number
           - 'null'
           format: double
-          description: The backscatter phase, radians in [0, 2π), where the reader reports it.
+          description: The backscatter phase, radians in [0, 2π], where the reader reports it.
+          maximum: 6.283185307179586
+          minimum: 0
         reader:
           type: string
           description: Reader name.
         rssi_dbm:
           type: number
           format: double
+          maximum: 0
+          minimum: -120
         timestamp:
           type:
           - string
@@ -2491,6 +4135,7 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/ReadingInput'
+          maxItems: 10000
       additionalProperties: false
     RectView:
       type: object
@@ -2617,6 +4262,114 @@ components:
         window_ms:
           type: integer
           format: int64
+    SiteDocument:
+      type: object
+      description: 'One site and everything in it. Training images are not included: the trained detectors are.'
+      required:
+      - format
+      - version
+      - site
+      properties:
+        cameras:
+          type: array
+          items:
+            $ref: '#/components/schemas/CameraDocument'
+        detectors:
+          type: array
+          items:
+            $ref: '#/components/schemas/DetectorDocument'
+        devices:
+          type: array
+          items:
+            $ref: '#/components/schemas/DeviceDocument'
+        fingerprints:
+          type: array
+          items:
+            $ref: '#/components/schemas/FingerprintDocument'
+        format:
+          type: string
+          description: Always `tagsight-site`.
+          pattern: ^tagsight-site$
+        objects:
+          type: array
+          items:
+            $ref: '#/components/schemas/ObjectDocument'
+        readers:
+          type: array
+          items:
+            $ref: '#/components/schemas/ReaderDocument'
+        site:
+          $ref: '#/components/schemas/SiteSettings'
+        version:
+          type: integer
+          format: int32
+          maximum: 1
+          minimum: 1
+      additionalProperties: false
+    SiteSettings:
+      type: object
+      description: A site's settings as exported.
+      required:
+      - name
+      - width_m
+      - length_m
+      - default_rssi_dbm
+      - k
+      - weighting
+      - missing
+      - window_ms
+      properties:
+        change_db:
+          type:
+          - number
+          - 'null'
+          format: double
+          maximum: 30
+          minimum: 0.5
+        default_rssi_dbm:
+          type: number
+          format: double
+          maximum: 0
+          minimum: -120
+        delta_m:
+          type:
+          - number
+          - 'null'
+          format: double
+          maximum: 10000
+          minimum: 0.01
+        k:
+          type: integer
+          format: int64
+          maximum: 100
+          minimum: 1
+        length_m:
+          type: number
+          format: double
+          maximum: 10000
+          minimum: 0.1
+        method:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/LocateMethod'
+            description: 'Absent in documents exported before sites had a method: `wknn`.'
+        missing:
+          $ref: '#/components/schemas/MissingMode'
+        name:
+          $ref: '#/components/schemas/Name'
+        weighting:
+          $ref: '#/components/schemas/Weighting'
+        width_m:
+          type: number
+          format: double
+          maximum: 10000
+          minimum: 0.1
+        window_ms:
+          type: integer
+          format: int64
+          maximum: 600000
+          minimum: 1
+      additionalProperties: false
     SiteView:
       allOf:
       - $ref: '#/components/schemas/Site'
@@ -2670,7 +4423,15 @@ components:
           - 'null'
           format: double
           description: SVM cost; absent = chosen by 5-fold cross-validation.
+          maximum: 1000000
+          minimum: 1e-6
       additionalProperties: false
+    Triple:
+      type: array
+      items:
+        type: number
+      maxItems: 3
+      minItems: 3
     TuneReport:
       type: object
       description: What `POST /sites/{site}/tune` answers.
@@ -2706,27 +4467,37 @@ components:
           - 'null'
           format: double
           description: A number fixes the tracker's change threshold; `null` returns to the default.
+          maximum: 30
+          minimum: 0.5
         default_rssi_dbm:
           type:
           - number
           - 'null'
           format: double
+          maximum: 0
+          minimum: -120
         delta_m:
           type:
           - number
           - 'null'
           format: double
           description: A number fixes delta; `null` returns to the derived value.
+          maximum: 10000
+          minimum: 0.01
         k:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 100
+          minimum: 1
         length_m:
           type:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: 0.1
         method:
           oneOf:
           - type: 'null'
@@ -2736,9 +4507,9 @@ components:
           - type: 'null'
           - $ref: '#/components/schemas/MissingMode'
         name:
-          type:
-          - string
-          - 'null'
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Name'
         weighting:
           oneOf:
           - type: 'null'
@@ -2748,11 +4519,15 @@ components:
           - number
           - 'null'
           format: double
+          maximum: 10000
+          minimum: 0.1
         window_ms:
           type:
           - integer
           - 'null'
           format: int64
+          maximum: 600000
+          minimum: 1
       additionalProperties: false
     ViewSummary:
       type: object
@@ -2801,6 +4576,25 @@ components:
       - idw
       - uniform
       - paper
+    WindowDocument:
+      type: object
+      required:
+      - width
+      - height
+      properties:
+        height:
+          type: integer
+          format: int32
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
+        width:
+          type: integer
+          format: int32
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
+      additionalProperties: false
     WindowInput:
       type: object
       required:
@@ -2810,11 +4604,15 @@ components:
         height:
           type: integer
           format: int32
-          minimum: 0
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
         width:
           type: integer
           format: int32
-          minimum: 0
+          multipleOf: 8
+          maximum: 512
+          minimum: 16
       additionalProperties: false
     WorldToCamera:
       type: object
@@ -2826,16 +4624,17 @@ components:
         rotation:
           type: array
           items:
-            type: array
-            items:
-              type: number
-              format: double
+            $ref: '#/components/schemas/Triple'
+          description: Three rows of an orthonormal matrix with determinant +1.
+          maxItems: 3
+          minItems: 3
         translation:
-          type: array
-          items:
-            type: number
-            format: double
+          $ref: '#/components/schemas/Triple'
       additionalProperties: false
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
 tags:
 - name: sites
   description: Floors and their localisation settings
