@@ -97,6 +97,7 @@ pub const ROUTES: &[Rule] = &[
     rule("GET", "/api/v1/sites/{site}", READ),
     rule("PATCH", "/api/v1/sites/{site}", SETUP),
     rule("DELETE", "/api/v1/sites/{site}", SETUP),
+    rule("POST", "/api/v1/sites/{site}/tune", SETUP),
     rule("POST", "/api/v1/sites/{site}/readers", SETUP),
     rule("GET", "/api/v1/sites/{site}/readers", READ),
     rule("DELETE", "/api/v1/sites/{site}/readers/{reader}", SETUP),
