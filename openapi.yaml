@@ -4089,8 +4089,8 @@ components:
           - number
           - 'null'
           format: double
-          description: The backscatter phase, radians in [0, 2π], where the reader reports it.
-          maximum: 6.283185307179586
+          description: 'The backscatter phase, radians: readers report [0, 2π); up to 6.3 is taken.'
+          maximum: 6.3
           minimum: 0
         reader:
           type: string
@@ -4116,7 +4116,7 @@ components:
       properties:
         accepted:
           type: integer
-          description: Readings of the site's objects' tags that entered the windows.
+          description: Readings of the site's objects' tags that their tracks used.
           minimum: 0
         dropped:
           type: integer

@@ -94,6 +94,9 @@ pub const ROUTES: &[Rule] = &[
     rule("GET", "/survey", Who::Anyone),
     rule("POST", "/api/v1/sites", SETUP),
     rule("GET", "/api/v1/sites", READ),
+    // A site's whole setup, out and in: an installer's tool (devices go without credentials).
+    rule("POST", "/api/v1/sites/import", SETUP),
+    rule("GET", "/api/v1/sites/{site}/export", SETUP),
     rule("GET", "/api/v1/sites/{site}", READ),
     rule("PATCH", "/api/v1/sites/{site}", SETUP),
     rule("DELETE", "/api/v1/sites/{site}", SETUP),

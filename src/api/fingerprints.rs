@@ -170,35 +170,20 @@ fn check_fingerprint(
         &format!("{at}survey"),
         input.survey.as_deref().unwrap_or(DEFAULT_SURVEY),
     )?;
-    let check_map = |field: &str,
-                     map: &BTreeMap<String, Option<f64>>,
-                     is_rssi: bool|
-     -> ApiResult<()> {
-        for (reader, value) in map {
-            if runtime.reader_index(reader).is_none() {
-                return Err(ApiError::invalid(format!(
-                    "{at}{field}: unknown reader {reader:?}; create it first (POST /api/v1/sites/{}/readers)",
+    rules::check_fingerprint_values(
+        at,
+        &input.rssi,
+        input.rssi_std.as_ref(),
+        input.samples,
+        |reader| {
+            runtime.reader_index(reader).is_none().then(|| {
+                format!(
+                    "unknown reader {reader:?}; create it first (POST /api/v1/sites/{}/readers)",
                     site.id
-                )));
-            }
-            if let Some(v) = value {
-                let field = format!("{at}{field}.{reader}");
-                if is_rssi {
-                    validate::rssi(&field, *v)?;
-                } else {
-                    validate::in_range(&field, *v, 0.0, rules::MAX_RSSI_STD_DB)?;
-                }
-            }
-        }
-        Ok(())
-    };
-    check_map("rssi", &input.rssi, true)?;
-    if let Some(std) = &input.rssi_std {
-        check_map("rssi_std", std, false)?;
-    }
-    if let Some(samples) = input.samples {
-        validate::int_in_range(&format!("{at}samples"), samples, 0, i64::from(u32::MAX))?;
-    }
+                )
+            })
+        },
+    )?;
     Ok(NewFingerprint {
         x,
         y,

@@ -33,8 +33,8 @@ pub struct ReadingInput {
     /// The RF channel the reader hopped to (0-based), where it reports one.
     #[schema(minimum = 0, maximum = 65535)]
     pub channel_index: Option<u16>,
-    /// The backscatter phase, radians in [0, 2π], where the reader reports it.
-    #[schema(minimum = 0.0, maximum = 6.283185307179586)]
+    /// The backscatter phase, radians: readers report [0, 2π); up to 6.3 is taken.
+    #[schema(minimum = 0.0, maximum = 6.3)]
     pub phase_rad: Option<f64>,
     /// The reader's Doppler estimate, Hz: a moving tag shifts it, which ends stillness.
     #[schema(minimum = -2048.0, maximum = 2048.0)]
@@ -50,7 +50,7 @@ pub struct ReadingsBatch {
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ReadingsAccepted {
-    /// Readings of the site's objects' tags that entered the windows.
+    /// Readings of the site's objects' tags that their tracks used.
     pub accepted: usize,
     /// Readings of tags that belong to no object (recorded only by survey captures).
     pub unknown_epc: usize,

@@ -2,6 +2,8 @@
 //! The schema states the same bounds (utoipa takes literals only); schemathesis in CI holds the
 //! two together.
 
+use std::collections::BTreeMap;
+
 use super::problem::{ApiError, ApiResult};
 use super::settings::{MAX_K, MIN_K};
 use super::validate;
@@ -128,6 +130,41 @@ pub fn image_side(field: &str, value: u32) -> ApiResult<u32> {
 /// A camera's metres per depth unit.
 pub fn depth_scale(field: &str, value: f64) -> ApiResult<f64> {
     validate::in_range(field, value, MIN_DEPTH_SCALE_M, MAX_DEPTH_SCALE_M)
+}
+
+/// A fingerprint's per-reader values and sample count, as a create, an import and a site
+/// import all take them. `at` names the fingerprint in messages ("" or "[3]."), and
+/// `unknown_reader` says what to do about a reader the site lacks (`None` when it has it).
+pub fn check_fingerprint_values(
+    at: &str,
+    rssi: &BTreeMap<String, Option<f64>>,
+    rssi_std: Option<&BTreeMap<String, Option<f64>>>,
+    samples: Option<i64>,
+    unknown_reader: impl Fn(&str) -> Option<String>,
+) -> ApiResult<()> {
+    let check_map = |field: &str, map: &BTreeMap<String, Option<f64>>, is_rssi: bool| {
+        for (reader, value) in map {
+            if let Some(hint) = unknown_reader(reader) {
+                return Err(ApiError::invalid(format!("{at}{field}: {hint}")));
+            }
+            let Some(value) = value else { continue };
+            let field = format!("{at}{field}.{reader}");
+            if is_rssi {
+                validate::rssi(&field, *value)?;
+            } else {
+                validate::in_range(&field, *value, 0.0, MAX_RSSI_STD_DB)?;
+            }
+        }
+        Ok(())
+    };
+    check_map("rssi", rssi, true)?;
+    if let Some(std) = rssi_std {
+        check_map("rssi_std", std, false)?;
+    }
+    if let Some(samples) = samples {
+        validate::int_in_range(&format!("{at}samples"), samples, 0, i64::from(u32::MAX))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -356,31 +356,15 @@ fn check_fingerprint(
     input: FingerprintDocument,
     at: &str,
 ) -> ApiResult<NewFingerprint> {
-    let check_map = |field: &str, map: &BTreeMap<String, Option<f64>>, rssi: bool| {
-        for (reader, value) in map {
-            if !readers.contains(reader) {
-                return Err(ApiError::invalid(format!(
-                    "{at}{field}: reader {reader:?} is not in readers"
-                )));
-            }
-            if let Some(v) = value {
-                let field = format!("{at}{field}.{reader}");
-                if rssi {
-                    validate::rssi(&field, *v)?;
-                } else {
-                    validate::in_range(&field, *v, 0.0, rules::MAX_RSSI_STD_DB)?;
-                }
-            }
-        }
-        Ok(())
-    };
-    check_map("rssi", &input.rssi, true)?;
-    if let Some(std) = &input.rssi_std {
-        check_map("rssi_std", std, false)?;
-    }
-    if let Some(samples) = input.samples {
-        validate::int_in_range(&format!("{at}samples"), samples, 0, i64::from(u32::MAX))?;
-    }
+    rules::check_fingerprint_values(
+        at,
+        &input.rssi,
+        input.rssi_std.as_ref(),
+        input.samples,
+        |reader| {
+            (!readers.contains(reader)).then(|| format!("reader {reader:?} is not in readers"))
+        },
+    )?;
     Ok(NewFingerprint {
         x: rules::on_site(&format!("{at}x"), input.x, site.width_m)?,
         y: rules::on_site(&format!("{at}y"), input.y, site.length_m)?,

@@ -207,9 +207,12 @@ pub fn doppler(field: &str, value: f64) -> Result<f64, ApiError> {
     in_range(field, value, -MAX_DOPPLER_HZ, MAX_DOPPLER_HZ)
 }
 
-/// A backscatter phase, radians in [0, 2π].
+/// The largest backscatter phase taken, radians: 2π rounded up, so every reader's [0, 2π)
+/// fits and the schema can state the bound as a short literal.
+pub const MAX_PHASE_RAD: f64 = 6.3;
+
 pub fn phase(field: &str, value: f64) -> Result<f64, ApiError> {
-    in_range(field, value, 0.0, std::f64::consts::TAU)
+    in_range(field, value, 0.0, MAX_PHASE_RAD)
 }
 
 pub fn one_of<'a>(field: &str, value: &'a str, allowed: &[&str]) -> Result<&'a str, ApiError> {

@@ -50,7 +50,7 @@ struct TagReadings {
 
 /// Recent readings per (tag EPC, reader index). Memory stays bounded: a push drops that reader's
 /// readings older than `retention_ms` before the tag's newest one, so each (tag, reader) holds at
-/// most `retention_ms` of readings; `forget_before` removes tags that went silent.
+/// most `retention_ms` of readings, and the caps below bound the tags and readers.
 #[derive(Clone, Debug)]
 pub struct ReadingWindows {
     window_ms: i64,
@@ -79,10 +79,6 @@ impl ReadingWindows {
         }
     }
 
-    pub fn window_ms(&self) -> i64 {
-        self.window_ms
-    }
-
     /// Number of tags with readings kept.
     pub fn len(&self) -> usize {
         self.tags.len()
@@ -95,11 +91,6 @@ impl ReadingWindows {
     /// Readings kept over every tag and reader.
     pub fn kept_readings(&self) -> usize {
         self.kept
-    }
-
-    /// The newest reading's timestamp over every tag: the site's own clock.
-    pub fn newest_ms(&self) -> Option<i64> {
-        self.tags.values().map(|t| t.newest_ms).max()
     }
 
     /// Drops the tag heard least recently; false if there is none.
@@ -203,23 +194,6 @@ impl ReadingWindows {
     ) -> Option<CaptureSummary> {
         summarize(self.tags.get(epc)?, n_readers, start_ms, end_ms)
     }
-
-    /// Drops every reading older than `cutoff_ms`, and the tags left with none: for tags that
-    /// stopped reporting, whose last window would otherwise stay forever.
-    pub fn forget_before(&mut self, cutoff_ms: i64) {
-        let mut dropped = 0;
-        self.tags.retain(|_, tag| {
-            tag.by_reader.retain(|_, readings| {
-                while readings.front().is_some_and(|&(t, _)| t < cutoff_ms) {
-                    readings.pop_front();
-                    dropped += 1;
-                }
-                !readings.is_empty()
-            });
-            !tag.by_reader.is_empty()
-        });
-        self.kept -= dropped;
-    }
 }
 
 /// The readings of one reader with timestamps in [start_ms, end_ms].
@@ -291,20 +265,6 @@ mod tests {
         let mut windows = ReadingWindows::new(1000);
         assert!(!windows.push("A", MAX_READERS, -50.0, 0));
         assert!(windows.push("A", MAX_READERS - 1, -50.0, 0));
-    }
-
-    #[test]
-    fn forgetting_keeps_the_count_of_kept_readings() {
-        let mut windows = ReadingWindows::new(1000);
-        for t in 0..10 {
-            windows.push("A", 0, -50.0, t * 10);
-            windows.push("B", 1, -60.0, 500 + t * 10);
-        }
-        assert_eq!(windows.kept_readings(), 20);
-        assert_eq!(windows.newest_ms(), Some(590));
-        windows.forget_before(505);
-        assert_eq!(windows.kept_readings(), 9);
-        assert_eq!(windows.len(), 1, "A went silent before the cutoff");
     }
 
     #[test]
@@ -402,9 +362,6 @@ mod tests {
         assert!(!windows.push(EPC, 0, -50.0, 8899));
         assert!(windows.push(EPC, 1, -50.0, 8900));
         assert!(!windows.push(EPC, 0, f64::NAN, 9950));
-        // A long-silent tag is forgotten with its readings.
-        windows.forget_before(10_000);
-        assert!(windows.is_empty());
     }
 
     #[test]

@@ -81,8 +81,8 @@ async fn surveys(state: &AppState, site_id: i64) -> ServiceResult<Vec<Survey>> {
 
 /// Searches the site's matching settings on its surveys, applies the best and reports both.
 pub async fn tune(state: &AppState, site_id: i64) -> ServiceResult<TuneReport> {
-    let mut site = lookup::existing_site(state, site_id).await?;
     let runtime = lookup::site_runtime(state, site_id).await?;
+    let mut site = runtime.site.clone();
     let surveys = surveys(state, site_id).await?;
     if surveys.iter().all(Survey::is_empty) {
         return Err(ServiceError::Invalid(format!(
@@ -133,12 +133,9 @@ fn apply(site: &mut Site, best: &MatchSettings, change_db: f64) {
 /// After an import: a site whose fill follows its survey takes the survey's weakest reading
 /// less a margin, so `fill` mode works on WiFi floors (-100 dBm and below) as on RFID ones.
 pub async fn fill_from_survey(state: &AppState, site_id: i64) -> ServiceResult<()> {
-    let mut site = lookup::existing_site(state, site_id).await?;
-    if !site.fill_from_survey {
-        return Ok(());
-    }
     let runtime = lookup::site_runtime(state, site_id).await?;
-    if runtime.survey.is_empty() {
+    let mut site = runtime.site.clone();
+    if !site.fill_from_survey || runtime.survey.is_empty() {
         return Ok(());
     }
     let fill = rfid::survey_fill_dbm(&runtime.survey).clamp(rfid::RSSI_MIN_DBM, rfid::RSSI_MAX_DBM);

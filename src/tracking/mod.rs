@@ -51,8 +51,8 @@ pub struct LiveReading {
     pub timestamp_ms: i64,
     /// The reader's Doppler estimate, where it sends one (Impinj extensions): motion evidence.
     pub doppler_hz: Option<f64>,
-    /// The RF channel and backscatter phase, where the reader sends them; kept with the read
-    /// for captures and exports, the tracker does not use them yet.
+    /// The RF channel and backscatter phase, where the reader sends them. Checked and carried
+    /// this far; nothing downstream uses them yet (the tracker's motion test uses Doppler).
     pub channel_index: Option<u16>,
     pub phase_rad: Option<f64>,
 }
@@ -60,7 +60,7 @@ pub struct LiveReading {
 /// What became of a batch of readings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct IngestSummary {
-    /// Readings of known tags that entered the windows.
+    /// Readings of known tags that their object's track used.
     pub accepted: usize,
     /// Readings of tags that belong to no object: counted, and recorded only by a capture.
     pub unknown_epc: usize,
@@ -368,11 +368,10 @@ impl Tracker {
         runtime: &SiteRuntime,
         object_id: i64,
     ) -> &'a mut ObjectTrack {
-        let tags = runtime
+        let tags: &[String] = runtime
             .objects
             .get(&object_id)
-            .map(|o| o.tags.clone())
-            .unwrap_or_default();
+            .map_or(&[], |o| o.tags.as_slice());
         let readers = runtime.readers.len();
         let params = TrackerParams {
             window_ms: runtime.site.window_ms,
@@ -383,9 +382,9 @@ impl Tracker {
         let track = objects
             .tracks
             .entry(object_id)
-            .or_insert_with(|| ObjectTrack::new(runtime.site.id, tags.clone(), readers, params));
-        if !track.fits(&tags, readers, &params) {
-            *track = ObjectTrack::new(runtime.site.id, tags, readers, params);
+            .or_insert_with(|| ObjectTrack::new(runtime.site.id, tags.to_vec(), readers, params));
+        if !track.fits(tags, readers, &params) {
+            *track = ObjectTrack::new(runtime.site.id, tags.to_vec(), readers, params);
         }
         track
     }

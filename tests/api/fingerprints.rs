@@ -53,7 +53,7 @@ async fn fingerprint_validation() {
         (json!({"x": 1, "y": 1, "rssi": {"ghost": -50}}), "unknown reader"),
         (json!({"x": 1, "y": 1, "rssi": {"r1": -150}}), "rssi.r1"),
         (json!({"x": 1, "y": 1, "rssi": {"r1": 3}}), "rssi.r1"),
-        (json!({"x": 9, "y": 1, "rssi": {"r1": -50}}), "x must be between"),
+        (json!({"x": 9, "y": 1, "rssi": {"r1": -50}}), "x must be on the site"),
         (json!({"x": 1, "y": 1, "rssi": {"r1": "-50"}}), "invalid type"),
     ];
     for (body, expected) in cases {

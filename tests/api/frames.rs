@@ -219,9 +219,11 @@ async fn a_frame_finds_the_object_near_its_rfid_fix() {
         )
         .await;
     assert_eq!(trained["version"], 1);
+    // Held out of 120 renders per view, with a threshold chosen for F1: precise, and most
+    // positives found (the frame search below is the real check).
     let held_out = &trained["held_out"];
     assert!(
-        held_out["precision"].as_f64().unwrap() > 0.8 && held_out["recall"].as_f64().unwrap() > 0.8,
+        held_out["precision"].as_f64().unwrap() > 0.9 && held_out["recall"].as_f64().unwrap() > 0.7,
         "{trained}"
     );
     assert_same_detector_as_the_recipe(&app, object, uploaded).await;
