@@ -544,6 +544,8 @@ fn reader_messages_round_trip() {
     full.tag_seen_count = Some(9);
     full.access_spec_id = Some(3);
     full.impinj_peak_rssi_cdbm = Some(-7213);
+    full.impinj_phase_angle = Some(2624);
+    full.impinj_doppler = Some(-3984);
     let bare = TagReport::new(Epc::from_bytes(&[0xAB; 4]));
     let messages = vec![
         ReaderMessage::RoAccessReport {
@@ -638,6 +640,31 @@ fn the_default_add_rospec_has_the_bytes_worked_out_by_hand() {
     );
 }
 
+/// The ROSpec's Impinj selector asks for each field: a Custom parameter (type 1023) of PEN
+/// 25882 whose subtype is the field's enable parameter, in mode Enabled (1).
+#[test]
+fn an_impinj_rospec_asks_for_rssi_phase_and_doppler() {
+    let spec = RoSpec {
+        impinj_reports: true,
+        ..RoSpec::default()
+    };
+    let bytes = ClientMessage::AddRoSpec(spec).encode(1);
+    let enables = |subtype: u32| {
+        let mut param = vec![0x03, 0xFF, 0x00, 14, 0x00, 0x00, 0x65, 0x1A];
+        param.extend_from_slice(&subtype.to_be_bytes());
+        param.extend_from_slice(&[0x00, 0x01]);
+        bytes.windows(param.len()).any(|w| w == param.as_slice())
+    };
+    for (subtype, field) in [(53, "peak RSSI"), (52, "phase angle"), (67, "Doppler")] {
+        assert!(
+            enables(subtype),
+            "ImpinjEnable {field} ({subtype}) is missing"
+        );
+    }
+    let plain = ClientMessage::AddRoSpec(RoSpec::default()).encode(1);
+    assert!(!plain.windows(4).any(|w| w == [0x00, 0x00, 0x65, 0x1A]));
+}
+
 #[test]
 fn client_messages_round_trip() {
     let custom_spec = RoSpec {
@@ -653,7 +680,7 @@ fn client_messages_round_trip() {
             tag_seen_count: true,
             ..ContentSelector::antenna_rssi_first_seen()
         },
-        impinj_peak_rssi: true,
+        impinj_reports: true,
     };
     let messages = [
         ClientMessage::GetReaderCapabilities,

@@ -47,7 +47,10 @@ pub struct DeviceView {
     pub name: String,
     pub kind: String,
     pub host: Option<String>,
-    pub port: u16,
+    /// The port tagsight dials; null for an `impinj-iot` device, which tagsight never dials.
+    pub port: Option<u16>,
+    /// Where an `impinj-iot` device posts its events (its webhook URL's path); null for LLRP.
+    pub webhook_path: Option<String>,
     #[schema(value_type = BTreeMap<String, String>)]
     pub antennas: BTreeMap<u16, String>,
     pub enabled: bool,
@@ -57,10 +60,11 @@ pub struct DeviceView {
 }
 
 pub fn device_view(state: &AppState, device: Device) -> DeviceView {
+    let pushes = device.kind == "impinj-iot";
     let status = state.devices.status(
         device.id,
         device.enabled,
-        device.kind == "impinj-iot",
+        pushes,
         Utc::now().timestamp_millis(),
     );
     DeviceView {
@@ -69,7 +73,8 @@ pub fn device_view(state: &AppState, device: Device) -> DeviceView {
         name: device.name,
         kind: device.kind,
         host: device.host,
-        port: device.port,
+        port: (!pushes).then_some(device.port),
+        webhook_path: pushes.then(|| format!("/api/v1/devices/{}/impinj", device.id)),
         antennas: device.antennas,
         enabled: device.enabled,
         created_at: device.created_at,

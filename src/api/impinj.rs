@@ -1,4 +1,5 @@
-//! POST /api/v1/sites/{site}/readings/impinj: Impinj IoT tag events, webhook or NDJSON.
+//! Impinj IoT tag events, webhook or NDJSON: to a site (the event's hostname picks the device)
+//! or to one device (`/api/v1/devices/{device}/impinj`, no hostname match needed).
 
 use std::collections::HashMap;
 
@@ -14,11 +15,12 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::ingest::impinj;
+use crate::ingest::impinj::{self, TagEvent};
 use crate::metrics::ReadingSource;
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::tracking::LiveReading;
+use crate::store::Device;
+use crate::tracking::{LiveReading, SiteRuntime};
 
 /// An R700 posting a few seconds of 130 reads/s (about 400 bytes an event) stays far below
 /// this; 10 000 events fit.
@@ -55,17 +57,22 @@ struct DeviceCounts {
     unknown_epc: u64,
 }
 
-/// This resource's routes; its upload route carries its own body limit.
+/// This resource's routes; its upload routes carry their own body limit.
 pub fn router() -> Router<AppState> {
-    Router::new().route(
-        "/api/v1/sites/{site}/readings/impinj",
-        routing::post(post).layer(DefaultBodyLimit::max(IMPINJ_BODY_LIMIT)),
-    )
+    Router::new()
+        .route(
+            "/api/v1/sites/{site}/readings/impinj",
+            routing::post(post).layer(DefaultBodyLimit::max(IMPINJ_BODY_LIMIT)),
+        )
+        .route(
+            "/api/v1/devices/{device}/impinj",
+            routing::post(post_to_device).layer(DefaultBodyLimit::max(IMPINJ_BODY_LIMIT)),
+        )
 }
 
 #[utoipa::path(operation_id = "impinj_post", post, path = "/api/v1/sites/{site}/readings/impinj", tag = "readings", params(("site" = i64, Path)),
     request_body(content((ImpinjEvents = "application/json"), (String = "application/x-ndjson")),
-        description = "A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)"),
+        description = "A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream); each event's hostname picks the device"),
     responses((status = 202, description = "Events accepted", body = ImpinjAccepted),
               (status = 400, description = "Not JSON / NDJSON", body = Problem),
               (status = 404, description = "No such site", body = Problem),
@@ -78,6 +85,56 @@ pub async fn post(
     body: Bytes,
 ) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
     let runtime = lookup::site_runtime(&state, site_id).await?;
+    let parsed = parse(&headers, &body)?;
+    let devices = state.store.list_devices(Some(site_id)).await?;
+    let by_host: HashMap<String, &Device> = devices
+        .iter()
+        .filter(|d| d.kind == "impinj-iot" && d.enabled)
+        .filter_map(|d| Some((impinj::normalize_hostname(d.host.as_deref()?), d)))
+        .collect();
+    let route = |tag: &TagEvent| {
+        by_host
+            .get(&impinj::normalize_hostname(&tag.hostname))
+            .copied()
+    };
+    ingest(&state, &runtime, &parsed, route).await
+}
+
+#[utoipa::path(operation_id = "impinj_post_to_device", post, path = "/api/v1/devices/{device}/impinj", tag = "readings", params(("device" = i64, Path)),
+    request_body(content((ImpinjEvents = "application/json"), (String = "application/x-ndjson")),
+        description = "The same events as the site's Impinj route, from this device whatever hostname they carry: the reader's webhook URL needs no hostname match"),
+    responses((status = 202, description = "Events accepted", body = ImpinjAccepted),
+              (status = 400, description = "Not JSON / NDJSON", body = Problem),
+              (status = 404, description = "No such device", body = Problem),
+              (status = 409, description = "The device is disabled", body = Problem),
+              (status = 413, description = "Body too large", body = Problem),
+              (status = 422, description = "Not an impinj-iot device, an invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted", body = Problem)))]
+pub async fn post_to_device(
+    State(state): State<AppState>,
+    Path(device_id): Path<i64>,
+    headers: HeaderMap,
+    body: Bytes,
+) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
+    let device = lookup::existing_device(&state, device_id).await?;
+    if device.kind != "impinj-iot" {
+        return Err(ApiError::invalid(format!(
+            "device {device_id} is an {} device; only impinj-iot devices post events",
+            device.kind
+        )));
+    }
+    if !device.enabled {
+        return Err(ApiError::Conflict(format!(
+            "device {device_id} is disabled: enable it to accept its events"
+        )));
+    }
+    let runtime = lookup::site_runtime(&state, device.site_id).await?;
+    let parsed = parse(&headers, &body)?;
+    ingest(&state, &runtime, &parsed, |_| Some(&device)).await
+}
+
+/// A webhook array or an NDJSON stream, refusing an empty body and a JSON body that is not an
+/// array, each with a message saying what to send.
+fn parse(headers: &HeaderMap, body: &[u8]) -> ApiResult<impinj::ParsedEvents> {
     if body.iter().all(u8::is_ascii_whitespace) {
         return Err(ApiError::BadRequest(
             "the body is empty: send a JSON array of Impinj IoT events, or NDJSON".to_owned(),
@@ -93,20 +150,23 @@ pub async fn post(
             "an application/json body is an array of events; send NDJSON as application/x-ndjson",
         ));
     }
-    let parsed = impinj::parse_body(&body).map_err(|e| ApiError::BadRequest(e.to_string()))?;
-    let devices = state.store.list_devices(Some(site_id)).await?;
-    let by_host: HashMap<String, _> = devices
-        .iter()
-        .filter(|d| d.kind == "impinj-iot" && d.enabled)
-        .filter_map(|d| Some((impinj::normalize_hostname(d.host.as_deref()?), d)))
-        .collect();
+    impinj::parse_body(body).map_err(|e| ApiError::BadRequest(e.to_string()))
+}
+
+/// Validates every tag event (all or nothing), feeds the tracker, and counts each device's
+/// reads. `device_of` names the device an event came from, or none when no device claims it.
+async fn ingest<'d>(
+    state: &AppState,
+    runtime: &SiteRuntime,
+    parsed: &impinj::ParsedEvents,
+    device_of: impl Fn(&TagEvent) -> Option<&'d Device>,
+) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
     let now_ms = Utc::now().timestamp_millis();
     let mut readings = Vec::with_capacity(parsed.tags.len());
     let mut per_device: HashMap<i64, DeviceCounts> = HashMap::new();
     let mut unknown = 0;
     for (i, tag) in parsed.tags.iter().enumerate() {
-        let host = impinj::normalize_hostname(&tag.hostname);
-        let reader = by_host.get(&host).and_then(|device| {
+        let reader = device_of(tag).and_then(|device| {
             let name = device.antennas.get(&tag.antenna_port)?;
             Some((device.id, runtime.reader_index(name)?))
         });
@@ -114,7 +174,7 @@ pub async fn post(
             unknown += 1;
             continue;
         };
-        readings.push(LiveReading {
+        let reading = LiveReading {
             epc: validate::epc(&format!("[{i}].epcHex"), &tag.epc)?,
             reader,
             rssi_dbm: validate::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm)?,
@@ -126,17 +186,15 @@ pub async fn post(
             doppler_hz: None,
             channel_index: None,
             phase_rad: tag.phase_rad,
-        });
+        };
         let counts = per_device.entry(device_id).or_default();
         counts.reads += 1;
-        if runtime
-            .owner_of(&readings[readings.len() - 1].epc)
-            .is_none()
-        {
+        if runtime.owner_of(&reading.epc).is_none() {
             counts.unknown_epc += 1;
         }
+        readings.push(reading);
     }
-    let summary = state.tracker.ingest(&runtime, &readings).await?;
+    let summary = state.tracker.ingest(runtime, &readings).await?;
     for (device_id, counts) in per_device {
         state.devices.report(device_id, counts.reads, now_ms);
         state.devices.count_unknown(device_id, counts.unknown_epc);

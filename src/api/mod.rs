@@ -16,6 +16,7 @@ pub mod openapi;
 pub mod problem;
 pub mod readers;
 pub mod readings;
+pub mod references;
 pub mod rules;
 pub mod settings;
 pub mod sites;
@@ -47,6 +48,7 @@ pub fn routes() -> Router<AppState> {
         .merge(cameras::router())
         .merge(devices::router())
         .merge(objects::router())
+        .merge(references::router())
         .merge(stream::router())
         .merge(frames::router())
         .merge(detectors::router())

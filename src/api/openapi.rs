@@ -7,7 +7,7 @@ use utoipa::{Modify, OpenApi};
 use super::access::SecurityDocs;
 use super::{
     cameras, captures, detectors, devices, fingerprints, frames, health, impinj, locate, objects,
-    readers, readings, sites, stream, transfer,
+    readers, readings, references, sites, stream, transfer,
 };
 
 /// The media type of every error body.
@@ -24,12 +24,13 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
         fingerprints::create, fingerprints::import, fingerprints::list, fingerprints::delete, fingerprints::evaluation,
         locate::locate,
         captures::create, captures::get,
-        readings::post, impinj::post,
+        readings::post, impinj::post, impinj::post_to_device,
         cameras::create, cameras::list, cameras::get, cameras::delete,
         devices::create, devices::list, devices::get, devices::delete,
         frames::upload, frames::get, frames::rgb,
         detectors::add_samples, detectors::train, detectors::get,
         objects::create, objects::list, objects::get, objects::delete, objects::location,
+        references::put, references::get, references::delete,
         stream::stream,
     ),
     modifiers(&ProblemResponses, &SecurityDocs),

@@ -9,6 +9,7 @@ use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
+use super::references::{ReaderOffsetView, offset_views};
 use super::rules::{self, DEFAULT_K, DEFAULT_RSSI_DBM, DEFAULT_WINDOW_MS};
 use super::settings::parse_choice;
 use super::validate;
@@ -98,14 +99,20 @@ pub struct SiteView {
     pub derived_delta_m: Option<f64>,
     /// `delta_m` if fixed, else the derived value, else the paper's 1.04 m.
     pub effective_delta_m: f64,
+    /// Each reader's drift since the survey, measured by the site's reference tags (empty
+    /// until one is heard); applied offsets correct live readings before matching.
+    pub reader_offsets: Vec<ReaderOffsetView>,
 }
 
 async fn site_view(state: &AppState, site: Site) -> ApiResult<SiteView> {
     let delta = sites::site_delta(state, site.id).await?;
+    let runtime = lookup::site_runtime(state, site.id).await?;
+    let offsets = state.tracker.reader_offsets(site.id);
     Ok(SiteView {
         site,
         derived_delta_m: delta.derived_m,
         effective_delta_m: delta.effective_m,
+        reader_offsets: offset_views(&runtime, &offsets),
     })
 }
 

@@ -18,8 +18,8 @@ use crate::rfid::{LocateMethod, Weighting};
 use crate::service::transfer::{self, SiteSnapshot};
 use crate::state::AppState;
 use crate::store::{
-    CameraIntrinsics, ImportedDetector, MissingMode, NewCamera, NewDevice, NewFingerprint,
-    NewObject, NewReader, NewSite, Site, SiteImport, WorldToCamera,
+    CameraIntrinsics, ImportedDetector, ImportedReference, MissingMode, NewCamera, NewDevice,
+    NewFingerprint, NewObject, NewReader, NewSite, Site, SiteImport, WorldToCamera,
 };
 
 /// What the document's `format` says.
@@ -116,6 +116,16 @@ pub struct ObjectDocument {
     #[schema(minimum = 0.01, maximum = 100.0)]
     pub height_m: f64,
     pub window: WindowDocument,
+    /// Where the object is fixed, if it is a reference tag.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<ReferenceDocument>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceDocument {
+    pub x: f64,
+    pub y: f64,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
@@ -213,6 +223,7 @@ fn document(snapshot: SiteSnapshot) -> ApiResult<SiteDocument> {
         cameras,
         devices,
         detectors,
+        references,
     } = snapshot;
     let json = |text: &str| serde_json::from_str(text).map_err(ApiError::internal);
     Ok(SiteDocument {
@@ -263,6 +274,10 @@ fn document(snapshot: SiteSnapshot) -> ApiResult<SiteDocument> {
                     width: o.window.width,
                     height: o.window.height,
                 },
+                reference: references
+                    .iter()
+                    .find(|r| r.object_id == o.id)
+                    .map(|r| ReferenceDocument { x: r.x, y: r.y }),
             })
             .collect(),
         cameras: cameras
@@ -467,6 +482,7 @@ fn check_document(doc: SiteDocument) -> ApiResult<SiteImport> {
         .map(|(i, f)| check_fingerprint(&site, &reader_names, f, &format!("fingerprints[{i}].")))
         .collect::<ApiResult<Vec<_>>>()?;
     let (mut names, mut epcs) = (BTreeSet::new(), BTreeSet::new());
+    let mut references = Vec::new();
     let objects = doc
         .objects
         .into_iter()
@@ -487,6 +503,13 @@ fn check_document(doc: SiteDocument) -> ApiResult<SiteImport> {
                     unique(&mut epcs, &field, validate::epc(&field, epc)?)
                 })
                 .collect::<ApiResult<Vec<_>>>()?;
+            if let Some(reference) = &o.reference {
+                references.push(ImportedReference {
+                    object: i,
+                    x: rules::on_site(&format!("{at}reference.x"), reference.x, site.width_m)?,
+                    y: rules::on_site(&format!("{at}reference.y"), reference.y, site.length_m)?,
+                });
+            }
             Ok(NewObject {
                 name: unique(
                     &mut names,
@@ -566,6 +589,7 @@ fn check_document(doc: SiteDocument) -> ApiResult<SiteImport> {
         cameras,
         devices,
         detectors,
+        references,
     })
 }
 

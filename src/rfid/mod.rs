@@ -1,9 +1,11 @@
 //! RFID fingerprint localization: a reference survey, WKNN matching with missing-reader handling,
-//! per-tag reading windows, leave-one-out evaluation and the plausible RSSI bounds.
+//! per-tag reading windows, leave-one-out evaluation, reader drift from reference tags and the
+//! plausible RSSI bounds.
 //!
 //! Plain synchronous Rust over plain data: the API and the store adapt it.
 
 mod distance;
+mod drift;
 mod epc;
 mod error;
 mod evaluation;
@@ -15,6 +17,10 @@ mod survey;
 mod tune;
 mod window;
 
+pub use drift::{
+    DRIFT_RESIDUALS_KEPT, DriftEstimator, MAX_DRIFT_DB, MIN_DRIFT_RESIDUALS, ReaderOffset,
+    survey_rssi_at,
+};
 pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
 pub use error::LocateError;
 pub use evaluation::{Evaluation, PointError, derive_delta_m, leave_one_out};

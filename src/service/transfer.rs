@@ -3,7 +3,8 @@
 use super::{ServiceError, ServiceResult, lookup};
 use crate::state::AppState;
 use crate::store::{
-    Device, Fingerprint, Object, Reader, Site, SiteImport, StoredCamera, StoredDetector,
+    Device, Fingerprint, Object, Reader, ReferenceTag, Site, SiteImport, StoredCamera,
+    StoredDetector,
 };
 use crate::vision::ObjectDetector;
 
@@ -18,6 +19,7 @@ pub struct SiteSnapshot {
     pub devices: Vec<Device>,
     /// The newest detector of each object that has one, by the object's name.
     pub detectors: Vec<(String, StoredDetector)>,
+    pub references: Vec<ReferenceTag>,
 }
 
 pub async fn snapshot(state: &AppState, site_id: i64) -> ServiceResult<SiteSnapshot> {
@@ -34,6 +36,7 @@ pub async fn snapshot(state: &AppState, site_id: i64) -> ServiceResult<SiteSnaps
         fingerprints: state.store.list_fingerprints(site_id, None).await?,
         cameras: state.store.list_cameras(site_id).await?,
         devices: state.store.list_devices(Some(site_id)).await?,
+        references: state.store.list_reference_tags(site_id).await?,
         site,
         objects,
         detectors,

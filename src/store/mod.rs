@@ -13,6 +13,7 @@ mod frames;
 mod locations;
 mod objects;
 mod readers;
+mod references;
 mod sites;
 mod text;
 mod tokens;
@@ -35,10 +36,11 @@ pub use frames::{FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
 pub use readers::{NewReader, Reader};
+pub use references::ReferenceTag;
 pub use sites::{MissingMode, NewSite, Site, SitePatch};
 pub use text::{TextEnum, UnknownText};
 pub use tokens::{NewToken, StoredToken};
-pub use transfer::{ImportedDetector, ImportedSite, SiteImport, backup};
+pub use transfer::{ImportedDetector, ImportedReference, ImportedSite, SiteImport, backup};
 
 pub type StoreResult<T> = Result<T, StoreError>;
 

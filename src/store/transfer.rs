@@ -8,7 +8,7 @@ use sqlx::{ConnectOptions, Connection};
 
 use super::{
     Device, NewCamera, NewDevice, NewFingerprint, NewObject, NewReader, NewSite, Site, Store,
-    StoreResult, cameras, detectors, devices, fingerprints, objects, readers, sites,
+    StoreResult, cameras, detectors, devices, fingerprints, objects, readers, references, sites,
 };
 
 /// A trained detector to import, for the object at `object` in `SiteImport::objects`.
@@ -29,6 +29,15 @@ pub struct SiteImport {
     pub cameras: Vec<NewCamera>,
     pub devices: Vec<NewDevice>,
     pub detectors: Vec<ImportedDetector>,
+    pub references: Vec<ImportedReference>,
+}
+
+/// A reference-tag mark to import, for the object at `object` in `SiteImport::objects`.
+#[derive(Debug, Clone)]
+pub struct ImportedReference {
+    pub object: usize,
+    pub x: f64,
+    pub y: f64,
 }
 
 /// The new site and its devices, which the caller starts.
@@ -64,6 +73,15 @@ impl Store {
                 object_ids[detector.object],
                 &detector.model_json,
                 &detector.summary_json,
+            )
+            .await?;
+        }
+        for reference in &import.references {
+            references::upsert_reference_tag(
+                &mut tx,
+                object_ids[reference.object],
+                reference.x,
+                reference.y,
             )
             .await?;
         }

@@ -56,7 +56,8 @@ impl Tracker {
     /// Starts collecting the capture's tag readings. The caller spawns [`Tracker::run_capture`].
     pub fn begin_capture(&self, site_id: i64, capture: &Capture) {
         let mut live = lock(&self.live);
-        let site = live.entry(site_id).or_insert_with(LiveSite::new);
+        // No readers known here: the first ingest sizes the drift estimator.
+        let site = live.entry(site_id).or_insert_with(|| LiveSite::new(0));
         site.captures.push(ActiveCapture {
             id: capture.id,
             epc: capture.epc.clone(),

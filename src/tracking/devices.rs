@@ -11,16 +11,24 @@ use super::lock;
 
 /// Span over which `reads_per_s` is averaged.
 pub const READ_RATE_WINDOW_MS: i64 = 5_000;
-/// A push device (Impinj IoT) counts as connected while it posted within this span.
+/// A push device (Impinj IoT) counts as receiving while it posted within this span.
 pub const PUSH_FRESHNESS_MS: i64 = 60_000;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ConnectionState {
+    /// tagsight is dialling the reader (LLRP).
     Connecting,
+    /// The session is up (LLRP).
     Connected,
     Error,
     Disabled,
+    /// A push device (Impinj IoT) that has not posted an event since tagsight started.
+    Waiting,
+    /// A push device whose events arrive.
+    Receiving,
+    /// A push device that posted once but not within the freshness span: check its webhook.
+    Silent,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -92,8 +100,8 @@ impl DeviceRegistry {
         lock(&self.devices).remove(&device_id);
     }
 
-    /// The status as of `now_ms`. Push devices have no connection: they are connected while
-    /// they keep posting.
+    /// The status as of `now_ms`. Push devices have no connection to report: they are waiting
+    /// until their first post, receiving while they keep posting, and silent after.
     pub fn status(&self, device_id: i64, enabled: bool, pushes: bool, now_ms: i64) -> DeviceStatus {
         let devices = lock(&self.devices);
         let live = devices.get(&device_id);
@@ -111,8 +119,9 @@ impl DeviceRegistry {
             ConnectionState::Disabled
         } else if pushes {
             match last_report_ms {
-                Some(t) if now_ms - t <= PUSH_FRESHNESS_MS => ConnectionState::Connected,
-                _ => ConnectionState::Connecting,
+                None => ConnectionState::Waiting,
+                Some(t) if now_ms - t <= PUSH_FRESHNESS_MS => ConnectionState::Receiving,
+                Some(_) => ConnectionState::Silent,
             }
         } else {
             live.and_then(|l| l.state)
@@ -136,13 +145,17 @@ mod tests {
     #[test]
     fn read_rate_over_the_window() {
         let registry = DeviceRegistry::default();
+        assert_eq!(
+            registry.status(1, true, true, 0).status,
+            ConnectionState::Waiting
+        );
         registry.report(1, 100, 0);
         registry.report(1, 150, 4_000);
         // 250 reads in the last 5 s = 50 reads/s
         let status = registry.status(1, true, true, 4_500);
         assert_eq!(status.reads_total, 250);
         assert_eq!(status.reads_per_s, 50.0);
-        assert_eq!(status.status, ConnectionState::Connected);
+        assert_eq!(status.status, ConnectionState::Receiving);
         assert_eq!(status.unknown_epc_reads, 0);
         registry.count_unknown(1, 7);
         registry.count_unknown(1, 3);
@@ -151,7 +164,7 @@ mod tests {
         assert_eq!(registry.status(1, true, true, 5_500).reads_per_s, 30.0);
         assert_eq!(
             registry.status(1, true, true, 100_000).status,
-            ConnectionState::Connecting
+            ConnectionState::Silent
         );
         assert_eq!(
             registry.status(1, false, true, 4_500).status,

@@ -22,6 +22,7 @@ use crate::events::EventBus;
 use crate::fusion::tracker::{MotionState, TagRead, TrackerParams, VisionFix};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::Position;
+use crate::rfid::{DriftEstimator, ReaderOffset};
 use crate::store::{Store, StoreError, StoredLocation};
 
 pub use capture::CaptureOutcome;
@@ -99,18 +100,20 @@ pub struct FixOrigin {
     pub camera_id: Option<i64>,
 }
 
-/// The live state of one site: its captures and its clock.
+/// The live state of one site: its captures, its clock and its readers' drift.
 struct LiveSite {
     captures: Vec<ActiveCapture>,
     clock: SiteClock,
+    drift: DriftEstimator,
 }
 
 impl LiveSite {
     /// Until a reading or frame sets it, the site's clock reads the server's.
-    fn new() -> Self {
+    fn new(reader_count: usize) -> Self {
         Self {
             captures: Vec::new(),
             clock: SiteClock::new(Utc::now().timestamp_millis()),
+            drift: DriftEstimator::new(reader_count),
         }
     }
 }
@@ -273,6 +276,10 @@ impl Tracker {
                         reading.rssi_dbm,
                     );
                 }
+                if let Some(expected) = runtime.reference_rssi(&reading.epc, reading.reader) {
+                    site.drift
+                        .observe(reading.reader, reading.rssi_dbm, expected);
+                }
                 let Some(object_id) = runtime.owner_of(&reading.epc) else {
                     // An unknown tag is never located, so its readings are counted but not
                     // kept (captures keep their own): new EPCs must not grow memory.
@@ -281,7 +288,7 @@ impl Tracker {
                 };
                 let read = TagRead {
                     channel: 0,
-                    rssi_dbm: reading.rssi_dbm,
+                    rssi_dbm: site.drift.correct(reading.reader, reading.rssi_dbm),
                     timestamp_ms: reading.timestamp_ms,
                     doppler_hz: reading.doppler_hz,
                 };
@@ -495,7 +502,22 @@ impl Tracker {
         live: &'a mut HashMap<i64, LiveSite>,
         runtime: &SiteRuntime,
     ) -> &'a mut LiveSite {
-        live.entry(runtime.site.id).or_insert_with(LiveSite::new)
+        let site = live
+            .entry(runtime.site.id)
+            .or_insert_with(|| LiveSite::new(runtime.readers.len()));
+        if site.drift.reader_count() != runtime.readers.len() {
+            // Readers came or went: the residuals' indices no longer name the same readers.
+            site.drift = DriftEstimator::new(runtime.readers.len());
+        }
+        site
+    }
+
+    /// Each reader's drift as the site's reference tags measure it (empty without them).
+    pub fn reader_offsets(&self, site_id: i64) -> Vec<ReaderOffset> {
+        lock(&self.live)
+            .get(&site_id)
+            .map(|site| site.drift.offsets())
+            .unwrap_or_default()
     }
 }
 

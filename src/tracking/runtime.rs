@@ -31,6 +31,8 @@ pub struct SiteRuntime {
     pub params: LocateParams,
     pub objects: HashMap<i64, TrackedObject>,
     tag_owner: HashMap<String, i64>,
+    /// Each reference tag's EPC -> what the survey predicts each reader hears from it.
+    reference_rssi: HashMap<String, Vec<Option<f64>>>,
     derived_delta_m: OnceLock<Option<f64>>,
     /// Fitted on first use by a `field` site; `None` when the survey cannot be fitted.
     field: OnceLock<Option<FieldModel>>,
@@ -94,7 +96,20 @@ impl SiteRuntime {
         let readers = store.list_readers(site_id).await?;
         let fingerprints = store.list_fingerprints(site_id, None).await?;
         let objects = store.list_objects(site_id, None).await?;
+        let references = store.list_reference_tags(site_id).await?;
         let survey = build_survey(&readers, &fingerprints);
+        let mut reference_rssi = HashMap::new();
+        for reference in &references {
+            let Some(object) = objects.iter().find(|o| o.id == reference.object_id) else {
+                continue;
+            };
+            let expected: Vec<Option<f64>> = (0..readers.len())
+                .map(|reader| rfid::survey_rssi_at(&survey, reference.x, reference.y, reader))
+                .collect();
+            for epc in &object.tags {
+                reference_rssi.insert(epc.clone(), expected.clone());
+            }
+        }
         let mut tag_owner = HashMap::new();
         let objects = objects
             .into_iter()
@@ -123,6 +138,7 @@ impl SiteRuntime {
             survey,
             objects,
             tag_owner,
+            reference_rssi,
             derived_delta_m: OnceLock::new(),
             field: OnceLock::new(),
         }))
@@ -148,6 +164,11 @@ impl SiteRuntime {
 
     pub fn owner_of(&self, epc: &str) -> Option<i64> {
         self.tag_owner.get(epc).copied()
+    }
+
+    /// What the survey predicts `reader` hears from `epc`, if it is a reference tag's.
+    pub fn reference_rssi(&self, epc: &str, reader: usize) -> Option<f64> {
+        *self.reference_rssi.get(epc)?.get(reader)?
     }
 
     /// The RoS half-width derived from the survey: the leave-one-out p90 error, clamped to

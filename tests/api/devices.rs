@@ -10,9 +10,17 @@ async fn devices_map_antennas_to_readers() {
     let path = format!("/api/v1/sites/{site}/devices");
     let body = json!({"name": "r700", "kind": "impinj-iot", "host": "impinj-13-F8-F5.local", "antennas": {"1": "r1", "2": "r2"}});
     let device = app.post_ok(&path, &body, StatusCode::CREATED).await;
-    assert_eq!(device["port"], 5084);
+    assert_eq!(
+        device["port"],
+        Value::Null,
+        "tagsight never dials a push device"
+    );
+    assert_eq!(
+        device["webhook_path"],
+        format!("/api/v1/devices/{}/impinj", device["id"])
+    );
     assert_eq!(device["enabled"], true);
-    assert_eq!(device["status"], "connecting", "no event yet");
+    assert_eq!(device["status"], "waiting", "no event yet");
     assert_eq!(device["reads_total"], 0);
     let id = device["id"].as_i64().unwrap();
     assert_eq!(app.get_ok(&path).await.as_array().unwrap().len(), 1);
@@ -107,7 +115,7 @@ async fn impinj_events_locate_objects() {
     let status = app
         .get_ok(&format!("/api/v1/devices/{}", device["id"]))
         .await;
-    assert_eq!(status["status"], "connected");
+    assert_eq!(status["status"], "receiving");
     assert_eq!(status["reads_total"], 4);
     assert!(status["last_report_at"].is_string());
 
@@ -120,6 +128,70 @@ async fn impinj_events_locate_objects() {
     assert_problem(
         app.post(&path, &loud).await,
         StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+}
+
+#[tokio::test]
+async fn a_device_webhook_needs_no_hostname_match() {
+    let app = spawn_app().await;
+    let site = app.surveyed_site("lab").await;
+    let object = app
+        .create_object(site, "guitar", &["E2801190A5021F80055817CA"])
+        .await;
+    let devices = format!("/api/v1/sites/{site}/devices");
+    let body = json!({"name": "r700", "kind": "impinj-iot", "antennas": {"1": "r1", "2": "r2"}});
+    let device = app.post_ok(&devices, &body, StatusCode::CREATED).await;
+    let webhook = device["webhook_path"].as_str().unwrap().to_owned();
+    // The reader names itself by its serial, not by the device's name or host.
+    let events = json!([
+        event("SpeedwayR-11-22-33", 1, "e2801190a5021f80055817ca", -6000),
+        event("SpeedwayR-11-22-33", 2, "E2801190A5021F80055817CA", -6000),
+        event("SpeedwayR-11-22-33", 9, "E2801190A5021F80055817CA", -6000),
+    ]);
+    let site_route = format!("/api/v1/sites/{site}/readings/impinj");
+    let by_host = app
+        .post_ok(&site_route, &events, StatusCode::ACCEPTED)
+        .await;
+    assert_eq!(
+        (by_host["accepted"].as_u64(), by_host["unknown"].as_u64()),
+        (Some(0), Some(3))
+    );
+    let accepted = app.post_ok(&webhook, &events, StatusCode::ACCEPTED).await;
+    assert_eq!(accepted["accepted"], 2);
+    assert_eq!(accepted["unknown"], 1, "antenna 9 maps to no reader");
+    let location = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+    assert!(location["x"].is_number(), "{location}");
+    let status = app
+        .get_ok(&format!("/api/v1/devices/{}", device["id"]))
+        .await;
+    assert_eq!(status["status"], "receiving");
+    assert_eq!(status["reads_total"], 2);
+
+    let llrp = json!({"name": "speedway", "kind": "llrp", "host": "127.0.0.1", "port": 1, "antennas": {"1": "r1"}, "enabled": false});
+    let llrp = app.post_ok(&devices, &llrp, StatusCode::CREATED).await;
+    let detail = assert_problem(
+        app.post(&format!("/api/v1/devices/{}/impinj", llrp["id"]), &events)
+            .await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.contains("only impinj-iot devices"), "{detail}");
+    assert_problem(
+        app.post("/api/v1/devices/999/impinj", &events).await,
+        StatusCode::NOT_FOUND,
+    )
+    .await;
+    let off =
+        json!({"name": "off", "kind": "impinj-iot", "antennas": {"1": "r1"}, "enabled": false});
+    let off = app.post_ok(&devices, &off, StatusCode::CREATED).await;
+    assert_eq!(off["status"], "disabled");
+    assert_problem(
+        app.post(off["webhook_path"].as_str().unwrap(), &events)
+            .await,
+        StatusCode::CONFLICT,
     )
     .await;
 }

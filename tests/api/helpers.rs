@@ -141,6 +141,24 @@ impl TestApp {
             .unwrap()
     }
 
+    pub async fn put(&self, path: &str, body: &Value) -> Response {
+        self.client
+            .put(self.url(path))
+            .json(body)
+            .send()
+            .await
+            .unwrap()
+    }
+
+    /// PUTs and asserts 200, returning the JSON body.
+    pub async fn put_ok(&self, path: &str, body: &Value) -> Value {
+        let response = self.put(path, body).await;
+        let got = response.status();
+        let text = response.text().await.unwrap();
+        assert_eq!(got, StatusCode::OK, "PUT {path}: {text}");
+        serde_json::from_str(&text).unwrap()
+    }
+
     /// POSTs and asserts the status, returning the JSON body.
     pub async fn post_ok(&self, path: &str, body: &Value, status: StatusCode) -> Value {
         let response = self.post(path, body).await;

@@ -16,6 +16,7 @@ mod objects;
 mod openapi;
 mod readers;
 mod readings;
+mod references;
 mod restart;
 mod sites;
 mod stream;

@@ -37,6 +37,12 @@ async fn furnished_site(app: &TestApp, name: &str) -> i64 {
     )
     .await;
     app.create_object(site, "guitar", &["E280-1190-A502"]).await;
+    let anchor = app.create_object(site, "anchor", &["A0"]).await;
+    app.put_ok(
+        &format!("/api/v1/objects/{anchor}/reference"),
+        &json!({"x": 1.4, "y": 1.2}),
+    )
+    .await;
     app.post_ok(
         &format!("/api/v1/sites/{site}/cameras"),
         &kinect_camera("kinect"),
@@ -66,6 +72,8 @@ async fn export_then_import_gives_the_same_leave_one_out_error() {
     assert_eq!(doc["format"], "tagsight-site");
     assert_eq!(doc["fingerprints"].as_array().unwrap().len(), 15);
     assert_eq!(doc["devices"][0]["host"], "127.0.0.1");
+    assert_eq!(doc["objects"][1]["reference"], json!({"x": 1.4, "y": 1.2}));
+    assert!(doc["objects"][0].get("reference").is_none());
     assert!(doc["devices"][0].get("id").is_none());
     doc["site"]["name"] = json!("home, restored");
     let imported = app
@@ -141,6 +149,16 @@ async fn import_is_all_or_nothing() {
     )
     .await;
     assert!(detail.starts_with("objects[0].tags[1]"), "{detail}");
+
+    let mut bad = doc.clone();
+    bad["site"]["name"] = json!("elsewhere");
+    bad["objects"][1]["reference"]["y"] = json!(9.0);
+    let detail = assert_problem(
+        app.post("/api/v1/sites/import", &bad).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.starts_with("objects[1].reference.y"), "{detail}");
 
     let mut bad = doc.clone();
     bad["site"]["name"] = json!("elsewhere");

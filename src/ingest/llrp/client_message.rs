@@ -18,8 +18,16 @@ const KEEPALIVE_PERIODIC: u8 = 1;
 /// GET_READER_CAPABILITIES RequestedData All.
 const REQUESTED_DATA_ALL: u8 = 0;
 const RESET_TO_FACTORY_DEFAULT: u8 = 0x80;
-/// ImpinjPeakRSSIMode Enabled.
-const IMPINJ_PEAK_RSSI_ENABLED: u16 = 1;
+/// The mode that turns an Impinj report field on (ImpinjPeakRSSIMode, ImpinjRFPhaseAngleMode
+/// and ImpinjRFDopplerFrequencyMode all say Enabled with 1).
+const IMPINJ_FIELD_ENABLED: u16 = 1;
+/// The Impinj fields a ROSpec asks for: sub-dB RSSI for matching, phase and Doppler for the
+/// tracker's motion test.
+const IMPINJ_REPORT_FIELDS: [u32; 3] = [
+    IMPINJ_ENABLE_PEAK_RSSI,
+    IMPINJ_ENABLE_RF_PHASE_ANGLE,
+    IMPINJ_ENABLE_RF_DOPPLER_FREQUENCY,
+];
 
 /// ROSpecStartTrigger type. `Null` waits for START_ROSPEC; `Immediate` starts on enable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,9 +134,9 @@ pub struct RoSpec {
     pub inventory_parameter_spec_id: u16,
     pub report_every_n_tags: u16,
     pub content: ContentSelector,
-    /// Adds Impinj's content selector asking for the centi-dBm peak RSSI (needs
-    /// IMPINJ_ENABLE_EXTENSIONS first, and an Impinj reader).
-    pub impinj_peak_rssi: bool,
+    /// Adds Impinj's content selector asking for the centi-dBm peak RSSI, the RF phase angle
+    /// and the Doppler frequency (needs IMPINJ_ENABLE_EXTENSIONS first, and an Impinj reader).
+    pub impinj_reports: bool,
 }
 
 impl Default for RoSpec {
@@ -143,7 +151,7 @@ impl Default for RoSpec {
             inventory_parameter_spec_id: 1,
             report_every_n_tags: 1,
             content: ContentSelector::antenna_rssi_first_seen(),
-            impinj_peak_rssi: false,
+            impinj_reports: false,
         }
     }
 }
@@ -182,11 +190,11 @@ impl RoSpec {
                 w.tlv(PARAM_TAG_REPORT_CONTENT_SELECTOR, |w| {
                     w.u16(self.content.bits())
                 });
-                if self.impinj_peak_rssi {
+                if self.impinj_reports {
                     w.custom(IMPINJ_PEN, IMPINJ_TAG_REPORT_CONTENT_SELECTOR, |w| {
-                        w.custom(IMPINJ_PEN, IMPINJ_ENABLE_PEAK_RSSI, |w| {
-                            w.u16(IMPINJ_PEAK_RSSI_ENABLED)
-                        });
+                        for subtype in IMPINJ_REPORT_FIELDS {
+                            w.custom(IMPINJ_PEN, subtype, |w| w.u16(IMPINJ_FIELD_ENABLED));
+                        }
                     });
                 }
             });
@@ -262,7 +270,7 @@ impl RoSpec {
                                 if (custom.vendor, custom.subtype)
                                     == (IMPINJ_PEN, IMPINJ_TAG_REPORT_CONTENT_SELECTOR)
                                 {
-                                    spec.impinj_peak_rssi = impinj_peak_rssi_enabled(custom.data)?;
+                                    spec.impinj_reports = impinj_peak_rssi_enabled(custom.data)?;
                                 }
                             }
                             _ => {}
@@ -285,8 +293,9 @@ fn impinj_peak_rssi_enabled(selector_data: &[u8]) -> Result<bool, LlrpError> {
         {
             let custom = CustomParam::parse(body)?;
             if (custom.vendor, custom.subtype) == (IMPINJ_PEN, IMPINJ_ENABLE_PEAK_RSSI) {
-                return Ok(Cursor::new(custom.data).u16("ImpinjEnablePeakRSSI")?
-                    == IMPINJ_PEAK_RSSI_ENABLED);
+                return Ok(
+                    Cursor::new(custom.data).u16("ImpinjEnablePeakRSSI")? == IMPINJ_FIELD_ENABLED
+                );
             }
         }
     }

@@ -121,6 +121,10 @@ pub struct TagReport {
     pub access_spec_id: Option<u32>,
     /// Impinj's sub-dB peak RSSI (PEN 25882, subtype 57), in hundredths of a dBm.
     pub impinj_peak_rssi_cdbm: Option<i16>,
+    /// ImpinjRFPhaseAngle (subtype 56): 0 to 4095 over one turn.
+    pub impinj_phase_angle: Option<u16>,
+    /// ImpinjRFDopplerFrequency (subtype 68): sixteenths of a hertz.
+    pub impinj_doppler: Option<i16>,
 }
 
 impl TagReport {
@@ -140,6 +144,8 @@ impl TagReport {
             tag_seen_count: None,
             access_spec_id: None,
             impinj_peak_rssi_cdbm: None,
+            impinj_phase_angle: None,
+            impinj_doppler: None,
         }
     }
 
@@ -183,9 +189,18 @@ impl TagReport {
                     body,
                 } => {
                     let custom = CustomParam::parse(body)?;
-                    if (custom.vendor, custom.subtype) == (IMPINJ_PEN, IMPINJ_PEAK_RSSI) {
-                        report.impinj_peak_rssi_cdbm =
-                            Some(Cursor::new(custom.data).i16("ImpinjPeakRSSI")?);
+                    let mut data = Cursor::new(custom.data);
+                    match (custom.vendor, custom.subtype) {
+                        (IMPINJ_PEN, IMPINJ_PEAK_RSSI) => {
+                            report.impinj_peak_rssi_cdbm = Some(data.i16("ImpinjPeakRSSI")?)
+                        }
+                        (IMPINJ_PEN, IMPINJ_RF_PHASE_ANGLE) => {
+                            report.impinj_phase_angle = Some(data.u16("ImpinjRFPhaseAngle")?)
+                        }
+                        (IMPINJ_PEN, IMPINJ_RF_DOPPLER_FREQUENCY) => {
+                            report.impinj_doppler = Some(data.i16("ImpinjRFDopplerFrequency")?)
+                        }
+                        _ => {}
                     }
                 }
                 RawParam::Tlv { .. } => {}
@@ -239,6 +254,12 @@ impl TagReport {
             }
             if let Some(v) = self.impinj_peak_rssi_cdbm {
                 w.custom(IMPINJ_PEN, IMPINJ_PEAK_RSSI, |w| w.i16(v));
+            }
+            if let Some(v) = self.impinj_phase_angle {
+                w.custom(IMPINJ_PEN, IMPINJ_RF_PHASE_ANGLE, |w| w.u16(v));
+            }
+            if let Some(v) = self.impinj_doppler {
+                w.custom(IMPINJ_PEN, IMPINJ_RF_DOPPLER_FREQUENCY, |w| w.i16(v));
             }
         });
     }

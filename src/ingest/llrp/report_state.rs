@@ -5,6 +5,7 @@
 
 use super::LlrpError;
 use super::reader_message::{Epc, TagReport};
+use super::types::{IMPINJ_DOPPLER_UNITS_PER_HZ, IMPINJ_PHASE_UNITS_PER_TURN};
 
 /// One tag sighting with every field resolved.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +20,10 @@ pub struct TagRead {
     pub channel_index: Option<u16>,
     /// How many sightings the reader merged into this one (TagSeenCount, 1 if absent).
     pub seen_count: u16,
+    /// Impinj's RF phase angle in radians, [0, 2π); per read, never carried forward.
+    pub phase_rad: Option<f64>,
+    /// Impinj's Doppler frequency in hertz; per read, never carried forward.
+    pub doppler_hz: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -55,6 +60,12 @@ impl ReportState {
             timestamp_utc_us: self.timestamp_utc_us,
             channel_index: self.channel_index,
             seen_count: report.tag_seen_count.unwrap_or(1),
+            phase_rad: report.impinj_phase_angle.map(|units| {
+                (f64::from(units) / IMPINJ_PHASE_UNITS_PER_TURN).fract() * std::f64::consts::TAU
+            }),
+            doppler_hz: report
+                .impinj_doppler
+                .map(|units| f64::from(units) / IMPINJ_DOPPLER_UNITS_PER_HZ),
         })
     }
 }
@@ -137,5 +148,18 @@ mod tests {
         let none = report(None, None, None);
         let read = state.resolve(&none).unwrap();
         assert_eq!((read.timestamp_utc_us, read.seen_count), (Some(250), 1));
+    }
+
+    #[test]
+    fn impinj_phase_and_doppler_are_converted_per_read() {
+        let mut state = ReportState::default();
+        let mut moving = report(Some(1), Some(-60), None);
+        moving.impinj_phase_angle = Some(1024);
+        moving.impinj_doppler = Some(-40);
+        let read = state.resolve(&moving).unwrap();
+        assert!((read.phase_rad.unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert_eq!(read.doppler_hz, Some(-2.5));
+        let next = state.resolve(&report(None, None, None)).unwrap();
+        assert_eq!((next.phase_rad, next.doppler_hz), (None, None));
     }
 }

@@ -371,8 +371,8 @@ impl Sink<'_> {
                 rssi_dbm: read.rssi_dbm,
                 timestamp,
                 channel_index: read.channel_index,
-                phase_rad: None,
-                doppler_hz: None,
+                phase_rad: read.phase_rad,
+                doppler_hz: read.doppler_hz,
             };
             reads.send(device_read).await.map_err(|_| ReceiverGone)?;
             delivered += 1;
@@ -536,7 +536,7 @@ impl Connection {
         }
 
         let rospec = RoSpec {
-            impinj_peak_rssi: impinj_rssi,
+            impinj_reports: impinj_rssi,
             ..config.rospec.clone()
         };
         let added = self

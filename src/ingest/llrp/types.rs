@@ -109,6 +109,17 @@ pub const IMPINJ_TAG_REPORT_CONTENT_SELECTOR: u32 = 50;
 pub const IMPINJ_ENABLE_PEAK_RSSI: u32 = 53;
 /// ImpinjPeakRSSI in a TagReportData: s16 centi-dBm.
 pub const IMPINJ_PEAK_RSSI: u32 = 57;
+/// ImpinjEnableRFPhaseAngle (u16 mode) and the ImpinjRFPhaseAngle it adds to each report: u16,
+/// 0 to 4095 over one turn.
+pub const IMPINJ_ENABLE_RF_PHASE_ANGLE: u32 = 52;
+pub const IMPINJ_RF_PHASE_ANGLE: u32 = 56;
+/// ImpinjEnableRFDopplerFrequency (u16 mode) and the ImpinjRFDopplerFrequency it adds: s16 in
+/// sixteenths of a hertz.
+pub const IMPINJ_ENABLE_RF_DOPPLER_FREQUENCY: u32 = 67;
+pub const IMPINJ_RF_DOPPLER_FREQUENCY: u32 = 68;
+/// ImpinjRFPhaseAngle units per turn, and ImpinjRFDopplerFrequency units per hertz.
+pub const IMPINJ_PHASE_UNITS_PER_TURN: f64 = 4096.0;
+pub const IMPINJ_DOPPLER_UNITS_PER_HZ: f64 = 16.0;
 
 /// LLRPStatus code for success.
 pub const STATUS_SUCCESS: u16 = 0;
