@@ -103,6 +103,7 @@ export const api = {
   importFingerprintsCsv: (id, csvText) =>
     request(`${site(id)}/fingerprints/import`, { method: 'POST', body: csvText, contentType: 'text/csv' }),
   evaluation: (id) => request(`${site(id)}/fingerprints/evaluation`),
+  tune: (id) => request(`${site(id)}/tune`, { method: 'POST' }),
   startCapture: (id, fields) => request(`${site(id)}/captures`, { method: 'POST', json: fields }),
   capture: (id, captureId) => request(`${site(id)}/captures/${encodeURIComponent(captureId)}`),
   objects: (id) => request(`${site(id)}/objects`),

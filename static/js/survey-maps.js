@@ -90,6 +90,9 @@ export class HeatMap {
   }
 }
 
+/** How many of the worst-located points keep their line to the estimate drawn. */
+export const WORST_LINES = 5;
+
 export class ErrorMap {
   constructor(plan, legendElement) {
     this.plan = plan;
@@ -115,6 +118,9 @@ export class ErrorMap {
       return;
     }
     const worst = Math.max(0.01, ...points.map((point) => point.error_m));
+    // Lines for every point cross each other into a tangle on a large survey: draw the worst
+    // few, and the rest only under the pointer.
+    const drawn = new Set([...points].sort((a, b) => b.error_m - a.error_m).slice(0, WORST_LINES));
     legend(this.legendElement, 0, worst, '0 m', `${worst.toFixed(2)} m error`);
     const px = plan.px;
     for (const point of points) {
@@ -123,7 +129,8 @@ export class ErrorMap {
       const t = point.error_m / worst;
       const group = svg('g', { class: 'error', 'data-error': point.error_m }, plan.layers.points);
       svg('title', {}, group, `Fingerprint at x ${point.x} m, y ${point.y} m located at x ${point.est_x.toFixed(2)} m, y ${point.est_y.toFixed(2)} m: error ${point.error_m.toFixed(2)} m`);
-      svg('line', { class: 'error-line', x1: sx, y1: sy, x2: ex, y2: ey }, group);
+      const lineClass = drawn.has(point) ? 'error-line' : 'error-line on-hover';
+      svg('line', { class: lineClass, x1: sx, y1: sy, x2: ex, y2: ey }, group);
       svg('circle', { class: 'error-estimate', cx: ex, cy: ey, r: 3.5 * px }, group);
       svg('circle', { class: 'error-point', cx: sx, cy: sy, r: 8 * px, fill: viridis(t) }, group);
     }

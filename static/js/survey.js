@@ -260,8 +260,51 @@ async function loadFingerprints() {
     showError($('fp-message'), error);
     return;
   }
+  openAnExistingSurvey();
   refreshViews();
   await loadEvaluation(siteId);
+}
+
+/**
+ * A survey name remembered from another site, or the default, may hold none of this site's
+ * fingerprints while others do: select the survey with the most points, so the grid, the heat
+ * map and the table show what exists.
+ */
+function openAnExistingSurvey() {
+  if (state.fingerprints.length === 0 || surveyFingerprints().length > 0) return;
+  const counts = new Map();
+  for (const fp of state.fingerprints) {
+    const name = fp.survey ?? 'default';
+    counts.set(name, (counts.get(name) ?? 0) + 1);
+  }
+  const [largest] = [...counts].sort((a, b) => b[1] - a[1] || a[0].localeCompare(b[0]))[0];
+  $('survey-name').value = largest;
+  stored.set('survey', largest);
+}
+
+async function tuneSite() {
+  if (!state.site) return;
+  const siteId = state.site.id;
+  const button = $('tune-site');
+  const message = $('tune-message');
+  button.disabled = true;
+  message.className = 'message';
+  message.textContent = 'Trying every matching setting on the survey…';
+  try {
+    const report = await api.tune(siteId);
+    const { before, after, applied } = report;
+    const fill = applied.missing === 'fill' ? `, not heard = ${applied.default_rssi_dbm.toFixed(0)} dBm` : '';
+    message.textContent =
+      `Mean error ${before.mean_m.toFixed(2)} m → ${after.mean_m.toFixed(2)} m, ` +
+      `${after.located} of ${after.total} points located (${report.validation.replace(/_/g, ' ')}, ` +
+      `${report.candidates} settings tried). Now: ${applied.method}, k = ${applied.k}, ` +
+      `${applied.weighting} weighting, missing readers ${applied.missing}${fill}.`;
+    await loadEvaluation(siteId);
+  } catch (error) {
+    showError(message, error);
+  } finally {
+    button.disabled = false;
+  }
 }
 
 async function loadEvaluation(siteId) {
@@ -396,6 +439,7 @@ for (const [id, key] of [['capture-epc', 'epc'], ['capture-duration', 'duration_
   if (saved !== null) input.value = saved;
   input.addEventListener('change', () => stored.set(key, input.value));
 }
+$('tune-site').addEventListener('click', tuneSite);
 $('survey-name').value = stored.get('survey', 'default');
 $('survey-name').addEventListener('change', () => {
   stored.set('survey', surveyName());

@@ -100,7 +100,8 @@ test('an object moves between two survey points on the dashboard', { timeout: 60
   assert.match(await page.locator(`#object-rows tr[data-object="${object.id}"]`).textContent(), /guitar.*not seen/);
   assert.equal(await page.locator('#dashboard-plan .object').count(), 0);
 
-  const start = Date.now();
+  // Both batches lie in the past: readings dated beyond the server's clock are refused.
+  const start = Date.now() - 10_000;
   const [first, second] = REFERENCE_POINTS;
   await postReadings(site.id, first.rssi, start);
   await markerAt(page, object.id, first);
@@ -112,7 +113,9 @@ test('an object moves between two survey points on the dashboard', { timeout: 60
   await markerAt(page, object.id, second);
   await eventually(async () => (await page.locator('#dashboard-plan .trail').count()) === 1, { what: 'trail' });
   const row = await page.locator(`#object-rows tr[data-object="${object.id}"]`).textContent();
-  assert.match(row, /guitar\s*4\.00\s*1\.60/);
+  // The tracker smooths a move, so the row shows the fix to within the marker's tolerance.
+  const [, rowX, rowY] = row.match(/guitar\s*(\d+\.\d\d)\s*(\d+\.\d\d)/);
+  assert.ok(Math.hypot(Number(rowX) - second.x, Number(rowY) - second.y) <= POSITION_TOLERANCE_M, row);
   await screenshot(page, 'dashboard-moved');
 
   // The API agrees with what the page shows.

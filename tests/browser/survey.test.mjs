@@ -226,3 +226,42 @@ test('the survey page fits a phone screen', { timeout: 30_000 }, async () => {
   }
   assert.deepEqual(browser.errors, []);
 });
+
+test('the page opens on a survey that exists, draws the worst lines only, and tunes the site', { timeout: 60_000 }, async () => {
+  const { site } = await createLabSite(server.api, { name: 'Named surveys' });
+  // Twelve points in two surveys named as the demo names them; none is called "default".
+  const rows = [];
+  for (let i = 0; i < 6; i += 1) {
+    for (let j = 0; j < 2; j += 1) {
+      const [x, y] = [0.4 + 0.8 * i, 0.4 + 1.2 * j];
+      const rssi = {
+        A: -40 - 9 * Math.hypot(x, y),
+        B: -40 - 9 * Math.hypot(x - 4.8, y),
+        // C hears only the near half, so the default penalty leaves points unlocated.
+        ...(x <= 2.4 ? { C: -40 - 9 * Math.hypot(x - 2.4, y - 2.4) } : {}),
+      };
+      rows.push({ x, y, rssi, survey: i < 4 ? 'north' : 'south' });
+    }
+  }
+  await server.api.post(`/api/v1/sites/${site.id}/fingerprints/import`, rows);
+  const page = await browser.context.newPage();
+  try {
+    await page.evaluate(() => localStorage.clear()).catch(() => {});
+    await page.goto(`${server.url}/survey?site=${site.id}`);
+    await eventually(async () => (await page.locator('#survey-name').inputValue()) === 'north', { what: 'the largest survey selected' });
+    await eventually(async () => /8 of \d+ points done in survey “north”/.test(await page.locator('#grid-summary').textContent()), { what: 'grid summary' });
+    await eventually(async () => (await page.locator('#heat-plan .heat-cell').count()) === 8, { what: 'heat map of the selected survey' });
+    await eventually(async () => (await page.locator('#eval-plan .error').count()) > 5, { what: 'error map' });
+    const always = await page.locator('#eval-plan .error-line:not(.on-hover)').count();
+    assert.equal(always, 5, 'only the five worst points keep a line');
+
+    await page.getByRole('button', { name: 'Tune matching' }).click();
+    await eventually(async () => /Mean error \d+\.\d\d m → \d+\.\d\d m/.test(await page.locator('#tune-message').textContent()), { what: 'tune result', timeoutMs: 20_000 });
+    const tuned = await server.api.get(`/api/v1/sites/${site.id}`);
+    assert.match(await page.locator('#tune-message').textContent(), new RegExp(`k = ${tuned.k}`));
+    await screenshot(page, 'survey-tuned');
+  } finally {
+    await page.close();
+  }
+  assert.deepEqual(browser.errors, []);
+});
