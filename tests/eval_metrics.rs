@@ -66,6 +66,7 @@ fn record(index: usize, rfid_error_m: f64, rgb: ModeRecord, fused: ModeRecord) -
             y: 0.0,
             error_m: rfid_error_m,
         }),
+        rfid_claimed_m: Some(1.0),
         rfid_time_ms: 0.01,
         rgb,
         fused,
@@ -101,8 +102,11 @@ fn table2_rows_of_four_hand_made_frames() {
         ),
         record(3, 2.0, mode(None, 90.0), mode(None, 3.0)),
     ];
-    let table = summary::table2(&records, 1.5);
+    let table = summary::table2(&records, 1.5, 2.0);
     let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    // RFID errors 1, 1, 2, 2 against claims of 1 m: half within as claimed, all within twice.
+    assert_eq!(table.rfid_details.claimed_coverage_raw, Some(0.5));
+    assert_eq!(table.rfid_details.claimed_coverage, Some(1.0));
 
     assert!(close(table.rfid.rmse_m.unwrap(), 2.5f64.sqrt()));
     assert_eq!(table.rfid.recall, Some(100.0));

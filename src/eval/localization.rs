@@ -212,11 +212,7 @@ fn run_frame(
         rgb: ImageRef::from(&frame.rgb),
         depth: Some(depth),
     };
-    let target = target_for(
-        rfid.map(|e| RfidPrior::new(e.x, e.y, e.error_m)),
-        setup.delta_m,
-        setup.detector,
-    );
+    let target = target_for(fix.as_ref().map(rfid_prior), setup.delta_m, setup.detector);
     let truth = truth_of(&frame.truth, frame.camera.width, frame.camera.height);
     let mut run = |mode: Mode, rule: Ros1Rule, extra_ms: f64| -> Result<ModeRecord, FrameError> {
         let options = PipelineOptions { ros1_rule: rule };
@@ -258,6 +254,7 @@ fn run_frame(
             frame.truth.depth_pixels as f64 / frame.truth.visible_pixels as f64
         },
         rfid,
+        rfid_claimed_m: fix.as_ref().map(|f| f.error_m),
         rfid_time_ms,
         rgb,
         fused,
@@ -348,6 +345,12 @@ fn mode_record(
 }
 
 /// The guitar as the pipeline's target: its size, the RFID fix and delta, the detector.
+/// The prior a frame is searched with: the fix and its own error estimate. A record's
+/// `rfid.error_m` is the error against the truth, which the pipeline must never see.
+fn rfid_prior(fix: &crate::rfid::Fix) -> RfidPrior {
+    RfidPrior::new(fix.x, fix.y, fix.error_m)
+}
+
 pub fn target_for(rfid: Option<RfidPrior>, delta_m: f64, detector: &ObjectDetector) -> Target<'_> {
     let (width_m, height_m) = GUITAR_SIZE_M;
     Target {
@@ -401,6 +404,22 @@ mod tests {
             depth_pixels: 50,
             visible_fraction: visible,
         }
+    }
+
+    /// The eval once sized the RFID gate with the fix's true error, so the truth was always
+    /// inside it; the prior must come from the fix alone.
+    #[test]
+    fn the_rfid_prior_is_the_fix_and_its_claimed_error() {
+        let fix = crate::rfid::Fix {
+            x: 1.0,
+            y: 1.0,
+            z: 0.0,
+            error_m: 0.2,
+            neighbors: Vec::new(),
+        };
+        let prior = rfid_prior(&fix);
+        assert_eq!((prior.x, prior.y, prior.error_m), (1.0, 1.0, 0.2));
+        assert_eq!(prior.gate_m(0.5), 0.7);
     }
 
     #[test]

@@ -55,6 +55,8 @@ pub struct FrameRecord {
     /// Share of the object's visible pixels with a depth measurement.
     pub depth_fraction: f64,
     pub rfid: Option<Estimate>,
+    /// The error the RFID fix claimed for itself, uncalibrated.
+    pub rfid_claimed_m: Option<f64>,
     pub rfid_time_ms: f64,
     pub rgb: ModeRecord,
     pub fused: ModeRecord,

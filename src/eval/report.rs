@@ -339,6 +339,15 @@ pub fn markdown(report: &Report) -> String {
         t2.delta_m,
         paper::DELTA_M
     );
+    if let Some(coverage) = t2.rfid_details.claimed_coverage {
+        let _ = writeln!(
+            out,
+            "RFID error claims: the true error is within the claimed error_m in {:.0}% of              frames ({:.0}% before the survey's leave-one-out calibration, factor {:.2}); the              service claims 68%.\n",
+            coverage * 100.0,
+            t2.rfid_details.claimed_coverage_raw.unwrap_or(f64::NAN) * 100.0,
+            t2.rfid_details.error_scale
+        );
+    }
     let _ = writeln!(
         out,
         "| method | RMSE (m) paper | RMSE (m) ours | precision paper | precision ours | recall paper | recall ours | time paper (s) | time ours (ms) |\n|---|---|---|---|---|---|---|---|---|"

@@ -59,6 +59,28 @@ pub struct MissCount {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RfidDetails {
     pub unlocated: usize,
+    /// How often the true error is within the fix's claimed error, as claimed and after the
+    /// survey's leave-one-out calibration; the service claims 0.68
+    /// (`fusion::tracker::ERROR_COVERAGE`).
+    pub claimed_coverage_raw: Option<f64>,
+    pub claimed_coverage: Option<f64>,
+    /// The calibration factor, from the survey alone.
+    pub error_scale: f64,
+}
+
+/// The share of located frames whose true RFID error is within `scale` times the claimed one.
+fn claimed_coverage(records: &[FrameRecord], scale: f64) -> Option<f64> {
+    let pairs: Vec<(f64, f64)> = records
+        .iter()
+        .filter_map(|r| Some((r.rfid?.error_m, r.rfid_claimed_m?)))
+        .collect();
+    (!pairs.is_empty()).then(|| {
+        let covered = pairs
+            .iter()
+            .filter(|(err, claim)| *err <= claim * scale)
+            .count();
+        covered as f64 / pairs.len() as f64
+    })
 }
 
 /// Fig. 11's breakdown: one object direction.
@@ -97,7 +119,7 @@ pub struct Ros1RuleResult {
     pub details: FusedDetails,
 }
 
-pub fn table2(records: &[FrameRecord], delta_m: f64) -> Table2 {
+pub fn table2(records: &[FrameRecord], delta_m: f64, error_scale: f64) -> Table2 {
     let rfid_errors: Vec<f64> = records
         .iter()
         .filter_map(|r| r.rfid.map(|e| e.error_m))
@@ -131,6 +153,9 @@ pub fn table2(records: &[FrameRecord], delta_m: f64) -> Table2 {
         delta_m,
         rfid_details: RfidDetails {
             unlocated: records.len() - rfid_errors.len(),
+            claimed_coverage_raw: claimed_coverage(records, 1.0),
+            claimed_coverage: claimed_coverage(records, error_scale),
+            error_scale,
         },
         rfid,
         rgb: method(records, |r| &r.rgb),

@@ -16,6 +16,8 @@ pub struct PointError {
     pub est_y: f64,
     /// Horizontal distance between the estimate and the true position.
     pub error_m: f64,
+    /// The error the fix claimed for itself (its `error_m`), before calibration.
+    pub claimed_m: f64,
 }
 
 /// Statistics over the located points; all NaN when none could be located. Percentiles
@@ -53,6 +55,7 @@ pub fn leave_one_out(survey: &Survey, params: &LocateParams) -> Evaluation {
                 est_x: fix.x,
                 est_y: fix.y,
                 error_m: fix.position().floor_distance_m(&held_out.position()),
+                claimed_m: fix.error_m,
             })
         })
         .collect();
@@ -87,6 +90,31 @@ impl Evaluation {
             skipped,
         }
     }
+}
+
+/// Bounds on the calibration factor: a survey whose leave-one-out asks for more or less than
+/// these is too small or too regular to say, and an extreme factor would hide that.
+pub const ERROR_SCALE_RANGE: (f64, f64) = (0.5, 5.0);
+/// Located points a calibration needs; with fewer the factor is 1 (uncalibrated).
+pub const MIN_CALIBRATION_POINTS: usize = 8;
+
+/// The factor that makes a fix's claimed error cover its true error with probability
+/// `coverage` on the survey's own held-out points: the `coverage` quantile of true / claimed.
+/// A fix's claimed error is the neighbours' spread, which tracks the true error's scale but not
+/// its level; leave-one-out supplies the level.
+pub fn error_scale(evaluation: &Evaluation, coverage: f64) -> f64 {
+    let mut ratios: Vec<f64> = evaluation
+        .points
+        .iter()
+        .filter(|p| p.claimed_m > 0.0 && p.error_m.is_finite())
+        .map(|p| p.error_m / p.claimed_m)
+        .collect();
+    if ratios.len() < MIN_CALIBRATION_POINTS {
+        return 1.0;
+    }
+    ratios.sort_by(f64::total_cmp);
+    let (low, high) = ERROR_SCALE_RANGE;
+    percentile_linear(&ratios, coverage * 100.0).clamp(low, high)
 }
 
 /// The RoS half-width delta for a site of `width_m` x `length_m`: the leave-one-out p90 error,
@@ -215,6 +243,45 @@ mod tests {
         let eval = leave_one_out(&alone, &p);
         assert_eq!((eval.skipped, eval.points.len()), (1, 0));
         assert!(eval.rmse_m.is_nan() && eval.p90_m.is_nan());
+    }
+
+    fn with_ratios(ratios: &[f64]) -> Evaluation {
+        let results = ratios
+            .iter()
+            .enumerate()
+            .map(|(i, &ratio)| {
+                Some(PointError {
+                    id: i as i64,
+                    x: 0.0,
+                    y: 0.0,
+                    est_x: ratio * 0.5,
+                    est_y: 0.0,
+                    error_m: ratio * 0.5,
+                    claimed_m: 0.5,
+                })
+            })
+            .collect();
+        Evaluation::from_results(results)
+    }
+
+    #[test]
+    fn the_error_scale_makes_claims_cover_the_held_out_errors() {
+        // True errors of 0.5 to 5 claimed errors: 68 % of them are within 3.56 claims.
+        let ratios: Vec<f64> = (1..=10).map(|i| f64::from(i) * 0.5).collect();
+        let scale = error_scale(&with_ratios(&ratios), 0.68);
+        assert!((scale - 3.56).abs() < 1e-9, "{scale}");
+        let covered = ratios.iter().filter(|&&r| r <= scale).count();
+        assert_eq!(covered, 7);
+        // Too few points: uncalibrated. Extreme ratios: clamped.
+        assert_eq!(error_scale(&with_ratios(&ratios[..5]), 0.68), 1.0);
+        assert_eq!(
+            error_scale(&with_ratios(&[50.0; 10]), 0.68),
+            ERROR_SCALE_RANGE.1
+        );
+        assert_eq!(
+            error_scale(&with_ratios(&[0.01; 10]), 0.68),
+            ERROR_SCALE_RANGE.0
+        );
     }
 
     #[test]

@@ -264,6 +264,7 @@ impl FieldModel {
                     est_x: fix.x,
                     est_y: fix.y,
                     error_m: (fix.x - held_out.x).hypot(fix.y - held_out.y),
+                    claimed_m: fix.error_m,
                 })
             })
             .collect();

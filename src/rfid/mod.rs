@@ -23,7 +23,10 @@ pub use drift::{
 };
 pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
 pub use error::LocateError;
-pub use evaluation::{Evaluation, PointError, derive_delta_m, leave_one_out};
+pub use evaluation::{
+    ERROR_SCALE_RANGE, Evaluation, MIN_CALIBRATION_POINTS, PointError, derive_delta_m, error_scale,
+    leave_one_out,
+};
 pub use field::FieldModel;
 pub use locate::{Fix, Neighbor, locate, mean_fix};
 pub use params::{

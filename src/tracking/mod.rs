@@ -224,6 +224,12 @@ impl Tracker {
             return Ok(None);
         };
         let runtime = Arc::new(runtime);
+        // The survey's leave-one-out calibrates every RFID fix: run it here, off the async
+        // threads, rather than under the tracker's lock on the first reading.
+        let warm = runtime.clone();
+        if let Err(error) = tokio::task::spawn_blocking(move || warm.error_scale()).await {
+            tracing::error!(%error, site = site_id, "the survey's leave-one-out failed");
+        }
         lock(&self.runtimes).insert(site_id, runtime.clone());
         Ok(Some(runtime))
     }

@@ -3,6 +3,7 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
+use crate::fusion::tracker::ERROR_COVERAGE;
 use crate::rfid::{
     self, FieldModel, LocateMethod, LocateParams, MissingReaders, ReferencePoint, Survey,
 };
@@ -33,6 +34,8 @@ pub struct SiteRuntime {
     tag_owner: HashMap<String, i64>,
     /// Each reference tag's EPC -> what the survey predicts each reader hears from it.
     reference_rssi: HashMap<String, Vec<Option<f64>>>,
+    /// The survey's leave-one-out, computed on first use.
+    leave_one_out: OnceLock<rfid::Evaluation>,
     derived_delta_m: OnceLock<Option<f64>>,
     /// Fitted on first use by a `field` site; `None` when the survey cannot be fitted.
     field: OnceLock<Option<FieldModel>>,
@@ -139,6 +142,7 @@ impl SiteRuntime {
             objects,
             tag_owner,
             reference_rssi,
+            leave_one_out: OnceLock::new(),
             derived_delta_m: OnceLock::new(),
             field: OnceLock::new(),
         }))
@@ -177,16 +181,29 @@ impl SiteRuntime {
     /// Costs a full leave-one-out the first time: call it off the async threads.
     pub fn derived_delta_m(&self) -> Option<f64> {
         *self.derived_delta_m.get_or_init(|| {
-            let evaluation = rfid::leave_one_out(&self.survey, &self.params);
+            let evaluation = self.leave_one_out();
             (!evaluation.points.is_empty()).then(|| {
                 rfid::derive_delta_m(
-                    &evaluation,
+                    evaluation,
                     &self.survey,
                     self.site.width_m,
                     self.site.length_m,
                 )
             })
         })
+    }
+
+    /// The survey's leave-one-out under the site's parameters. Costs a full leave-one-out the
+    /// first time: call it off the async threads.
+    pub fn leave_one_out(&self) -> &rfid::Evaluation {
+        self.leave_one_out
+            .get_or_init(|| rfid::leave_one_out(&self.survey, &self.params))
+    }
+
+    /// What an RFID fix's claimed error is multiplied by so that it holds the object with the
+    /// tracker's coverage probability, as the survey's held-out points say (1 when too few).
+    pub fn error_scale(&self) -> f64 {
+        rfid::error_scale(self.leave_one_out(), ERROR_COVERAGE)
     }
 
     /// The derived delta if it has been computed already.

@@ -160,7 +160,7 @@ fn locate_tags(runtime: &SiteRuntime, rssi: &[f64], readers: usize) -> Option<Es
         x: fix.x,
         y: fix.y,
         z: fix.z,
-        error_m: fix.error_m,
+        error_m: fix.error_m * runtime.error_scale(),
     })
 }
 
