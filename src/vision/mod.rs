@@ -23,8 +23,8 @@ pub mod svm;
 pub mod training;
 
 pub use detect::{
-    DetectOptions, DetectScratch, LevelRegion, detect_multiscale, detect_multiscale_where,
-    detect_single_scale,
+    DetectOptions, DetectScratch, LevelRegion, PyramidMode, detect_multiscale,
+    detect_multiscale_where, detect_single_scale,
 };
 pub use error::VisionError;
 pub use grouping::{Detection, Grouping};

@@ -24,7 +24,7 @@ use super::error::VisionError;
 use super::grouping::Grouping;
 use super::hog::{BlockGrid, HogParams, HogScratch};
 use super::image::{ImageBuf, ImageRef};
-use super::pyramid::{self, ResizeScratch};
+use super::pyramid::{self, FastScratch, ResizeScratch};
 use super::svm::LinearSvm;
 use crate::geometry::PixelRect;
 use score::PackedDetector;
@@ -40,6 +40,44 @@ pub struct DetectOptions {
     /// At most this many levels (OpenCV's `nlevels`, 64).
     pub max_levels: usize,
     pub grouping: Grouping,
+    /// How the levels' features are computed (absent in detectors stored before it existed).
+    #[serde(default)]
+    pub pyramid: PyramidMode,
+}
+
+/// How a pyramid's levels get their block grids.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PyramidMode {
+    /// Every level resized and computed exactly, as OpenCV does (bit for bit).
+    #[default]
+    Exact,
+    /// One exact grid per octave, the levels between resampled from it with a power law
+    /// (Dollár et al. 2014, see `pyramid::fast`): several times faster, close but not equal.
+    Fast,
+}
+
+impl PyramidMode {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PyramidMode::Exact => "exact",
+            PyramidMode::Fast => "fast",
+        }
+    }
+}
+
+impl std::str::FromStr for PyramidMode {
+    type Err = VisionError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "exact" => Ok(PyramidMode::Exact),
+            "fast" => Ok(PyramidMode::Fast),
+            _ => Err(VisionError::DetectOptions(format!(
+                "pyramid must be exact or fast, not {s:?}"
+            ))),
+        }
+    }
 }
 
 impl Default for DetectOptions {
@@ -51,6 +89,7 @@ impl Default for DetectOptions {
             scale_step: pyramid::OPENCV_SCALE_STEP,
             max_levels: pyramid::OPENCV_MAX_LEVELS,
             grouping: Grouping::OPENCV_DEFAULT,
+            pyramid: PyramidMode::Exact,
         }
     }
 }
@@ -88,6 +127,10 @@ pub struct DetectScratch {
     band: ImageBuf,
     level: ImageBuf,
     resize: ResizeScratch,
+    /// The fast pyramid's octave: its image (two buffers for the halving chain) and grid.
+    anchor_images: [ImageBuf; 2],
+    anchor: BlockGrid,
+    fast: FastScratch,
     packed: Vec<PackedDetector>,
     descriptor: Vec<f32>,
 }

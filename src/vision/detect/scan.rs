@@ -1,13 +1,13 @@
 //! Sliding the window: one scale (`detect`) and the pyramid (`detectMultiScale`).
 
-use super::score::score_windows;
-use super::{DetectOptions, DetectScratch, prepare};
+use super::score::{LevelHit, PackedDetector, score_windows};
+use super::{DetectOptions, DetectScratch, PyramidMode, prepare};
 use crate::geometry::PixelRect;
 use crate::vision::error::VisionError;
 use crate::vision::grouping::Detection;
 use crate::vision::hog::{self, BlockGrid, HogParams};
 use crate::vision::image::ImageRef;
-use crate::vision::pyramid::{self, cv_round};
+use crate::vision::pyramid::{self, cv_round, fast};
 use crate::vision::svm::LinearSvm;
 
 /// OpenCV's `detect(img[region], hitThreshold, winStride, padding=0)` for each detector: every
@@ -146,6 +146,9 @@ pub(super) fn scan_pyramid(
         level,
         resize,
         packed,
+        anchor_images,
+        anchor,
+        fast,
         ..
     } = scratch;
     let source = if region == image.bounds() {
@@ -157,7 +160,8 @@ pub(super) fn scan_pyramid(
     let scales = pyramid::level_scales(size, params.window, options.scale_step, options.max_levels);
     let step = params.grid_step(options.win_stride);
     let (ww, wh) = (params.window.0 as f64, params.window.1 as f64);
-    let mut hits = Vec::new();
+    // The levels searched: scale, the part of the region searched and the level's size.
+    let mut levels = Vec::with_capacity(scales.len());
     for &scale in &scales {
         let (sw, sh) = (cv_round(ww * scale) as i32, cv_round(wh * scale) as i32);
         let part = match level_region {
@@ -170,58 +174,169 @@ pub(super) fn scan_pyramid(
         if part.w < sw || part.h < sh {
             continue;
         }
-        let part_source = if part == region {
-            source
-        } else {
-            band.copy_from(image, part);
-            band.view()
-        };
-        let part_size = (part.w as usize, part.h as usize);
-        let (w, h) = pyramid::level_size(part_size, scale);
+        let (w, h) = pyramid::level_size((part.w as usize, part.h as usize), scale);
         if w < params.window.0 || h < params.window.1 {
             continue;
         }
-        let level_image = if (w, h) == part_size {
-            part_source
-        } else {
-            pyramid::resize_linear_exact(part_source, w, h, level, resize);
-            level.view()
-        };
-        hog::block_grid(level_image, params, step, hog_scratch, grid)?;
-        hits.clear();
-        score_windows(
-            grid,
-            params,
-            options.win_stride,
-            packed,
-            options.hit_threshold,
-            &mut |hit| hits.push(hit),
-        );
-        for hit in &hits {
-            let rect = PixelRect::new(
-                part.x + cv_round(hit.x as f64 * scale) as i32,
-                part.y + cv_round(hit.y as f64 * scale) as i32,
-                sw,
-                sh,
-            );
-            let context = LevelContext {
-                grid,
-                x: hit.x,
-                y: hit.y,
+        levels.push(Level {
+            scale,
+            part,
+            size: (w, h),
+        });
+    }
+    let mut found = Vec::new();
+    let mut report = |grid: &BlockGrid, level: &Level| {
+        report_level(grid, level, params, options, packed, &mut found, on_hit)
+    };
+    match options.pyramid {
+        PyramidMode::Exact => {
+            for lv in &levels {
+                let part_source = if lv.part == region {
+                    source
+                } else {
+                    band.copy_from(image, lv.part);
+                    band.view()
+                };
+                let level_image = if lv.size == (lv.part.w as usize, lv.part.h as usize) {
+                    part_source
+                } else {
+                    pyramid::resize_linear_exact(part_source, lv.size.0, lv.size.1, level, resize);
+                    level.view()
+                };
+                hog::block_grid(level_image, params, step, hog_scratch, grid)?;
+                report(grid, lv);
+            }
+        }
+        PyramidMode::Fast => {
+            let octave = |lv: &Level| {
+                // The deepest octave whose image still holds a block.
+                let part = (lv.part.w as usize, lv.part.h as usize);
+                let mut cap = 0;
+                while {
+                    let (w, h) = pyramid::level_size(part, f64::from(1u32 << (cap + 1)));
+                    w >= params.block.0 && h >= params.block.1 && cap < 16
+                } {
+                    cap += 1;
+                }
+                fast::octave_of(lv.scale, cap)
             };
-            on_hit(
-                &context,
-                (
-                    hit.detector,
-                    Detection {
-                        rect,
-                        score: hit.score,
-                    },
-                ),
-            );
+            let mut first = 0;
+            while first < levels.len() {
+                let o = octave(&levels[first]);
+                let mut end = first + 1;
+                let mut union = levels[first].part;
+                while end < levels.len() && octave(&levels[end]) == o {
+                    union = bounding(union, levels[end].part);
+                    end += 1;
+                }
+                // The octave's image: the union of its levels' parts, halved `o` times.
+                let union_source = if union == region {
+                    source
+                } else {
+                    band.copy_from(image, union);
+                    band.view()
+                };
+                let union_size = (union.w as usize, union.h as usize);
+                let current = fast::octave_image(union_source, o, anchor_images, resize);
+                let anchor_image = current.map_or(union_source, |i| anchor_images[i].view());
+                let anchor_size = (anchor_image.width(), anchor_image.height());
+                hog::block_grid(anchor_image, params, step, hog_scratch, anchor)?;
+                let anchor_at = fast::Placement {
+                    origin: (f64::from(union.x), f64::from(union.y)),
+                    scale: (
+                        union_size.0 as f64 / anchor_size.0 as f64,
+                        union_size.1 as f64 / anchor_size.1 as f64,
+                    ),
+                };
+                for lv in &levels[first..end] {
+                    if lv.part == union && lv.size == anchor_size {
+                        report(anchor, lv);
+                        continue;
+                    }
+                    let level_at = fast::Placement {
+                        origin: (f64::from(lv.part.x), f64::from(lv.part.y)),
+                        scale: (
+                            f64::from(lv.part.w) / lv.size.0 as f64,
+                            f64::from(lv.part.h) / lv.size.1 as f64,
+                        ),
+                    };
+                    let factor = fast::power_law(
+                        lv.scale / f64::from(1u32 << o),
+                        (fast::LAMBDA_DOWN, fast::LAMBDA_UP),
+                    );
+                    fast::approximate_grid(
+                        anchor, anchor_at, level_at, lv.size, params, factor, fast, grid,
+                    );
+                    report(grid, lv);
+                }
+                first = end;
+            }
         }
     }
     Ok(Some(region))
+}
+
+/// One pyramid level that is searched.
+struct Level {
+    scale: f64,
+    /// The part of the region its windows lie in, full-image pixels.
+    part: PixelRect,
+    /// Its image's size.
+    size: (usize, usize),
+}
+
+/// The smallest rectangle holding both.
+fn bounding(a: PixelRect, b: PixelRect) -> PixelRect {
+    let (x0, y0) = (a.x.min(b.x), a.y.min(b.y));
+    let (x1, y1) = ((a.x + a.w).max(b.x + b.w), (a.y + a.h).max(b.y + b.h));
+    PixelRect::new(x0, y0, x1 - x0, y1 - y0)
+}
+
+/// Scores one level's windows and reports its hits in full-image coordinates.
+fn report_level(
+    grid: &BlockGrid,
+    level: &Level,
+    params: &HogParams,
+    options: &DetectOptions,
+    packed: &[PackedDetector],
+    found: &mut Vec<LevelHit>,
+    on_hit: &mut dyn FnMut(&LevelContext<'_>, (usize, Detection)),
+) {
+    let (ww, wh) = (params.window.0 as f64, params.window.1 as f64);
+    let scale = level.scale;
+    let (sw, sh) = (cv_round(ww * scale) as i32, cv_round(wh * scale) as i32);
+    found.clear();
+    score_windows(
+        grid,
+        params,
+        options.win_stride,
+        packed,
+        options.hit_threshold,
+        &mut |hit| found.push(hit),
+    );
+    for hit in found.iter() {
+        let rect = PixelRect::new(
+            level.part.x + cv_round(hit.x as f64 * scale) as i32,
+            level.part.y + cv_round(hit.y as f64 * scale) as i32,
+            sw,
+            sh,
+        );
+        let context = LevelContext {
+            grid,
+            x: hit.x,
+            y: hit.y,
+        };
+        on_hit(
+            &context,
+            (
+                hit.detector,
+                Detection {
+                    rect,
+                    score: hit.score,
+                },
+            ),
+        );
+    }
 }
 
 #[cfg(test)]

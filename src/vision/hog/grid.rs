@@ -21,7 +21,7 @@ pub struct BlockGrid {
 
 impl BlockGrid {
     /// Shapes the grid for `dims` (columns, rows) zeroed blocks, keeping the allocation.
-    pub(super) fn reset(
+    pub(crate) fn reset(
         &mut self,
         step: (usize, usize),
         (cols, rows): (usize, usize),
@@ -39,7 +39,7 @@ impl BlockGrid {
     }
 
     /// The stored (padded) blocks of grid row `row`, for filling in.
-    pub(super) fn row_mut(&mut self, row: usize) -> &mut [f32] {
+    pub(crate) fn row_mut(&mut self, row: usize) -> &mut [f32] {
         let len = self.cols * self.padded_len;
         &mut self.values[row * len..][..len]
     }

@@ -1,9 +1,11 @@
 //! The image pyramid of `detectMultiScale`: level scales and OpenCV's bit-exact bilinear resize.
 
+pub mod fast;
 mod resize;
 #[cfg(target_arch = "x86_64")]
 mod x86_64;
 
+pub use fast::FastScratch;
 pub use resize::{ResizeScratch, resize_linear_exact};
 
 /// OpenCV's `HOGDescriptor::nlevels` default (`DEFAULT_NLEVELS`).
