@@ -32,8 +32,9 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIXTURES = os.path.join(ROOT, "tests", "fixtures", "hog")
 ROS = (300, 150, 120, 240)  # x, y, w, h; the same region as benches/vision.rs
-TARGET_RATIO = 0.2  # whole frame: at most 1/5 of OpenCV's time
-TARGET_ROS_MS = 2.0
+TARGET_RATIO = 0.15  # whole frame, exact pyramid: at most 0.15 of OpenCV's time
+TARGET_RATIO_FAST = 0.07  # whole frame, fast pyramid (rows ending in _fast)
+TARGET_ROS_MS = 1.5  # RoS, 2 detectors, RGB
 
 
 def detectors():
@@ -73,6 +74,12 @@ def opencv_cases():
     return cases
 
 
+# tagsight's fast-pyramid rows, each against the OpenCV case of the same name without `_fast`
+# (OpenCV has no approximate pyramid).
+FAST_ROWS = [f"{case}_two_detectors_{mode}_fast" for case in ("multiscale_640x480", "ros_120x240")
+             for mode in ("gray", "rgb")]
+
+
 def time_ms(fn, budget_s=3.0, min_runs=7):
     fn()  # warm-up
     runs = []
@@ -109,14 +116,18 @@ def main():
     print(f"\nOpenCV {cv2.__version__}, one thread; tagsight criterion medians ({target_dir})")
     print(f"{'benchmark':44} {'tagsight ms':>12} {'OpenCV ms':>10} {'ratio':>7}  target")
     ok = True
-    for name, runs in opencv_runs.items():
+    rows = [(name, name) for name in opencv_runs] + [(name, name[: -len("_fast")]) for name in FAST_ROWS]
+    for name, opencv_name in rows:
+        runs = opencv_runs[opencv_name]
         ours = criterion_median_ms(target_dir, name)
         theirs = statistics.median(runs)
         ratio = ours / theirs
+        fast = name.endswith("_fast")
         if name.startswith("multiscale_640x480_two"):
-            met = ratio <= TARGET_RATIO
-            target = f"ratio <= {TARGET_RATIO}: {'met' if met else 'MISSED'}"
-        elif name.startswith("ros_"):
+            limit = TARGET_RATIO_FAST if fast else TARGET_RATIO
+            met = ratio <= limit
+            target = f"ratio <= {limit}: {'met' if met else 'MISSED'}"
+        elif name.startswith("ros_") and name.endswith("_rgb"):
             met = ours <= TARGET_ROS_MS
             target = f"<= {TARGET_ROS_MS} ms: {'met' if met else 'MISSED'}"
         else:

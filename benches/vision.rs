@@ -3,6 +3,8 @@
 //! Run with `cargo bench --bench vision`; `python3 benches/compare_opencv.py` runs this and
 //! OpenCV 4.14 on the same image and parameters and prints the ratios.
 //!
+//! Rows ending in `_fast` use the fast pyramid (`PyramidMode::Fast`), the others the exact one.
+//!
 //! Detectors: the fixture's pseudo-random 972-weight detector ("paper_random", also what the
 //! OpenCV comparison loads) and the same weights in reverse order, at the fixture's threshold,
 //! so that a few percent of windows fire, as with a real detector.
@@ -19,7 +21,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use tagsight::geometry::PixelRect;
 use tagsight::vision::hog::{self, BlockGrid, HogParams, HogScratch};
 use tagsight::vision::{
-    DetectOptions, DetectScratch, LinearSvm, LoadedImage, detect_multiscale, detect_single_scale,
+    DetectOptions, DetectScratch, LinearSvm, LoadedImage, PyramidMode, detect_multiscale,
+    detect_single_scale,
 };
 
 /// The region of search used by the RoS benchmark (also in compare_opencv.py): ~120x240.
@@ -176,6 +179,26 @@ fn bench(c: &mut Criterion<ThreadCpuTime>) {
                 .unwrap()
             })
         });
+        // The fast pyramid (one exact octave, the levels between approximated).
+        let fast = DetectOptions {
+            pyramid: PyramidMode::Fast,
+            ..options
+        };
+        for (name, region) in [("multiscale_640x480", whole), ("ros_120x240", ROS)] {
+            c.bench_function(&format!("{name}_two_detectors_{mode}_fast"), |b| {
+                b.iter(|| {
+                    detect_multiscale(
+                        view,
+                        region,
+                        &[&frontal, &side],
+                        &params,
+                        &fast,
+                        &mut scratch,
+                    )
+                    .unwrap()
+                })
+            });
+        }
         let mut hog_scratch = HogScratch::default();
         let mut grid = BlockGrid::default();
         c.bench_function(&format!("block_grid_640x480_{mode}"), |b| {

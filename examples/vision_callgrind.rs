@@ -56,7 +56,7 @@ fn main() {
     };
     let options = DetectOptions {
         hit_threshold: threshold,
-
+        pyramid: mode.parse().expect("MODE is exact or fast"),
         ..DetectOptions::default()
     };
     let params = HogParams::PAPER;

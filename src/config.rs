@@ -63,6 +63,10 @@ pub enum Command {
         /// A smoke run: a quarter of the samples, validation frames and Table II positions.
         #[arg(long)]
         quick: bool,
+        /// How the detector searches frames: `exact` (OpenCV's pyramid) or `fast` (one exact
+        /// octave, the levels between approximated).
+        #[arg(long, default_value = "exact")]
+        pyramid: crate::vision::PyramidMode,
         /// Where the report is written (created if missing).
         #[arg(long, default_value = "eval-out")]
         out: PathBuf,

@@ -49,14 +49,16 @@ fn main() -> ExitCode {
                 seed,
                 seeds: None,
                 quick,
+                pyramid,
                 out,
-            } => evaluate(&eval_options(seed, quick), &out),
+            } => evaluate(&eval_options(seed, quick, pyramid), &out),
             Command::Eval {
                 seeds: Some(seeds),
                 quick,
+                pyramid,
                 out,
                 ..
-            } => evaluate_seeds(&seeds.0, quick, &out),
+            } => evaluate_seeds(&seeds.0, quick, pyramid, &out),
             Command::Token(command) => token(command).await,
         }
     });
@@ -76,20 +78,27 @@ fn main() -> ExitCode {
     }
 }
 
-fn eval_options(seed: u64, quick: bool) -> tagsight::eval::EvalOptions {
-    if quick {
+fn eval_options(
+    seed: u64,
+    quick: bool,
+    pyramid: tagsight::vision::PyramidMode,
+) -> tagsight::eval::EvalOptions {
+    let options = if quick {
         tagsight::eval::EvalOptions::quick(seed)
     } else {
         tagsight::eval::EvalOptions::paper(seed)
-    }
+    };
+    tagsight::eval::EvalOptions { pyramid, ..options }
 }
 
 fn evaluate_seeds(
     seeds: &[u64],
     quick: bool,
+    pyramid: tagsight::vision::PyramidMode,
     out: &std::path::Path,
 ) -> Result<(), Box<dyn std::error::Error>> {
-    let report = tagsight::eval::seeds::run_seeds(seeds, |seed| eval_options(seed, quick), out)?;
+    let report =
+        tagsight::eval::seeds::run_seeds(seeds, |seed| eval_options(seed, quick, pyramid), out)?;
     let markdown = tagsight::eval::seeds::markdown(&report);
     print!("{markdown}");
     println!("report in {}", out.join("seeds.md").display());

@@ -11,7 +11,7 @@ use utoipa::ToSchema;
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
-use crate::service::detectors::{self, DetectorSummary};
+use crate::service::detectors::{self, DetectorSummary, Pyramid};
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::{SampleCounts, SampleLabel, TextEnum};
@@ -29,6 +29,9 @@ pub struct TrainRequest {
     /// SVM cost; absent = chosen by 5-fold cross-validation.
     #[schema(minimum = 0.000001, maximum = 1000000.0)]
     pub c: Option<f64>,
+    /// How frames are searched: `exact` (the default, OpenCV's pyramid bit for bit) or `fast`
+    /// (exact once per octave, the levels between approximated).
+    pub pyramid: Option<Pyramid>,
 }
 
 /// This resource's routes; its upload route carries its own body limit.
@@ -103,7 +106,8 @@ pub async fn train(
         .c
         .map(|c| validate::in_range("c", c, MIN_C, MAX_C))
         .transpose()?;
-    Ok(Json(detectors::train(&state, &object, c).await?))
+    let pyramid = request.pyramid.unwrap_or_default();
+    Ok(Json(detectors::train(&state, &object, c, pyramid).await?))
 }
 
 #[utoipa::path(operation_id = "detectors_get", get, path = "/api/v1/objects/{object}/detector", tag = "detectors", params(("object" = i64, Path)),

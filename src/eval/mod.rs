@@ -33,6 +33,7 @@ use crate::rfid::{self, LocateParams};
 use crate::sim::SimSite;
 use crate::sim::samples::{self, SampleError, SamplePlan};
 use crate::sim::scene::SceneConfig;
+use crate::vision::PyramidMode;
 use crate::vision::object_detector::PlattScaling;
 use crate::vision::recipe::{self, HeldOut, RecipeOptions};
 use crate::vision::{HogParams, TrainedDetector, VisionError};
@@ -103,6 +104,9 @@ pub struct EvalOptions {
     pub table2_orientations_deg: Vec<f64>,
     /// Validation renders the detector's hit threshold is checked on (see [`calibration`]).
     pub calibration_frames: usize,
+    /// How the trained detector searches frames (`--pyramid`), to compare the fast pyramid's
+    /// accuracy with the exact one's.
+    pub pyramid: PyramidMode,
 }
 
 impl Default for EvalOptions {
@@ -126,6 +130,7 @@ impl EvalOptions {
             table2_positions: localization::table2_positions(),
             table2_orientations_deg: localization::table2_orientations_deg(),
             calibration_frames: 120,
+            pyramid: PyramidMode::Exact,
         }
     }
 
@@ -374,13 +379,14 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
     let stage = Instant::now();
     tracing::info!("eval: training the frontal and side detectors");
     let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
-    let trained = recipe::train_object_detector(
+    let mut trained = recipe::train_object_detector(
         &recipe::image_refs(&sample_sets.frontal),
         &recipe::image_refs(&sample_sets.side),
         &recipe::image_refs(&sample_sets.negatives),
         &params,
         &options.training,
     )?;
+    trained.detector.options.pyramid = options.pyramid;
     let calibration = calibration::validate_hit_threshold(
         &localization::Table2Setup {
             scene: &options.scene,

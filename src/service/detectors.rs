@@ -13,7 +13,7 @@ use crate::state::AppState;
 use crate::store::{Object, SampleCounts, SampleLabel, TextEnum};
 use crate::vision::codec;
 use crate::vision::recipe::{self, HeldOut, RecipeOptions};
-use crate::vision::{HogParams, ImageRef, TrainedDetector};
+use crate::vision::{HogParams, ImageRef, PyramidMode, TrainedDetector};
 
 /// Thinner samples carry no shape to learn from, whatever they are resized to.
 const MIN_SAMPLE_SIDE_PX: u32 = 4;
@@ -54,6 +54,25 @@ pub struct HeldOutSummary {
     pub hit_threshold: f32,
 }
 
+/// How the detector's pyramid levels are computed: `exact` (OpenCV's, bit for bit) or `fast`
+/// (one exact octave, the levels between approximated; several times faster).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "lowercase")]
+pub enum Pyramid {
+    #[default]
+    Exact,
+    Fast,
+}
+
+impl From<Pyramid> for PyramidMode {
+    fn from(pyramid: Pyramid) -> Self {
+        match pyramid {
+            Pyramid::Exact => PyramidMode::Exact,
+            Pyramid::Fast => PyramidMode::Fast,
+        }
+    }
+}
+
 /// A trained detector as shown, and as stored beside its model.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct DetectorSummary {
@@ -64,6 +83,9 @@ pub struct DetectorSummary {
     /// Absent for detectors trained before held-out scores were kept.
     #[serde(default)]
     pub held_out: Option<HeldOutSummary>,
+    /// Absent for detectors trained before the fast pyramid existed (they are exact).
+    #[serde(default)]
+    pub pyramid: Pyramid,
     pub trained_at: chrono::DateTime<chrono::Utc>,
 }
 
@@ -144,11 +166,12 @@ pub async fn add_samples(
 
 /// Trains the object's detector on its samples with the one recipe (`vision::recipe`) in the
 /// worker pool, stores it as its newest version and caches it. `c` fixes the SVM cost instead of choosing it by
-/// cross-validation.
+/// cross-validation; `pyramid` is how frames are then searched.
 pub async fn train(
     state: &AppState,
     object: &Object,
     c: Option<f64>,
+    pyramid: Pyramid,
 ) -> ServiceResult<DetectorSummary> {
     let object_id = object.id;
     let mut options = RecipeOptions::default();
@@ -215,7 +238,8 @@ pub async fn train(
             detail: format!("{full}; retry in a few seconds"),
             retry_after_s: TRAINING_RETRY_AFTER_S,
         })?;
-    let (detector, views, held_out) = finished.await.map_err(ServiceError::internal)??;
+    let (mut detector, views, held_out) = finished.await.map_err(ServiceError::internal)??;
+    detector.options.pyramid = pyramid.into();
     let model_json = serde_json::to_string(&detector).expect("a detector serialises");
     let mut summary = DetectorSummary {
         object_id,
@@ -223,6 +247,7 @@ pub async fn train(
         window: [params.window.0, params.window.1],
         views,
         held_out: Some(held_out),
+        pyramid,
         trained_at: chrono::Utc::now(),
     };
     let summary_json = serde_json::to_string(&summary).expect("a summary serialises");

@@ -36,12 +36,12 @@ pub use params::HogParams;
 
 #[cfg(target_arch = "x86_64")]
 use super::cpu::Avx2Fma;
-use super::cpu::{self, Isa, Portable};
+use super::cpu::{Isa, Portable};
 use super::error::VisionError;
 use super::image::ImageRef;
 use gradient::{PlanarRows, gradient_row};
 use kernel::BlockKernel;
-use passes::{TileLayout, finish_block_row, horizontal_pass};
+use passes::{TileLayout, finish_block_row, horizontal_pass, vertical_pass};
 use votes::orientation_votes;
 
 /// Buffers reused from image to image (one per worker thread).
@@ -57,8 +57,14 @@ pub struct HogScratch {
     /// Per pixel phase (x mod grid step): the horizontal weights of its `tile_stride` lanes
     /// (see [`TileLayout`]), zero where the phase has no tap.
     phase_weights: Vec<f32>,
+    /// One row's votes per (tile, bin, k, cell column); all zero between rows.
     row_hist: Vec<f32>,
+    /// Per block row in flight (`ring_len` of them), its cell rows' planes.
     ring: Vec<f32>,
+    /// Per ring plane: not yet written since its block row started.
+    fresh: Vec<bool>,
+    /// This row's (ring plane, vertical weight) updates.
+    dests: Vec<(usize, f32)>,
     planes: PlanarRows,
 }
 
@@ -143,8 +149,12 @@ fn block_grid_impl<I: Isa>(
     s.dy.resize(vote_w, 0.0);
     s.votes.resize(2 * vote_w, 0.0);
     s.bin.resize(vote_w, 0);
+    // The vertical pass leaves the row histogram zeroed for the next row.
+    s.row_hist.clear();
     s.row_hist.resize(plane_len, 0.0);
     s.ring.resize(slot_len * ring_len, 0.0);
+    s.fresh.clear();
+    s.fresh.resize(cells_y * ring_len, true);
     layout.phase_weights(kernel, &mut s.phase_weights);
 
     s.planes.reset(width);
@@ -152,23 +162,43 @@ fn block_grid_impl<I: Isa>(
         gradient_row(isa, image, y, used_w, &mut s.planes, &mut s.dx, &mut s.dy);
         orientation_votes(isa, kernel, vote_w, s);
         horizontal_pass(isa, &layout, used_w, s);
-        let row_hist = &s.row_hist[..];
 
-        // Block rows containing pixel row y: by <= y < by + block_h.
+        // Block rows containing pixel row y: by <= y < by + block_h. Each gets the row's
+        // histogram into the cell rows its offset votes into; a block row starting here
+        // overwrites its planes instead of adding to them.
         let first = (y + 1).saturating_sub(block_h).div_ceil(step.1);
         let last = (y / step.1).min(rows - 1);
+        s.dests.clear();
         for block_row in first..=last {
-            let slot_start = (block_row % ring_len) * slot_len;
-            let slot = &mut s.ring[slot_start..slot_start + slot_len];
+            let slot = block_row % ring_len;
             let offset = y - block_row * step.1;
             if offset == 0 {
-                slot.fill(0.0);
+                s.fresh[slot * cells_y..(slot + 1) * cells_y].fill(true);
             }
             for &(cell_row, weight) in &kernel.y_taps[offset] {
-                let plane = &mut slot[cell_row * plane_len..(cell_row + 1) * plane_len];
-                cpu::axpy::<I>(plane, weight, row_hist);
+                s.dests.push((slot * cells_y + cell_row, weight));
             }
+        }
+        vertical_pass::<I>(
+            &mut s.ring,
+            plane_len,
+            &mut s.row_hist[..plane_len],
+            &s.dests,
+            &mut s.fresh,
+        );
+        for block_row in first..=last {
+            let slot_start = (block_row % ring_len) * slot_len;
+            let offset = y - block_row * step.1;
             if offset == block_h - 1 {
+                // A cell row no pixel row voted into (none in OpenCV's layouts) is zero.
+                let planes = (block_row % ring_len) * cells_y..(block_row % ring_len + 1) * cells_y;
+                for plane in planes {
+                    if s.fresh[plane] {
+                        s.ring[plane * plane_len..(plane + 1) * plane_len].fill(0.0);
+                        s.fresh[plane] = false;
+                    }
+                }
+                let slot = &s.ring[slot_start..slot_start + slot_len];
                 let out = grid.row_mut(block_row);
                 finish_block_row(slot, &layout, kernel.cells, bins, padded_len, out);
             }

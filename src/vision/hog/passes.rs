@@ -1,6 +1,6 @@
-//! The two passes that turn a row's votes into block histograms: horizontal (per tile, with
-//! the horizontal weights) and the gathering of finished block rows into OpenCV's order. The
-//! vertical pass between them is a plain `axpy` (see `block_grid_impl`).
+//! The passes that turn a row's votes into block histograms: horizontal (per tile, with the
+//! horizontal weights), vertical (the row into every cell row of every block row that holds
+//! it) and the gathering of finished block rows into OpenCV's order.
 
 use super::HogScratch;
 use super::kernel::BlockKernel;
@@ -90,8 +90,8 @@ fn horizontal_pass_stride<I: Isa, const STRIDE: usize>(
     } else {
         STRIDE
     };
+    // Zero on entry: the vertical pass clears it as it reads it.
     let hist = &mut s.row_hist[..layout.tiles * layout.tile_len];
-    hist.fill(0.0);
     let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
     // Phase outer, tile inner: consecutive updates go to different tiles, so neighbouring
     // pixels with the same bin do not wait on each other's stores.
@@ -110,6 +110,74 @@ fn horizontal_pass_stride<I: Isa, const STRIDE: usize>(
             }
             tile_start += layout.tile_len;
         }
+    }
+}
+
+/// Most planes one row updates: every cell row of two block rows in flight, in OpenCV's
+/// layouts (`vertical_pass` takes up to this many in one sweep).
+const MAX_DESTS: usize = 8;
+
+/// Adds `weight * row_hist` into each `(plane, weight)` of `dests` (planes of `plane_len` floats
+/// in `ring`, distinct), overwriting a plane still marked `fresh`, and zeroes `row_hist`: one
+/// sweep over the row histogram instead of a fill and one `axpy` per destination. The same
+/// operations per element as fill-then-`axpy`, so the same bits.
+#[inline(always)]
+pub(super) fn vertical_pass<I: Isa>(
+    ring: &mut [f32],
+    plane_len: usize,
+    row_hist: &mut [f32],
+    dests: &[(usize, f32)],
+    fresh: &mut [bool],
+) {
+    if dests.len() > MAX_DESTS {
+        for &(plane, weight) in dests {
+            let out = &mut ring[plane * plane_len..(plane + 1) * plane_len];
+            if fresh[plane] {
+                out.fill(0.0);
+                fresh[plane] = false;
+            }
+            cpu::axpy::<I>(out, weight, row_hist);
+        }
+        row_hist.fill(0.0);
+        return;
+    }
+    let mut picked: [Option<(&mut [f32], f32, bool)>; MAX_DESTS] = [const { None }; MAX_DESTS];
+    let mut count = 0;
+    for (index, plane) in ring.chunks_exact_mut(plane_len).enumerate() {
+        if let Some(&(_, weight)) = dests.iter().find(|d| d.0 == index) {
+            picked[count] = Some((plane, weight, fresh[index]));
+            fresh[index] = false;
+            count += 1;
+        }
+    }
+    let picked = &mut picked[..count];
+    let whole = plane_len / 8 * 8;
+    for start in (0..whole).step_by(8) {
+        let x: [f32; 8] = row_hist[start..start + 8].try_into().unwrap();
+        for (plane, weight, overwrite) in picked.iter_mut().flatten() {
+            let out = &mut plane[start..start + 8];
+            if *overwrite {
+                for k in 0..8 {
+                    out[k] = *weight * x[k];
+                }
+            } else {
+                for k in 0..8 {
+                    out[k] = cpu::mul_add::<I>(*weight, x[k], out[k]);
+                }
+            }
+        }
+        row_hist[start..start + 8].fill(0.0);
+    }
+    for i in whole..plane_len {
+        let x = row_hist[i];
+        for (plane, weight, overwrite) in picked.iter_mut().flatten() {
+            plane[i] = if *overwrite {
+                *weight * x
+            } else {
+                cpu::mul_add::<I>(*weight, x, plane[i])
+            };
+        }
+        row_hist[i] = 0.0;
     }
 }
 

@@ -17,9 +17,9 @@ use crate::vision::image::{ImageBuf, ImageRef};
 /// `examples/fit_pyramid_exponents.rs` (mean feature ratio between exactly computed levels and
 /// levels resampled from an octave, least squares on log ratios against log scale ratios):
 /// `DOWN` for levels coarser than their octave, `UP` for finer ones.
-pub const LAMBDA_DOWN: f32 = 0.0;
+pub const LAMBDA_DOWN: f32 = -0.0926;
 /// See [`LAMBDA_DOWN`].
-pub const LAMBDA_UP: f32 = 0.0;
+pub const LAMBDA_UP: f32 = 0.2284;
 
 /// Where a grid's image lies in the source image: its top-left corner and the source pixels per
 /// pixel of the grid's image, per axis.

@@ -25,8 +25,8 @@ fn horizontal_pass_avx2(layout: &TileLayout, used_w: usize, s: &mut HogScratch) 
     use std::arch::x86_64::{_mm_fmadd_ps, _mm_loadu_ps, _mm_set1_ps, _mm_storeu_ps};
     const STRIDE: usize = 4;
     assert_eq!(layout.tile_stride, STRIDE);
+    // Zero on entry: the vertical pass clears it as it reads it.
     let hist = &mut s.row_hist[..layout.tiles * layout.tile_len];
-    hist.fill(0.0);
     let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
     let ptr = hist.as_mut_ptr();
     // Phase outer, tile inner, as in `horizontal_pass_stride`.
