@@ -113,14 +113,11 @@ fn horizontal_pass_stride<I: Isa, const STRIDE: usize>(
     }
 }
 
-/// Most planes one row updates: every cell row of two block rows in flight, in OpenCV's
-/// layouts (`vertical_pass` takes up to this many in one sweep).
-const MAX_DESTS: usize = 8;
-
 /// Adds `weight * row_hist` into each `(plane, weight)` of `dests` (planes of `plane_len` floats
-/// in `ring`, distinct), overwriting a plane still marked `fresh`, and zeroes `row_hist`: one
-/// sweep over the row histogram instead of a fill and one `axpy` per destination. The same
-/// operations per element as fill-then-`axpy`, so the same bits.
+/// in `ring`), overwriting a plane still marked `fresh`, and zeroes `row_hist` in the last
+/// update: no fill of the planes nor of the row histogram as passes of their own. The same
+/// operations per element as fill-then-`axpy`, so the same bits. Plain zipped loops, which the
+/// compiler vectorises.
 #[inline(always)]
 pub(super) fn vertical_pass<I: Isa>(
     ring: &mut [f32],
@@ -129,55 +126,34 @@ pub(super) fn vertical_pass<I: Isa>(
     dests: &[(usize, f32)],
     fresh: &mut [bool],
 ) {
-    if dests.len() > MAX_DESTS {
-        for &(plane, weight) in dests {
-            let out = &mut ring[plane * plane_len..(plane + 1) * plane_len];
-            if fresh[plane] {
-                out.fill(0.0);
-                fresh[plane] = false;
-            }
-            cpu::axpy::<I>(out, weight, row_hist);
-        }
+    if dests.is_empty() {
         row_hist.fill(0.0);
-        return;
     }
-    let mut picked: [Option<(&mut [f32], f32, bool)>; MAX_DESTS] = [const { None }; MAX_DESTS];
-    let mut count = 0;
-    for (index, plane) in ring.chunks_exact_mut(plane_len).enumerate() {
-        if let Some(&(_, weight)) = dests.iter().find(|d| d.0 == index) {
-            picked[count] = Some((plane, weight, fresh[index]));
-            fresh[index] = false;
-            count += 1;
-        }
-    }
-    let picked = &mut picked[..count];
-    let whole = plane_len / 8 * 8;
-    for start in (0..whole).step_by(8) {
-        let x: [f32; 8] = row_hist[start..start + 8].try_into().unwrap();
-        for (plane, weight, overwrite) in picked.iter_mut().flatten() {
-            let out = &mut plane[start..start + 8];
-            if *overwrite {
-                for k in 0..8 {
-                    out[k] = *weight * x[k];
+    for (j, &(plane, weight)) in dests.iter().enumerate() {
+        let out = &mut ring[plane * plane_len..(plane + 1) * plane_len];
+        let overwrite = fresh[plane];
+        fresh[plane] = false;
+        let last = j + 1 == dests.len();
+        match (overwrite, last) {
+            (false, false) => cpu::axpy::<I>(out, weight, row_hist),
+            (true, false) => {
+                for (o, &x) in out.iter_mut().zip(row_hist.iter()) {
+                    *o = weight * x;
                 }
-            } else {
-                for k in 0..8 {
-                    out[k] = cpu::mul_add::<I>(*weight, x[k], out[k]);
+            }
+            (false, true) => {
+                for (o, x) in out.iter_mut().zip(row_hist.iter_mut()) {
+                    *o = cpu::mul_add::<I>(weight, *x, *o);
+                    *x = 0.0;
+                }
+            }
+            (true, true) => {
+                for (o, x) in out.iter_mut().zip(row_hist.iter_mut()) {
+                    *o = weight * *x;
+                    *x = 0.0;
                 }
             }
         }
-        row_hist[start..start + 8].fill(0.0);
-    }
-    for i in whole..plane_len {
-        let x = row_hist[i];
-        for (plane, weight, overwrite) in picked.iter_mut().flatten() {
-            plane[i] = if *overwrite {
-                *weight * x
-            } else {
-                cpu::mul_add::<I>(*weight, x, plane[i])
-            };
-        }
-        row_hist[i] = 0.0;
     }
 }
 
