@@ -92,6 +92,7 @@ pub struct FastScratch {
 
 /// The block grid of a level of `level_size` pixels placed at `level` in the source image,
 /// resampled from `anchor` (placed at `anchor_at`) and multiplied by `factor`.
+#[allow(clippy::too_many_arguments)]
 pub fn approximate_grid(
     anchor: &BlockGrid,
     anchor_at: Placement,
