@@ -1,6 +1,6 @@
-//! The two passes that turn a row's votes into block histograms: horizontal (per tile, with
-//! the horizontal weights) and the gathering of finished block rows into OpenCV's order. The
-//! vertical pass between them is a plain `axpy` (see `block_grid_impl`).
+//! The passes that turn a row's votes into block histograms: horizontal (per tile, with the
+//! horizontal weights), vertical (the row into every cell row of every block row that holds
+//! it) and the gathering of finished block rows into OpenCV's order.
 
 use super::HogScratch;
 use super::kernel::BlockKernel;
@@ -90,8 +90,8 @@ fn horizontal_pass_stride<I: Isa, const STRIDE: usize>(
     } else {
         STRIDE
     };
+    // Zero on entry: the vertical pass clears it as it reads it.
     let hist = &mut s.row_hist[..layout.tiles * layout.tile_len];
-    hist.fill(0.0);
     let (bin, votes) = (&s.bin[..used_w], &s.votes[..2 * used_w]);
     // Phase outer, tile inner: consecutive updates go to different tiles, so neighbouring
     // pixels with the same bin do not wait on each other's stores.
@@ -109,6 +109,50 @@ fn horizontal_pass_stride<I: Isa, const STRIDE: usize>(
                 upper[i] = cpu::mul_add::<I>(vote_upper, weights[i], upper[i]);
             }
             tile_start += layout.tile_len;
+        }
+    }
+}
+
+/// Adds `weight * row_hist` into each `(plane, weight)` of `dests` (planes of `plane_len` floats
+/// in `ring`), overwriting a plane still marked `fresh`, and zeroes `row_hist` in the last
+/// update: no fill of the planes nor of the row histogram as passes of their own. The same
+/// operations per element as fill-then-`axpy`, so the same bits. Plain zipped loops, which the
+/// compiler vectorises.
+#[inline(always)]
+pub(super) fn vertical_pass<I: Isa>(
+    ring: &mut [f32],
+    plane_len: usize,
+    row_hist: &mut [f32],
+    dests: &[(usize, f32)],
+    fresh: &mut [bool],
+) {
+    if dests.is_empty() {
+        row_hist.fill(0.0);
+    }
+    for (j, &(plane, weight)) in dests.iter().enumerate() {
+        let out = &mut ring[plane * plane_len..(plane + 1) * plane_len];
+        let overwrite = fresh[plane];
+        fresh[plane] = false;
+        let last = j + 1 == dests.len();
+        match (overwrite, last) {
+            (false, false) => cpu::axpy::<I>(out, weight, row_hist),
+            (true, false) => {
+                for (o, &x) in out.iter_mut().zip(row_hist.iter()) {
+                    *o = weight * x;
+                }
+            }
+            (false, true) => {
+                for (o, x) in out.iter_mut().zip(row_hist.iter_mut()) {
+                    *o = cpu::mul_add::<I>(weight, *x, *o);
+                    *x = 0.0;
+                }
+            }
+            (true, true) => {
+                for (o, x) in out.iter_mut().zip(row_hist.iter_mut()) {
+                    *o = weight * *x;
+                    *x = 0.0;
+                }
+            }
         }
     }
 }
