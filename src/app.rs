@@ -140,6 +140,9 @@ pub struct Settings {
     pub rate_per_address: RateLimit,
     pub rate_per_token: RateLimit,
     pub streams: StreamCaps,
+    /// Flushes per second to each WebSocket client: the most location updates per object and
+    /// frame updates per camera a client gets.
+    pub stream_rate_hz: f64,
 }
 
 /// Requests per second one address may sustain, and its burst: a page load is a few dozen
@@ -153,8 +156,8 @@ pub const RATE_PER_TOKEN: RateLimit = RateLimit {
     per_second: 200.0,
     burst: 400.0,
 };
-/// Open WebSocket clients: each costs a task and a share of every event's fan-out, so 1000
-/// clients once cut readings throughput fifty-fold (#13).
+/// Open WebSocket clients: each costs a task and a socket; conflation keeps its share of the
+/// fan-out to at most one flush per stream period.
 pub const STREAM_CAPS: StreamCaps = StreamCaps {
     global: 256,
     per_address: 16,
@@ -177,6 +180,7 @@ impl Default for Settings {
             rate_per_address: RATE_PER_ADDRESS,
             rate_per_token: RATE_PER_TOKEN,
             streams: STREAM_CAPS,
+            stream_rate_hz: crate::events::DEFAULT_STREAM_RATE_HZ,
         }
     }
 }
@@ -191,7 +195,7 @@ pub async fn state_with(
     settings: Settings,
 ) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
-    let tracker = Arc::new(Tracker::new(store.clone(), EventBus::default()).await?);
+    let tracker = Arc::new(Tracker::new(store.clone(), EventBus::new(settings.stream_rate_hz)).await?);
     let metrics = Arc::<Metrics>::default();
     let devices = Arc::<DeviceRegistry>::default();
     let llrp = Arc::new(LlrpDevices::new(

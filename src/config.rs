@@ -6,7 +6,9 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::app::Settings;
+use crate::app::{RATE_PER_ADDRESS, RATE_PER_TOKEN, STREAM_CAPS, Settings};
+use crate::events::DEFAULT_STREAM_RATE_HZ;
+use crate::limits::{RateLimit, StreamCaps};
 use crate::auth::Role;
 use crate::ingest::network::{BadNetwork, Network, Networks};
 use crate::store::TextEnum;
@@ -174,6 +176,46 @@ pub struct ServeArgs {
     /// Address ranges LLRP devices may be in (CIDR); private and loopback ranges by default.
     #[arg(long = "device-network", env = "TAGSIGHT_DEVICE_NETWORKS", value_parser = parse_list, action = clap::ArgAction::Append)]
     pub device_networks: Vec<Vec<String>>,
+    /// Flushes per second to each WebSocket client: at most this many updates per object and
+    /// per camera; a slow client skips to the latest state.
+    #[arg(long, env = "TAGSIGHT_STREAM_RATE_HZ", default_value_t = DEFAULT_STREAM_RATE_HZ, value_parser = parse_stream_rate)]
+    pub stream_rate_hz: f64,
+    /// Most WebSocket clients open at once.
+    #[arg(long, env = "TAGSIGHT_MAX_STREAMS", default_value_t = STREAM_CAPS.global)]
+    pub max_streams: usize,
+    /// Most WebSocket clients open at once from one address.
+    #[arg(long, env = "TAGSIGHT_MAX_STREAMS_PER_ADDRESS", default_value_t = STREAM_CAPS.per_address)]
+    pub max_streams_per_address: usize,
+    /// Requests per second one address may sustain (twice that as a burst); 0 turns it off.
+    #[arg(long, env = "TAGSIGHT_RATE_PER_ADDRESS", default_value_t = RATE_PER_ADDRESS.per_second, value_parser = parse_request_rate)]
+    pub rate_per_address: f64,
+    /// Requests per second one token may sustain (twice that as a burst); 0 turns it off.
+    #[arg(long, env = "TAGSIGHT_RATE_PER_TOKEN", default_value_t = RATE_PER_TOKEN.per_second, value_parser = parse_request_rate)]
+    pub rate_per_token: f64,
+}
+
+fn parse_stream_rate(text: &str) -> Result<f64, String> {
+    let rate: f64 = text
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    crate::events::stream_rate(rate).map_err(|e| e.to_string())
+}
+
+fn parse_request_rate(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(rate) if rate.is_finite() && rate >= 0.0 => Ok(rate),
+        _ => Err(format!(
+            "{text:?} is not a rate: requests per second, 0 or more"
+        )),
+    }
+}
+
+/// The burst is twice the sustained rate, as in the defaults.
+fn request_limit(per_second: f64) -> RateLimit {
+    RateLimit {
+        per_second,
+        burst: per_second * 2.0,
+    }
 }
 
 impl ServeArgs {
@@ -183,6 +225,13 @@ impl ServeArgs {
         let mut settings = Settings {
             allowed_hosts: flat(&self.allowed_hosts),
             cors_origins: flat(&self.cors_origins),
+            streams: StreamCaps {
+                global: self.max_streams,
+                per_address: self.max_streams_per_address,
+            },
+            stream_rate_hz: self.stream_rate_hz,
+            rate_per_address: request_limit(self.rate_per_address),
+            rate_per_token: request_limit(self.rate_per_token),
             ..Settings::default()
         };
         let networks = flat(&self.device_networks);
@@ -191,5 +240,70 @@ impl ServeArgs {
             settings.device_networks = Networks::new(parsed?);
         }
         Ok(settings)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn serve_args(args: &[&str]) -> Result<ServeArgs, clap::Error> {
+        let mut argv = vec!["tagsight", "serve"];
+        argv.extend_from_slice(args);
+        match Cli::try_parse_from(argv)?.command {
+            Command::Serve(args) => Ok(args),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn serve_defaults_are_the_settings_defaults() {
+        let settings = serve_args(&[]).unwrap().settings().unwrap();
+        let defaults = Settings::default();
+        assert_eq!(settings.streams, defaults.streams);
+        assert_eq!(settings.stream_rate_hz, defaults.stream_rate_hz);
+        assert_eq!(settings.rate_per_address, defaults.rate_per_address);
+        assert_eq!(settings.rate_per_token, defaults.rate_per_token);
+    }
+
+    #[test]
+    fn stream_and_rate_options_reach_the_settings() {
+        let settings = serve_args(&[
+            "--stream-rate-hz",
+            "2.5",
+            "--max-streams",
+            "2000",
+            "--max-streams-per-address",
+            "1500",
+            "--rate-per-address",
+            "0",
+            "--rate-per-token",
+            "50",
+        ])
+        .unwrap()
+        .settings()
+        .unwrap();
+        assert_eq!(settings.stream_rate_hz, 2.5);
+        assert_eq!(
+            settings.streams,
+            StreamCaps {
+                global: 2000,
+                per_address: 1500
+            }
+        );
+        assert!(settings.rate_per_address.is_off());
+        assert_eq!(settings.rate_per_token.per_second, 50.0);
+    }
+
+    #[test]
+    fn bad_stream_and_request_rates_are_refused() {
+        for bad in [
+            &["--stream-rate-hz", "0"][..],
+            &["--stream-rate-hz", "fast"],
+            &["--rate-per-token", "-1"],
+            &["--rate-per-address", "inf"],
+        ] {
+            assert!(serve_args(bad).is_err(), "{bad:?}");
+        }
     }
 }

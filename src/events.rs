@@ -1,52 +1,384 @@
-//! The event bus behind the WebSocket stream: one broadcast channel, events serialised once.
+//! The event bus behind the WebSocket stream: per site, the latest event of each object and of
+//! each camera, flushed to subscribers at a bounded rate.
+//!
+//! Publishing is an insert under a short lock: it never waits for a client and wakes none, so
+//! ingestion costs the same with a thousand clients as with none. A flusher task ticks at the
+//! stream rate and wakes a site's clients when it changed; each client then takes what changed
+//! since it last looked. A client that is slow to send misses ticks and skips straight to the
+//! latest states, so nothing queues behind it.
+//!
+//! Every event the stream carries is a state (where an object is, what a camera last saw), so
+//! the latest one per key replaces all before it and none needs to be kept.
 
-use std::sync::Arc;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard, Weak};
+use std::time::Duration;
 
 use serde::Serialize;
-use tokio::sync::broadcast;
+use tokio::sync::watch;
 
-/// Events buffered per subscriber before it is told it lagged. At 100 events/s this is 10 s.
-pub const EVENT_BUFFER: usize = 1024;
+/// Flushes per second to each client unless configured otherwise.
+pub const DEFAULT_STREAM_RATE_HZ: f64 = 10.0;
+
+/// What an event is the state of: a newer event for the same key replaces it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum EventKey {
+    Object(i64),
+    Camera(i64),
+}
 
 /// One event as it goes on the wire, pre-serialised so fan-out to many clients costs a clone.
 #[derive(Debug)]
 pub struct SiteEvent {
-    pub site_id: i64,
     /// The objects it concerns, for subscription filters; empty means every subscriber.
     pub object_ids: Vec<i64>,
     pub json: Arc<str>,
 }
 
+impl SiteEvent {
+    /// Whether a client subscribed to `filter` (empty: everything) wants it.
+    pub fn wanted_by(&self, filter: &std::collections::HashSet<i64>) -> bool {
+        filter.is_empty()
+            || self.object_ids.is_empty()
+            || self.object_ids.iter().any(|id| filter.contains(id))
+    }
+}
+
+/// The latest event per key, numbered in publish order, so a reader that last looked at
+/// number `n` can take exactly what changed since, once per key.
+#[derive(Debug, Default)]
+pub struct Conflator {
+    seq: u64,
+    latest: HashMap<EventKey, (u64, Arc<SiteEvent>)>,
+    order: BTreeMap<u64, EventKey>,
+}
+
+/// What a reader takes: the latest events that changed, oldest first, and how many updates
+/// newer ones replaced before it looked.
+#[derive(Debug, Default)]
+pub struct Changes {
+    pub events: Vec<Arc<SiteEvent>>,
+    pub skipped: u64,
+    /// Where the reader should look from next time.
+    pub seen: u64,
+}
+
+impl Conflator {
+    /// The number of the last event put; 0 before any.
+    pub fn seq(&self) -> u64 {
+        self.seq
+    }
+
+    /// Keys held: one per object or camera ever published, so bounded by the store.
+    pub fn len(&self) -> usize {
+        self.latest.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.latest.is_empty()
+    }
+
+    pub fn put(&mut self, key: EventKey, event: Arc<SiteEvent>) {
+        self.seq += 1;
+        if let Some((old, _)) = self.latest.insert(key, (self.seq, event)) {
+            self.order.remove(&old);
+        }
+        self.order.insert(self.seq, key);
+    }
+
+    /// The latest event of every key put after number `seen`.
+    pub fn since(&self, seen: u64) -> Changes {
+        let events: Vec<Arc<SiteEvent>> = self
+            .order
+            .range(seen.saturating_add(1)..)
+            .map(|(_, key)| Arc::clone(&self.latest[key].1))
+            .collect();
+        let published = self.seq.saturating_sub(seen);
+        Changes {
+            skipped: published.saturating_sub(events.len() as u64),
+            events,
+            seen: self.seq,
+        }
+    }
+}
+
+fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
+    // Every update is one insert, so a panic leaves consistent data behind.
+    mutex
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// One site's latest events and the signal its clients wait on.
+#[derive(Debug)]
+struct Board {
+    latest: Mutex<Conflator>,
+    /// Set by a publish, cleared by the flusher when it wakes the clients.
+    dirty: AtomicBool,
+    flushed: watch::Sender<()>,
+}
+
+impl Board {
+    fn new() -> Self {
+        Self {
+            latest: Mutex::default(),
+            dirty: AtomicBool::new(false),
+            flushed: watch::Sender::new(()),
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Inner {
+    boards: Mutex<HashMap<i64, Arc<Board>>>,
+    period: Duration,
+    flusher_started: AtomicBool,
+}
+
+/// Cheap to clone; every clone is the same bus.
 #[derive(Clone, Debug)]
 pub struct EventBus {
-    sender: broadcast::Sender<Arc<SiteEvent>>,
+    inner: Arc<Inner>,
 }
 
 impl Default for EventBus {
     fn default() -> Self {
-        Self::new(EVENT_BUFFER)
+        Self::new(DEFAULT_STREAM_RATE_HZ)
+    }
+}
+
+/// Why a stream rate is refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("a stream rate is a number of flushes per second above 0 and at most {MAX_STREAM_RATE_HZ}")]
+pub struct BadStreamRate;
+
+/// Above this a flush per client costs more than conflation saves.
+pub const MAX_STREAM_RATE_HZ: f64 = 1000.0;
+
+/// Checks a configured rate.
+pub fn stream_rate(rate_hz: f64) -> Result<f64, BadStreamRate> {
+    if rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_STREAM_RATE_HZ {
+        Ok(rate_hz)
+    } else {
+        Err(BadStreamRate)
     }
 }
 
 impl EventBus {
-    pub fn new(capacity: usize) -> Self {
-        let (sender, _) = broadcast::channel(capacity);
-        Self { sender }
+    /// A bus flushing `rate_hz` times a second; the rate is clamped into what
+    /// [`stream_rate`] accepts.
+    pub fn new(rate_hz: f64) -> Self {
+        let rate = if rate_hz.is_finite() {
+            rate_hz.clamp(0.01, MAX_STREAM_RATE_HZ)
+        } else {
+            DEFAULT_STREAM_RATE_HZ
+        };
+        Self {
+            inner: Arc::new(Inner {
+                boards: Mutex::default(),
+                period: Duration::from_secs_f64(1.0 / rate),
+                flusher_started: AtomicBool::new(false),
+            }),
+        }
     }
 
-    /// Serialises `event` and hands it to every current subscriber; no subscriber is not an error.
-    pub fn publish(&self, site_id: i64, object_ids: Vec<i64>, event: &impl Serialize) {
+    fn board(&self, site_id: i64) -> Arc<Board> {
+        Arc::clone(
+            lock(&self.inner.boards)
+                .entry(site_id)
+                .or_insert_with(|| Arc::new(Board::new())),
+        )
+    }
+
+    /// Serialises `event` and makes it the latest state of `key` on the site's stream.
+    pub fn publish(
+        &self,
+        site_id: i64,
+        key: EventKey,
+        object_ids: Vec<i64>,
+        event: &impl Serialize,
+    ) {
         let json: Arc<str> = serde_json::to_string(event)
             .expect("events are plain data and always serialise")
             .into();
-        let _ = self.sender.send(Arc::new(SiteEvent {
-            site_id,
-            object_ids,
-            json,
-        }));
+        let board = self.board(site_id);
+        lock(&board.latest).put(key, Arc::new(SiteEvent { object_ids, json }));
+        board.dirty.store(true, Ordering::Release);
     }
 
-    pub fn subscribe(&self) -> broadcast::Receiver<Arc<SiteEvent>> {
-        self.sender.subscribe()
+    /// A subscription to what the site publishes from now on. Starts the flusher on first use,
+    /// so it must be called inside a tokio runtime.
+    pub fn subscribe(&self, site_id: i64) -> Subscription {
+        if !self.inner.flusher_started.swap(true, Ordering::AcqRel) {
+            tokio::spawn(flush(Arc::downgrade(&self.inner)));
+        }
+        let board = self.board(site_id);
+        let seen = lock(&board.latest).seq();
+        let mut flushed = board.flushed.subscribe();
+        flushed.mark_unchanged();
+        Subscription {
+            board: Arc::downgrade(&board),
+            seen,
+            flushed,
+        }
+    }
+}
+
+/// Wakes each changed site's clients once per period; ends when the bus is dropped.
+async fn flush(inner: Weak<Inner>) {
+    let Some(period) = inner.upgrade().map(|i| i.period) else {
+        return;
+    };
+    let mut ticker = tokio::time::interval(period);
+    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    loop {
+        ticker.tick().await;
+        let Some(inner) = inner.upgrade() else {
+            return;
+        };
+        let boards: Vec<Arc<Board>> = lock(&inner.boards).values().cloned().collect();
+        for board in boards {
+            if board.dirty.swap(false, Ordering::AcqRel) {
+                board.flushed.send_replace(());
+            }
+        }
+    }
+}
+
+/// One client's view of a site's stream.
+#[derive(Debug)]
+pub struct Subscription {
+    /// Weak, so the signal's sender goes with the bus and the wait ends.
+    board: Weak<Board>,
+    seen: u64,
+    flushed: watch::Receiver<()>,
+}
+
+impl Subscription {
+    /// Waits for the next flush that brings something `filter` wants; `None` once the bus is
+    /// gone. Cancel-safe: nothing is taken until a flush has come.
+    pub async fn next(
+        &mut self,
+        filter: &std::collections::HashSet<i64>,
+    ) -> Option<Changes> {
+        loop {
+            self.flushed.changed().await.ok()?;
+            let board = self.board.upgrade()?;
+            let mut changes = lock(&board.latest).since(self.seen);
+            self.seen = changes.seen;
+            changes.events.retain(|event| event.wanted_by(filter));
+            if !changes.events.is_empty() {
+                return Some(changes);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashSet;
+
+    use super::*;
+
+    fn event(object_ids: Vec<i64>, json: &str) -> Arc<SiteEvent> {
+        Arc::new(SiteEvent {
+            object_ids,
+            json: json.into(),
+        })
+    }
+
+    fn texts(changes: &Changes) -> Vec<&str> {
+        changes.events.iter().map(|e| e.json.as_ref()).collect()
+    }
+
+    #[test]
+    fn a_reader_behind_gets_only_the_latest_of_each_key_in_publish_order() {
+        let mut board = Conflator::default();
+        for i in 0..100 {
+            board.put(EventKey::Object(1), event(vec![1], &format!("a{i}")));
+        }
+        board.put(EventKey::Camera(1), event(vec![], "frame"));
+        board.put(EventKey::Object(2), event(vec![2], "b"));
+        board.put(EventKey::Object(1), event(vec![1], "a-last"));
+        let changes = board.since(0);
+        assert_eq!(texts(&changes), ["frame", "b", "a-last"]);
+        assert_eq!(changes.skipped, 100);
+        assert_eq!(changes.seen, 103);
+        assert_eq!(board.len(), 3);
+    }
+
+    #[test]
+    fn a_reader_takes_only_what_changed_since_it_looked() {
+        let mut board = Conflator::default();
+        board.put(EventKey::Object(1), event(vec![1], "a"));
+        board.put(EventKey::Object(2), event(vec![2], "b"));
+        let first = board.since(0);
+        board.put(EventKey::Object(2), event(vec![2], "b2"));
+        let second = board.since(first.seen);
+        assert_eq!(texts(&second), ["b2"]);
+        assert_eq!(second.skipped, 0);
+        assert!(board.since(second.seen).events.is_empty());
+    }
+
+    #[test]
+    fn a_reader_from_before_the_start_sees_everything_once() {
+        let mut board = Conflator::default();
+        assert!(board.since(0).events.is_empty() && board.is_empty());
+        board.put(EventKey::Camera(7), event(vec![], "f1"));
+        board.put(EventKey::Camera(8), event(vec![], "g1"));
+        board.put(EventKey::Camera(7), event(vec![], "f2"));
+        assert_eq!(texts(&board.since(0)), ["g1", "f2"]);
+        assert_eq!(texts(&board.since(2)), ["f2"]);
+    }
+
+    #[test]
+    fn filters_keep_events_of_subscribed_objects_and_events_for_everyone() {
+        let chair: HashSet<i64> = [2].into();
+        assert!(event(vec![2], "").wanted_by(&chair));
+        assert!(!event(vec![1], "").wanted_by(&chair));
+        assert!(event(vec![], "frame").wanted_by(&chair));
+        assert!(event(vec![1], "").wanted_by(&HashSet::new()));
+    }
+
+    #[test]
+    fn only_positive_bounded_rates_are_accepted() {
+        assert_eq!(stream_rate(10.0), Ok(10.0));
+        assert_eq!(stream_rate(MAX_STREAM_RATE_HZ), Ok(MAX_STREAM_RATE_HZ));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, MAX_STREAM_RATE_HZ * 2.0] {
+            assert_eq!(stream_rate(bad), Err(BadStreamRate), "{bad}");
+        }
+    }
+
+    #[tokio::test]
+    async fn a_subscriber_that_was_not_scheduled_skips_to_the_latest_state() {
+        let bus = EventBus::new(100.0);
+        let mut client = bus.subscribe(1);
+        // The test's single-threaded runtime cannot run the flusher inside this loop.
+        for i in 0..500 {
+            bus.publish(1, EventKey::Object(9), vec![9], &i);
+        }
+        bus.publish(2, EventKey::Object(10), vec![10], &"other site");
+        let changes = client.next(&HashSet::new()).await.expect("the bus lives");
+        assert_eq!(texts(&changes), ["499"]);
+        assert_eq!(changes.skipped, 499);
+    }
+
+    #[tokio::test]
+    async fn a_subscriber_sees_nothing_from_before_it_subscribed() {
+        let bus = EventBus::new(100.0);
+        bus.publish(1, EventKey::Object(1), vec![1], &"old");
+        let mut client = bus.subscribe(1);
+        bus.publish(1, EventKey::Object(2), vec![2], &"new");
+        let changes = client.next(&HashSet::new()).await.expect("the bus lives");
+        assert_eq!(texts(&changes), ["\"new\""]);
+    }
+
+    #[tokio::test]
+    async fn a_subscription_ends_with_the_bus() {
+        let bus = EventBus::new(100.0);
+        let mut client = bus.subscribe(1);
+        drop(bus);
+        assert!(client.next(&HashSet::new()).await.is_none());
     }
 }

@@ -165,7 +165,8 @@ fn escape(value: &str) -> String {
 pub struct Metrics {
     readings: [AtomicU64; ReadingSource::ALL.len()],
     stream_clients: AtomicI64,
-    stream_lagged_total: AtomicU64,
+    stream_sent_total: AtomicU64,
+    stream_skipped_total: AtomicU64,
     worker_queue: AtomicI64,
     http: Mutex<BTreeMap<HttpKey, Histogram>>,
     rejected: Mutex<BTreeMap<&'static str, u64>>,
@@ -178,7 +179,8 @@ impl Default for Metrics {
         Self {
             readings: Default::default(),
             stream_clients: AtomicI64::new(0),
-            stream_lagged_total: AtomicU64::new(0),
+            stream_sent_total: AtomicU64::new(0),
+            stream_skipped_total: AtomicU64::new(0),
             worker_queue: AtomicI64::new(0),
             http: Mutex::default(),
             rejected: Mutex::default(),
@@ -229,8 +231,10 @@ impl Metrics {
         self.stream_clients.fetch_sub(1, Ordering::Relaxed);
     }
 
-    pub fn stream_lagged(&self, skipped: u64) {
-        self.stream_lagged_total
+    /// One flush to one client: the events it was sent, and the updates newer ones replaced.
+    pub fn stream_flushed(&self, sent: u64, skipped: u64) {
+        self.stream_sent_total.fetch_add(sent, Ordering::Relaxed);
+        self.stream_skipped_total
             .fetch_add(skipped, Ordering::Relaxed);
     }
 
@@ -375,10 +379,17 @@ impl Metrics {
                 self.stream_clients.load(Ordering::Relaxed),
             ),
             (
-                "tagsight_stream_lagged_events_total",
+                "tagsight_stream_sent_events_total",
                 "counter",
-                "Events skipped for slow WebSocket clients.",
-                self.stream_lagged_total.load(Ordering::Relaxed) as i64,
+                "Events sent to WebSocket clients.",
+                self.stream_sent_total.load(Ordering::Relaxed) as i64,
+            ),
+            (
+                "tagsight_stream_skipped_events_total",
+                "counter",
+                "Updates WebSocket clients never got because a newer state of the same object or \
+                 camera replaced them first.",
+                self.stream_skipped_total.load(Ordering::Relaxed) as i64,
             ),
         ];
         for (name, kind, help, value) in gauges {

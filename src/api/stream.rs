@@ -1,7 +1,8 @@
 //! GET /api/v1/sites/{site}/stream: live events over a WebSocket.
 //!
-//! Each client reads from the shared broadcast ring, so a stalled client costs at most the
-//! ring's fixed size; when it falls behind it gets a `lagged` event and stays connected.
+//! Each client gets the latest state of each object and camera at most at the stream rate
+//! (see `events`): a stalled client holds nothing but its place and skips to the latest states
+//! when it reads again.
 
 use std::collections::HashSet;
 use std::net::{IpAddr, Ipv4Addr};
@@ -17,7 +18,6 @@ use axum::routing;
 use futures_util::SinkExt;
 use futures_util::stream::StreamExt;
 use serde::Deserialize;
-use tokio::sync::broadcast::error::RecvError;
 
 use super::access::Peer;
 use super::extract::Path;
@@ -42,7 +42,7 @@ pub fn router() -> Router<AppState> {
 }
 
 #[utoipa::path(operation_id = "stream_stream", get, path = "/api/v1/sites/{site}/stream", tag = "stream", params(("site" = i64, Path)),
-    responses((status = 101, description = "WebSocket of JSON events: location, frame, lagged"),
+    responses((status = 101, description = "WebSocket of JSON events, location and frame: the latest of each object and camera, at most at the server's stream rate"),
               (status = 400, description = "Not a WebSocket upgrade", body = Problem),
               (status = 404, description = "No such site", body = Problem),
               (status = 429, description = "This address has as many streams open as it may", body = Problem),
@@ -78,13 +78,6 @@ pub async fn stream(
     Ok(upgrade.on_upgrade(move |socket| serve_client(state, site_id, socket, slot)))
 }
 
-fn wanted(event: &SiteEvent, site_id: i64, filter: &HashSet<i64>) -> bool {
-    event.site_id == site_id
-        && (filter.is_empty()
-            || event.object_ids.is_empty()
-            || event.object_ids.iter().any(|id| filter.contains(id)))
-}
-
 /// Resolves once the server is stopping (or its state is gone).
 async fn stopped(shutdown: &mut tokio::sync::watch::Receiver<bool>) {
     let _ = shutdown.wait_for(|stopping| *stopping).await.is_ok();
@@ -93,44 +86,53 @@ async fn stopped(shutdown: &mut tokio::sync::watch::Receiver<bool>) {
 /// The slot is held for the connection's life and given back when it ends.
 async fn serve_client(state: AppState, site_id: i64, socket: WebSocket, _slot: StreamSlot) {
     state.metrics.stream_opened();
-    let mut events = state.tracker.events().subscribe();
+    let mut events = state.tracker.events().subscribe(site_id);
     let mut shutdown = state.shutdown.clone();
     let (mut sink, mut incoming) = socket.split();
     let mut filter = HashSet::new();
     loop {
-        let outgoing: Option<Utf8Bytes> = tokio::select! {
+        let changes = tokio::select! {
             () = stopped(&mut shutdown) => {
                 let close = CloseFrame { code: close_code::AWAY, reason: "server shutting down".into() };
                 let _ = tokio::time::timeout(std::time::Duration::from_secs(1), sink.send(Message::Close(Some(close)))).await;
                 break;
             }
-            received = events.recv() => match received {
-                Ok(event) if wanted(&event, site_id, &filter) => Some(Utf8Bytes::from(Arc::clone(&event.json).as_ref())),
-                Ok(_) => None,
-                Err(RecvError::Lagged(skipped)) => {
-                    state.metrics.stream_lagged(skipped);
-                    Some(format!(r#"{{"type":"lagged","skipped":{skipped}}}"#).into())
-                }
-                Err(RecvError::Closed) => break,
+            changes = events.next(&filter) => match changes {
+                Some(changes) => changes,
+                None => break,
             },
             message = incoming.next() => match message {
                 Some(Ok(Message::Text(text))) => {
                     if let Ok(ClientMessage { subscribe }) = serde_json::from_str(&text) {
                         filter = subscribe.into_iter().collect();
                     }
-                    None
+                    continue;
                 }
                 Some(Ok(Message::Close(_))) | None | Some(Err(_)) => break,
-                Some(Ok(_)) => None,
+                Some(Ok(_)) => continue,
             },
         };
-        if let Some(text) = outgoing {
-            // A client that stops reading blocks this send; shutdown must still end it.
-            tokio::select! {
-                sent = sink.send(Message::Text(text)) => if sent.is_err() { break },
-                () = stopped(&mut shutdown) => break,
-            }
+        state
+            .metrics
+            .stream_flushed(changes.events.len() as u64, changes.skipped);
+        // A client that stops reading blocks this send; shutdown must still end it. Whatever
+        // is published meanwhile waits as latest states, not as a queue.
+        tokio::select! {
+            sent = send_all(&mut sink, &changes.events) => if sent.is_err() { break },
+            () = stopped(&mut shutdown) => break,
         }
     }
     state.metrics.stream_closed();
+}
+
+/// One text message per event, written out with one flush.
+async fn send_all(
+    sink: &mut futures_util::stream::SplitSink<WebSocket, Message>,
+    events: &[Arc<SiteEvent>],
+) -> Result<(), axum::Error> {
+    for event in events {
+        sink.feed(Message::Text(Utf8Bytes::from(event.json.as_ref())))
+            .await?;
+    }
+    sink.flush().await
 }

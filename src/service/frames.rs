@@ -10,6 +10,7 @@ use tokio::sync::oneshot;
 use utoipa::ToSchema;
 
 use super::{ServiceError, ServiceResult, detectors, image_end, lookup, sites};
+use crate::events::EventKey;
 use crate::fusion::pipeline::{Mode, RfidPrior};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
@@ -368,7 +369,7 @@ impl PendingFrame {
         state
             .tracker
             .events()
-            .publish(camera.site_id, Vec::new(), &event);
+            .publish(camera.site_id, EventKey::Camera(camera.id), Vec::new(), &event);
         Ok(result)
     }
 

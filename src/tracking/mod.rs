@@ -18,7 +18,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use chrono::{DateTime, TimeZone, Utc};
 use serde::Serialize;
 
-use crate::events::EventBus;
+use crate::events::{EventBus, EventKey};
 use crate::fusion::tracker::{MotionState, TagRead, TrackerParams, VisionFix};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::Position;
@@ -440,8 +440,12 @@ impl Tracker {
             timestamp,
             frame_id: answer.frame_id,
         };
-        self.events
-            .publish(runtime.site.id, vec![object_id], &event);
+        self.events.publish(
+            runtime.site.id,
+            EventKey::Object(object_id),
+            vec![object_id],
+            &event,
+        );
         Ok(())
     }
 
