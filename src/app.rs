@@ -195,7 +195,8 @@ pub async fn state_with(
     settings: Settings,
 ) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
-    let tracker = Arc::new(Tracker::new(store.clone(), EventBus::new(settings.stream_rate_hz)).await?);
+    let tracker =
+        Arc::new(Tracker::new(store.clone(), EventBus::new(settings.stream_rate_hz)).await?);
     let metrics = Arc::<Metrics>::default();
     let devices = Arc::<DeviceRegistry>::default();
     let llrp = Arc::new(LlrpDevices::new(

@@ -7,10 +7,10 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 
 use crate::app::{RATE_PER_ADDRESS, RATE_PER_TOKEN, STREAM_CAPS, Settings};
-use crate::events::DEFAULT_STREAM_RATE_HZ;
-use crate::limits::{RateLimit, StreamCaps};
 use crate::auth::Role;
+use crate::events::DEFAULT_STREAM_RATE_HZ;
 use crate::ingest::network::{BadNetwork, Network, Networks};
+use crate::limits::{RateLimit, StreamCaps};
 use crate::store::TextEnum;
 
 #[derive(Debug, Parser)]

@@ -2,10 +2,11 @@
 //! each camera, flushed to subscribers at a bounded rate.
 //!
 //! Publishing is an insert under a short lock: it never waits for a client and wakes none, so
-//! ingestion costs the same with a thousand clients as with none. A flusher task ticks at the
-//! stream rate and wakes a site's clients when it changed; each client then takes what changed
-//! since it last looked. A client that is slow to send misses ticks and skips straight to the
-//! latest states, so nothing queues behind it.
+//! ingestion costs the same with a thousand clients as with none. A flusher task wakes a site's
+//! clients when it changed, at once if the site was not flushed within the stream period (so a
+//! lone event is not delayed) and otherwise when the period is up; each client then takes what
+//! changed since it last looked. A client that is slow to send misses flushes and skips
+//! straight to the latest states, so nothing queues behind it.
 //!
 //! Every event the stream carries is a state (where an object is, what a camera last saw), so
 //! the latest one per key replaces all before it and none needs to be kept.
@@ -13,7 +14,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, Weak};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use serde::Serialize;
 use tokio::sync::watch;
@@ -116,6 +117,8 @@ struct Board {
     latest: Mutex<Conflator>,
     /// Set by a publish, cleared by the flusher when it wakes the clients.
     dirty: AtomicBool,
+    /// When the flusher last woke the clients; `None` before it ever did.
+    last_flush: Mutex<Option<Instant>>,
     flushed: watch::Sender<()>,
 }
 
@@ -124,8 +127,14 @@ impl Board {
         Self {
             latest: Mutex::default(),
             dirty: AtomicBool::new(false),
+            last_flush: Mutex::new(None),
             flushed: watch::Sender::new(()),
         }
+    }
+
+    /// Whether a flush now would keep flushes at least `period` apart.
+    fn due(&self, now: Instant, period: Duration) -> bool {
+        lock(&self.last_flush).is_none_or(|last| now.duration_since(last) >= period)
     }
 }
 
@@ -134,6 +143,8 @@ struct Inner {
     boards: Mutex<HashMap<i64, Arc<Board>>>,
     period: Duration,
     flusher_started: AtomicBool,
+    /// Tells the flusher a board is dirty and due, so it need not wait for its tick.
+    due: Arc<tokio::sync::Notify>,
 }
 
 /// Cheap to clone; every clone is the same bus.
@@ -179,6 +190,7 @@ impl EventBus {
                 boards: Mutex::default(),
                 period: Duration::from_secs_f64(1.0 / rate),
                 flusher_started: AtomicBool::new(false),
+                due: Arc::default(),
             }),
         }
     }
@@ -205,6 +217,9 @@ impl EventBus {
         let board = self.board(site_id);
         lock(&board.latest).put(key, Arc::new(SiteEvent { object_ids, json }));
         board.dirty.store(true, Ordering::Release);
+        if board.due(Instant::now(), self.inner.period) {
+            self.inner.due.notify_one();
+        }
     }
 
     /// A subscription to what the site publishes from now on. Starts the flusher on first use,
@@ -225,23 +240,36 @@ impl EventBus {
     }
 }
 
-/// Wakes each changed site's clients once per period; ends when the bus is dropped.
+/// How often the flusher looks for boards that were dirty but not yet due, in periods: a
+/// delayed update waits at most a period and this much.
+const LOOKS_PER_PERIOD: u32 = 4;
+
+/// Wakes each changed site's clients at most once per period; ends when the bus is dropped.
 async fn flush(inner: Weak<Inner>) {
-    let Some(period) = inner.upgrade().map(|i| i.period) else {
+    let Some((period, due)) = inner.upgrade().map(|i| (i.period, Arc::clone(&i.due))) else {
         return;
     };
-    let mut ticker = tokio::time::interval(period);
+    let mut ticker = tokio::time::interval(period / LOOKS_PER_PERIOD);
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
     loop {
-        ticker.tick().await;
-        let Some(inner) = inner.upgrade() else {
-            return;
-        };
-        let boards: Vec<Arc<Board>> = lock(&inner.boards).values().cloned().collect();
-        for board in boards {
-            if board.dirty.swap(false, Ordering::AcqRel) {
-                board.flushed.send_replace(());
+        {
+            let Some(inner) = inner.upgrade() else {
+                return;
+            };
+            let boards: Vec<Arc<Board>> = lock(&inner.boards).values().cloned().collect();
+            let now = Instant::now();
+            for board in boards {
+                if board.due(now, period) && board.dirty.swap(false, Ordering::AcqRel) {
+                    *lock(&board.last_flush) = Some(now);
+                    board.flushed.send_replace(());
+                }
             }
+        }
+        // Only the weak reference is held while waiting, so a dropped bus ends the task on
+        // its next tick.
+        tokio::select! {
+            _ = ticker.tick() => {}
+            () = due.notified() => {}
         }
     }
 }
@@ -258,10 +286,7 @@ pub struct Subscription {
 impl Subscription {
     /// Waits for the next flush that brings something `filter` wants; `None` once the bus is
     /// gone. Cancel-safe: nothing is taken until a flush has come.
-    pub async fn next(
-        &mut self,
-        filter: &std::collections::HashSet<i64>,
-    ) -> Option<Changes> {
+    pub async fn next(&mut self, filter: &std::collections::HashSet<i64>) -> Option<Changes> {
         loop {
             self.flushed.changed().await.ok()?;
             let board = self.board.upgrade()?;

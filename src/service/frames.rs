@@ -366,10 +366,12 @@ impl PendingFrame {
             detections: &result.detections,
             timings_ms: result.timings_ms,
         };
-        state
-            .tracker
-            .events()
-            .publish(camera.site_id, EventKey::Camera(camera.id), Vec::new(), &event);
+        state.tracker.events().publish(
+            camera.site_id,
+            EventKey::Camera(camera.id),
+            Vec::new(),
+            &event,
+        );
         Ok(result)
     }
 

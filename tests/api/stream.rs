@@ -5,6 +5,8 @@ use reqwest::StatusCode;
 use serde_json::{Value, json};
 use tokio_tungstenite::tungstenite::Message;
 
+use tagsight::events::EventKey;
+
 use crate::helpers::{TestApp, spawn_app};
 
 type Socket =
@@ -75,35 +77,93 @@ async fn stream_of_unknown_site_is_404() {
     assert_eq!(response.status(), StatusCode::NOT_FOUND);
 }
 
+/// The count a /metrics line gives.
+async fn metric(app: &TestApp, name: &str) -> u64 {
+    let text = app.get("/metrics").await.text().await.unwrap();
+    text.lines()
+        .find_map(|line| line.strip_prefix(&format!("{name} ")))
+        .unwrap_or_else(|| panic!("{name} in /metrics"))
+        .parse()
+        .unwrap()
+}
+
 #[tokio::test]
-async fn slow_clients_get_lagged_and_stay_connected() {
+async fn a_slow_client_gets_the_latest_state_not_a_backlog() {
     let app = spawn_app().await;
     let site = app.surveyed_site("lab").await;
-    app.create_object(site, "guitar", &["E1"]).await;
+    let guitar = app.create_object(site, "guitar", &["E1"]).await;
     let mut slow = connect(&app, site).await;
-    // more events than the ring holds while the client reads nothing
+    // let the subscription land before the first event
+    tokio::time::sleep(Duration::from_millis(100)).await;
     let bus = app.state().tracker.events().clone();
-    for i in 0..(tagsight::events::EVENT_BUFFER + 50) {
-        bus.publish(site, vec![], &json!({"type": "location", "seq": i}));
+    // The test's runtime has one thread, which this loop holds: neither the client's task nor
+    // the flusher runs until it ends, so the client is as far behind as a client can be.
+    for seq in 0..1000 {
+        bus.publish(
+            site,
+            EventKey::Object(guitar),
+            vec![guitar],
+            &json!({"type": "location", "object_id": guitar, "seq": seq}),
+        );
     }
-    let mut saw_lagged = false;
-    for _ in 0..tagsight::events::EVENT_BUFFER + 60 {
-        let event = next_json(&mut slow).await;
-        if event["type"] == "lagged" {
-            assert!(event["skipped"].as_u64().unwrap() >= 1);
-            saw_lagged = true;
-            break;
-        }
-    }
-    assert!(saw_lagged, "a lagged event");
-    // still connected: a new event arrives
+    let first = next_json(&mut slow).await;
+    assert_eq!(first["seq"], 999, "the latest state, not the oldest");
+    assert_eq!(
+        metric(&app, "tagsight_stream_skipped_events_total").await,
+        999
+    );
+    assert_eq!(metric(&app, "tagsight_stream_sent_events_total").await, 1);
+    // Still connected: the next real location arrives, and nothing of the backlog before it.
     app.post_readings(site, readings("E1", -60.0, -60.0)).await;
-    loop {
-        let event = next_json(&mut slow).await;
-        if event.get("object_id").is_some() {
-            break;
-        }
+    let next = next_json(&mut slow).await;
+    assert_eq!(next["object_id"], guitar);
+    assert_eq!(next["name"], "guitar");
+    assert!(next.get("seq").is_none(), "{next}");
+}
+
+#[tokio::test]
+async fn each_camera_and_object_keeps_its_own_latest_state() {
+    let app = spawn_app().await;
+    let site = app.create_site("lab").await;
+    let mut client = connect(&app, site).await;
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let bus = app.state().tracker.events().clone();
+    for seq in 0..10 {
+        bus.publish(
+            site,
+            EventKey::Camera(1),
+            vec![],
+            &json!({"type": "frame", "camera_id": 1, "seq": seq}),
+        );
+        bus.publish(
+            site,
+            EventKey::Camera(2),
+            vec![],
+            &json!({"type": "frame", "camera_id": 2, "seq": seq}),
+        );
+        bus.publish(
+            site,
+            EventKey::Object(1),
+            vec![1],
+            &json!({"type": "location", "object_id": 1, "seq": seq}),
+        );
     }
+    let mut got = Vec::new();
+    for _ in 0..3 {
+        let event = next_json(&mut client).await;
+        got.push((
+            event["type"].as_str().unwrap().to_owned(),
+            event["seq"].as_u64().unwrap(),
+        ));
+    }
+    assert_eq!(
+        got,
+        [
+            ("frame".to_owned(), 9),
+            ("frame".to_owned(), 9),
+            ("location".to_owned(), 9)
+        ]
+    );
 }
 
 #[tokio::test]

@@ -1,0 +1,167 @@
+#!/usr/bin/env python3
+"""Readings ingestion with and without many WebSocket clients (issue 16, item 3).
+
+Starts `tagsight serve` on a temporary database with an admin token, sets up one surveyed site
+with one tagged object, then posts readings for that object as fast as one keep-alive client
+can, first with no WebSocket client and then with CLIENTS clients open, each reading every
+message in another process. Prints both rates and their ratio (the target is at least 80%).
+
+    cargo build --release --bin tagsight
+    python3 -m pip install websockets
+    python3 benches/fanout.py [--clients 1000] [--seconds 10] [--bin target/release/tagsight]
+"""
+
+import argparse
+import asyncio
+import http.client
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def request(conn, token, method, path, body=None):
+    headers = {"Authorization": f"Bearer {token}"}
+    data = None
+    if body is not None:
+        data = json.dumps(body)
+        headers["Content-Type"] = "application/json"
+    conn.request(method, path, body=data, headers=headers)
+    response = conn.getresponse()
+    text = response.read()
+    if response.status >= 300:
+        raise RuntimeError(f"{method} {path}: {response.status} {text[:300]!r}")
+    return json.loads(text) if text and response.getheader("Content-Type", "").startswith("application/json") else text
+
+
+def set_up(port, token):
+    conn = http.client.HTTPConnection("127.0.0.1", port)
+    site = request(conn, token, "POST", "/api/v1/sites", {"name": "bench", "width_m": 4.0, "length_m": 3.0})["id"]
+    for name, x in (("r1", 0.0), ("r2", 4.0)):
+        request(conn, token, "POST", f"/api/v1/sites/{site}/readers", {"name": name, "x": x, "y": 0.0, "z": 1.0})
+    for x, y, r1, r2 in ((0.0, 0.0, -40.0, -80.0), (2.0, 0.0, -60.0, -60.0), (0.0, 2.0, -60.0, -85.0), (2.0, 2.0, -70.0, -70.0)):
+        request(conn, token, "POST", f"/api/v1/sites/{site}/fingerprints", {"x": x, "y": y, "rssi": {"r1": r1, "r2": r2}})
+    request(conn, token, "POST", f"/api/v1/sites/{site}/objects", {"name": "guitar", "tags": ["E1"], "width_m": 0.4, "height_m": 1.0})
+    conn.close()
+    return site
+
+
+def post_readings(port, token, site, seconds):
+    """Requests/s one client sustains; the object moves between two corners so locations change."""
+    conn = http.client.HTTPConnection("127.0.0.1", port)
+    corners = ((-40.0, -80.0), (-70.0, -70.0))
+    path = f"/api/v1/sites/{site}/readings"
+    done = 0
+    started = time.perf_counter()
+    deadline = started + seconds
+    while time.perf_counter() < deadline:
+        r1, r2 = corners[(done // 20) % 2]
+        request(conn, token, "POST", path, {"readings": [
+            {"epc": "E1", "reader": "r1", "rssi_dbm": r1},
+            {"epc": "E1", "reader": "r2", "rssi_dbm": r2},
+        ]})
+        done += 1
+    elapsed = time.perf_counter() - started
+    conn.close()
+    return done / elapsed
+
+
+def metrics(port, token):
+    conn = http.client.HTTPConnection("127.0.0.1", port)
+    text = request(conn, token, "GET", "/metrics").decode()
+    conn.close()
+    values = {}
+    for line in text.splitlines():
+        match = re.match(r"^(tagsight_stream_\w+) (\d+)$", line)
+        if match:
+            values[match.group(1)] = int(match.group(2))
+    return values
+
+
+async def clients_main(url, count):
+    """The other process: opens `count` streams, reads everything, prints counts on SIGTERM."""
+    import websockets
+
+    received = 0
+    stop = asyncio.Event()
+    asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, stop.set)
+
+    async def one(socket):
+        nonlocal received
+        async for _ in socket:
+            received += 1
+
+    sockets = []
+    for start in range(0, count, 50):
+        batch = [websockets.connect(url, max_queue=None, open_timeout=30) for _ in range(start, min(count, start + 50))]
+        sockets.extend(await asyncio.gather(*batch))
+    tasks = [asyncio.create_task(one(s)) for s in sockets]
+    print(f"ready {len(sockets)}", flush=True)
+    await stop.wait()
+    print(f"received {received}", flush=True)
+    for task in tasks:
+        task.cancel()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--bin", default="target/release/tagsight")
+    parser.add_argument("--clients", type=int, default=1000)
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--stream-rate-hz", type=float, default=None, help="the server's --stream-rate-hz (its default if unset)")
+    parser.add_argument("--clients-only", nargs=2, metavar=("URL", "COUNT"), help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.clients_only:
+        asyncio.run(clients_main(args.clients_only[0], int(args.clients_only[1])))
+        return
+
+    with tempfile.TemporaryDirectory() as tmp:
+        db = os.path.join(tmp, "bench.db")
+        created = subprocess.run([args.bin, "token", "create", "--database", db, "--role", "admin", "--name", "bench"],
+                                 check=True, capture_output=True, text=True)
+        token = created.stdout.strip().splitlines()[-1]
+        serve = [args.bin, "serve", "--bind", "127.0.0.1:0", "--database", db,
+                 "--max-streams", str(args.clients + 10), "--max-streams-per-address", str(args.clients + 10),
+                 "--rate-per-address", "0", "--rate-per-token", "0"]
+        if args.stream_rate_hz is not None:
+            serve += ["--stream-rate-hz", str(args.stream_rate_hz)]
+        env = dict(os.environ, RUST_LOG="warn")
+        server = subprocess.Popen(serve, stdout=subprocess.PIPE, text=True, env=env)
+        try:
+            line = server.stdout.readline()
+            port = int(re.search(r":(\d+)\s*$", line).group(1))
+            site = set_up(port, token)
+            post_readings(port, token, site, 2.0)  # warm up
+            alone = post_readings(port, token, site, args.seconds)
+            print(f"readings ingestion, 0 clients:    {alone:8.1f} requests/s", flush=True)
+
+            url = f"ws://127.0.0.1:{port}/api/v1/sites/{site}/stream?access_token={token}"
+            clients = subprocess.Popen([sys.executable, __file__, "--clients-only", url, str(args.clients)],
+                                       stdout=subprocess.PIPE, text=True)
+            ready = clients.stdout.readline().strip()
+            if ready != f"ready {args.clients}":
+                raise RuntimeError(f"the clients did not all connect: {ready!r}")
+            before = metrics(port, token)
+            crowded = post_readings(port, token, site, args.seconds)
+            after = metrics(port, token)
+            clients.send_signal(signal.SIGTERM)
+            received = clients.stdout.readline().strip()
+            clients.wait(timeout=30)
+            print(f"readings ingestion, {args.clients} clients: {crowded:8.1f} requests/s", flush=True)
+            print(f"ratio: {100.0 * crowded / alone:.1f}% (target >= 80%)")
+            sent = after.get("tagsight_stream_sent_events_total", 0) - before.get("tagsight_stream_sent_events_total", 0)
+            skipped = after.get("tagsight_stream_skipped_events_total", 0) - before.get("tagsight_stream_skipped_events_total", 0)
+            per_client = sent / args.clients / args.seconds
+            print(f"events sent while posting: {sent} ({per_client:.1f} per client per second), "
+                  f"updates conflated away: {skipped}; clients {received}")
+        finally:
+            server.send_signal(signal.SIGTERM)
+            server.wait(timeout=30)
+
+
+if __name__ == "__main__":
+    main()
