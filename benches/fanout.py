@@ -13,6 +13,7 @@ message in another process. Prints both rates and their ratio (the target is at 
 
 import argparse
 import asyncio
+import datetime
 import http.client
 import json
 import os
@@ -50,24 +51,49 @@ def set_up(port, token):
     return site
 
 
-def post_readings(port, token, site, seconds):
-    """Requests/s one client sustains; the object moves between two corners so locations change."""
+class SiteClock:
+    """Readings stamped 100 ms apart from three hours ago: the site's 1 s windows close every
+    10 posts, and the object changes corner with each window, so every window is a location
+    event (about a tenth of the posts), more than the stream rate lets through."""
+
+    STEP_MS = 100
+
+    def __init__(self):
+        self.ms = int(time.time() * 1000) - 3 * 3600 * 1000
+        self.posts = 0
+
+    def next(self):
+        self.ms += self.STEP_MS
+        self.posts += 1
+        stamp = datetime.datetime.fromtimestamp(self.ms / 1000, tz=datetime.timezone.utc)
+        corner = ((-40.0, -80.0), (-70.0, -70.0))[(self.posts // 10) % 2]
+        return stamp.isoformat(timespec="milliseconds"), corner
+
+
+def post_readings(port, token, site, seconds, clock):
+    """Requests/s one keep-alive client sustains."""
     conn = http.client.HTTPConnection("127.0.0.1", port)
-    corners = ((-40.0, -80.0), (-70.0, -70.0))
     path = f"/api/v1/sites/{site}/readings"
     done = 0
     started = time.perf_counter()
     deadline = started + seconds
     while time.perf_counter() < deadline:
-        r1, r2 = corners[(done // 20) % 2]
+        stamp, (r1, r2) = clock.next()
         request(conn, token, "POST", path, {"readings": [
-            {"epc": "E1", "reader": "r1", "rssi_dbm": r1},
-            {"epc": "E1", "reader": "r2", "rssi_dbm": r2},
+            {"epc": "E1", "reader": "r1", "rssi_dbm": r1, "timestamp": stamp},
+            {"epc": "E1", "reader": "r2", "rssi_dbm": r2, "timestamp": stamp},
         ]})
         done += 1
     elapsed = time.perf_counter() - started
     conn.close()
     return done / elapsed
+
+
+def cpu_seconds(pid):
+    """The server's user + system CPU time so far: what a phase cost it, whatever else runs."""
+    with open(f"/proc/{pid}/stat") as stat:
+        fields = stat.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def metrics(port, token):
@@ -135,9 +161,13 @@ def main():
             line = server.stdout.readline()
             port = int(re.search(r":(\d+)\s*$", line).group(1))
             site = set_up(port, token)
-            post_readings(port, token, site, 2.0)  # warm up
-            alone = post_readings(port, token, site, args.seconds)
-            print(f"readings ingestion, 0 clients:    {alone:8.1f} requests/s", flush=True)
+            clock = SiteClock()
+            post_readings(port, token, site, 2.0, clock)  # warm up
+            cpu = cpu_seconds(server.pid)
+            alone = post_readings(port, token, site, args.seconds, clock)
+            alone_cpu = (cpu_seconds(server.pid) - cpu) / (alone * args.seconds) * 1000
+            print(f"readings ingestion, 0 clients:    {alone:8.1f} requests/s, "
+                  f"server CPU {alone_cpu:.3f} ms/request", flush=True)
 
             url = f"ws://127.0.0.1:{port}/api/v1/sites/{site}/stream?access_token={token}"
             clients = subprocess.Popen([sys.executable, __file__, "--clients-only", url, str(args.clients)],
@@ -146,18 +176,22 @@ def main():
             if ready != f"ready {args.clients}":
                 raise RuntimeError(f"the clients did not all connect: {ready!r}")
             before = metrics(port, token)
-            crowded = post_readings(port, token, site, args.seconds)
+            cpu = cpu_seconds(server.pid)
+            crowded = post_readings(port, token, site, args.seconds, clock)
+            crowded_cpu = (cpu_seconds(server.pid) - cpu) / (crowded * args.seconds) * 1000
             after = metrics(port, token)
             clients.send_signal(signal.SIGTERM)
             received = clients.stdout.readline().strip()
             clients.wait(timeout=30)
-            print(f"readings ingestion, {args.clients} clients: {crowded:8.1f} requests/s", flush=True)
+            print(f"readings ingestion, {args.clients} clients: {crowded:8.1f} requests/s, "
+                  f"server CPU {crowded_cpu:.3f} ms/request", flush=True)
             print(f"ratio: {100.0 * crowded / alone:.1f}% (target >= 80%)")
             sent = after.get("tagsight_stream_sent_events_total", 0) - before.get("tagsight_stream_sent_events_total", 0)
             skipped = after.get("tagsight_stream_skipped_events_total", 0) - before.get("tagsight_stream_skipped_events_total", 0)
             per_client = sent / args.clients / args.seconds
-            print(f"events sent while posting: {sent} ({per_client:.1f} per client per second), "
-                  f"updates conflated away: {skipped}; clients {received}")
+            published = (sent + skipped) / args.clients / args.seconds
+            print(f"location events published: about {published:.0f}/s; sent to each client: "
+                  f"{per_client:.1f}/s ({sent} in all), conflated away: {skipped}; clients {received}")
         finally:
             server.send_signal(signal.SIGTERM)
             server.wait(timeout=30)

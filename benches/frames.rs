@@ -24,8 +24,10 @@ const IN_FLIGHT: usize = 4;
 const FANOUT_CLIENTS: usize = 1000;
 /// Seed of the simulated site, survey and training samples.
 const SEED: u64 = 1;
-/// Fan-out events are published at most this often.
-const EVENT_PERIOD: Duration = Duration::from_millis(10);
+/// Fan-out events are published one stream period apart, so each is flushed as it comes
+/// rather than conflated with the next.
+const EVENT_PERIOD: Duration =
+    Duration::from_millis((1000.0 / tagsight::events::DEFAULT_STREAM_RATE_HZ) as u64);
 
 fn png(image: DynamicImage) -> Vec<u8> {
     let mut bytes = Vec::new();
@@ -49,7 +51,15 @@ fn frames(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let server = server_runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        tagsight::app::spawn(listener, &dir.path().join("bench.db"))
+        // Room for the fan-out's clients, all from one address.
+        let settings = tagsight::app::Settings {
+            streams: tagsight::limits::StreamCaps {
+                global: FANOUT_CLIENTS + 8,
+                per_address: FANOUT_CLIENTS + 8,
+            },
+            ..tagsight::app::Settings::default()
+        };
+        tagsight::app::spawn_with(listener, &dir.path().join("bench.db"), settings)
             .await
             .unwrap()
     });
@@ -211,14 +221,18 @@ fn frames(c: &mut Criterion) {
                     let target =
                         received.load(std::sync::atomic::Ordering::Acquire) + FANOUT_CLIENTS;
                     let started = Instant::now();
-                    bus.publish(site, vec![], &json!({"type": "location", "seq": i}));
+                    bus.publish(
+                        site,
+                        tagsight::events::EventKey::Object(0),
+                        vec![],
+                        &json!({"type": "location", "seq": i}),
+                    );
                     while received.load(std::sync::atomic::Ordering::Acquire) < target {
                         arrived.notified().await;
                     }
                     let latency = started.elapsed();
                     latencies.record(latency);
                     total += latency;
-                    // At most 100 events per second, the event rate the service is sized for.
                     tokio::time::sleep_until((started + EVENT_PERIOD).into()).await;
                 }
                 total

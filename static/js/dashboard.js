@@ -283,10 +283,6 @@ function onEvent(event) {
   } else if (event.type === 'frame') {
     const view = state.cameraViews.get(String(event.camera_id));
     if (view) view.showFrame(event, objectNames());
-  } else if (event.type === 'lagged') {
-    $('objects-message').className = 'message';
-    $('objects-message').textContent = `The connection fell behind and skipped ${event.skipped} events; positions were reloaded.`;
-    loadObjects(state.generation);
   }
 }
 
