@@ -2515,7 +2515,7 @@ paths:
           format: int64
       responses:
         '101':
-          description: 'WebSocket of JSON events: location, frame, lagged'
+          description: 'WebSocket of JSON events, location and frame: the latest of each object and camera, at most at the server''s stream rate'
         '400':
           description: Not a WebSocket upgrade
           content:

@@ -7,12 +7,12 @@ can, first with no WebSocket client and then with CLIENTS clients open, each rea
 message in another process. Prints both rates and their ratio (the target is at least 80%).
 
     cargo build --release --bin tagsight
-    python3 -m pip install websockets
     python3 benches/fanout.py [--clients 1000] [--seconds 10] [--bin target/release/tagsight]
 """
 
 import argparse
 import asyncio
+import base64
 import datetime
 import http.client
 import json
@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import urllib.parse
 
 
 def request(conn, token, method, path, body=None):
@@ -108,29 +109,68 @@ def metrics(port, token):
     return values
 
 
+class StreamClient(asyncio.Protocol):
+    """One WebSocket client that reads every message: a raw handshake, then frame headers are
+    parsed just far enough to count messages, so 1000 of them fit in one Python process."""
+
+    def __init__(self, request, counts, opened):
+        self.request, self.counts, self.opened = request, counts, opened
+        self.buffer = b""
+        self.upgraded = False
+
+    def connection_made(self, transport):
+        transport.write(self.request)
+
+    def data_received(self, data):
+        self.buffer += data
+        if not self.upgraded:
+            head, sep, rest = self.buffer.partition(b"\r\n\r\n")
+            if not sep:
+                return
+            if not head.startswith(b"HTTP/1.1 101"):
+                self.opened.set_exception(RuntimeError(head.split(b"\r\n")[0].decode()))
+                return
+            self.upgraded, self.buffer = True, rest
+            self.opened.set_result(None)
+        buffer, at = self.buffer, 0
+        while len(buffer) - at >= 2:
+            length, start = buffer[at + 1] & 0x7F, at + 2
+            if length == 126:
+                if len(buffer) - at < 4:
+                    break
+                length, start = int.from_bytes(buffer[at + 2:at + 4], "big"), at + 4
+            elif length == 127:
+                if len(buffer) - at < 10:
+                    break
+                length, start = int.from_bytes(buffer[at + 2:at + 10], "big"), at + 10
+            if len(buffer) < start + length:
+                break
+            if buffer[at] & 0x0F == 1:
+                self.counts[0] += 1
+            at = start + length
+        self.buffer = buffer[at:]
+
+
 async def clients_main(url, count):
     """The other process: opens `count` streams, reads everything, prints counts on SIGTERM."""
-    import websockets
-
-    received = 0
+    parsed = urllib.parse.urlsplit(url)
+    path = parsed.path + ("?" + parsed.query if parsed.query else "")
+    key = base64.b64encode(os.urandom(16)).decode()
+    request = (f"GET {path} HTTP/1.1\r\nHost: {parsed.netloc}\r\nUpgrade: websocket\r\n"
+               f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n\r\n").encode()
+    loop = asyncio.get_running_loop()
     stop = asyncio.Event()
-    asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, stop.set)
-
-    async def one(socket):
-        nonlocal received
-        async for _ in socket:
-            received += 1
-
-    sockets = []
+    loop.add_signal_handler(signal.SIGTERM, stop.set)
+    counts = [0]
     for start in range(0, count, 50):
-        batch = [websockets.connect(url, max_queue=None, open_timeout=30) for _ in range(start, min(count, start + 50))]
-        sockets.extend(await asyncio.gather(*batch))
-    tasks = [asyncio.create_task(one(s)) for s in sockets]
-    print(f"ready {len(sockets)}", flush=True)
+        opened = [loop.create_future() for _ in range(start, min(count, start + 50))]
+        for future in opened:
+            await loop.create_connection(lambda f=future: StreamClient(request, counts, f),
+                                         parsed.hostname, parsed.port)
+        await asyncio.gather(*opened)
+    print(f"ready {count}", flush=True)
     await stop.wait()
-    print(f"received {received}", flush=True)
-    for task in tasks:
-        task.cancel()
+    print(f"received {counts[0]}", flush=True)
 
 
 def main():

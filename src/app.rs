@@ -23,7 +23,7 @@ use crate::ingest::network::{Networks, is_loopback};
 use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
 use crate::metrics::Metrics;
 pub use crate::state::AppState;
-use crate::state::Guard;
+use crate::state::{Guard, StreamThreads};
 use crate::store::{Store, StoreError};
 use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
@@ -143,7 +143,13 @@ pub struct Settings {
     /// Flushes per second to each WebSocket client: the most location updates per object and
     /// frame updates per camera a client gets.
     pub stream_rate_hz: f64,
+    /// Threads of their own for WebSocket clients; 0 runs them on the server's runtime.
+    pub stream_threads: usize,
 }
+
+/// One thread of their own for WebSocket clients: fan-out then takes at most that core's worth
+/// and never delays a request in the server's run queue.
+pub const STREAM_THREADS: usize = 1;
 
 /// Requests per second one address may sustain, and its burst: a page load is a few dozen
 /// requests, a reader posts a few batches a second; a flood is cut to this.
@@ -181,6 +187,7 @@ impl Default for Settings {
             rate_per_token: RATE_PER_TOKEN,
             streams: STREAM_CAPS,
             stream_rate_hz: crate::events::DEFAULT_STREAM_RATE_HZ,
+            stream_threads: STREAM_THREADS,
         }
     }
 }
@@ -227,6 +234,7 @@ pub async fn state_with(
             )),
             shutdown,
             guard,
+            streams: Arc::new(StreamThreads::new(settings.stream_threads)),
         },
         stopping,
     ))

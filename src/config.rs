@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
-use crate::app::{RATE_PER_ADDRESS, RATE_PER_TOKEN, STREAM_CAPS, Settings};
+use crate::app::{RATE_PER_ADDRESS, RATE_PER_TOKEN, STREAM_CAPS, STREAM_THREADS, Settings};
 use crate::auth::Role;
 use crate::events::DEFAULT_STREAM_RATE_HZ;
 use crate::ingest::network::{BadNetwork, Network, Networks};
@@ -180,6 +180,10 @@ pub struct ServeArgs {
     /// per camera; a slow client skips to the latest state.
     #[arg(long, env = "TAGSIGHT_STREAM_RATE_HZ", default_value_t = DEFAULT_STREAM_RATE_HZ, value_parser = parse_stream_rate)]
     pub stream_rate_hz: f64,
+    /// Threads of their own for WebSocket clients, so fan-out never delays requests; 0 runs
+    /// them on the server's threads.
+    #[arg(long, env = "TAGSIGHT_STREAM_THREADS", default_value_t = STREAM_THREADS)]
+    pub stream_threads: usize,
     /// Most WebSocket clients open at once.
     #[arg(long, env = "TAGSIGHT_MAX_STREAMS", default_value_t = STREAM_CAPS.global)]
     pub max_streams: usize,
@@ -230,6 +234,7 @@ impl ServeArgs {
                 per_address: self.max_streams_per_address,
             },
             stream_rate_hz: self.stream_rate_hz,
+            stream_threads: self.stream_threads,
             rate_per_address: request_limit(self.rate_per_address),
             rate_per_token: request_limit(self.rate_per_token),
             ..Settings::default()
@@ -262,6 +267,7 @@ mod tests {
         let defaults = Settings::default();
         assert_eq!(settings.streams, defaults.streams);
         assert_eq!(settings.stream_rate_hz, defaults.stream_rate_hz);
+        assert_eq!(settings.stream_threads, defaults.stream_threads);
         assert_eq!(settings.rate_per_address, defaults.rate_per_address);
         assert_eq!(settings.rate_per_token, defaults.rate_per_token);
     }
@@ -279,6 +285,8 @@ mod tests {
             "0",
             "--rate-per-token",
             "50",
+            "--stream-threads",
+            "0",
         ])
         .unwrap()
         .settings()
@@ -293,6 +301,7 @@ mod tests {
         );
         assert!(settings.rate_per_address.is_off());
         assert_eq!(settings.rate_per_token.per_second, 50.0);
+        assert_eq!(settings.stream_threads, 0);
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! pool and the device sessions. It knows nothing of HTTP, so the API can use it without
 //! depending on the application's wiring (`app`), which builds it.
 
+use std::future::Future;
 use std::net::IpAddr;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -30,6 +31,48 @@ pub struct AppState {
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
     pub guard: Arc<Guard>,
+    pub streams: Arc<StreamThreads>,
+}
+
+/// Where WebSocket clients run: threads of their own, so a flush to a thousand clients never
+/// stands in the run queue before a request; or, with none, the server's own runtime.
+pub struct StreamThreads {
+    runtime: Option<tokio::runtime::Runtime>,
+}
+
+impl StreamThreads {
+    /// `threads` 0 runs clients on the caller's runtime. Panics if the OS gives no threads,
+    /// as starting the server's own runtime does.
+    pub fn new(threads: usize) -> Self {
+        let runtime = (threads > 0).then(|| {
+            tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(threads)
+                .thread_name("tagsight-stream")
+                .enable_all()
+                .build()
+                .expect("threads for WebSocket clients")
+        });
+        Self { runtime }
+    }
+
+    /// Runs `client` on the stream threads and waits for it to end.
+    pub async fn run(&self, client: impl Future<Output = ()> + Send + 'static) {
+        match &self.runtime {
+            Some(runtime) => {
+                let _ = runtime.spawn(client).await;
+            }
+            None => client.await,
+        }
+    }
+}
+
+impl Drop for StreamThreads {
+    fn drop(&mut self) {
+        // Dropped from async code when the server stops; a plain drop would block there.
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_background();
+        }
+    }
 }
 
 /// Who may reach the server and how much of it they may take: the policy the API's access

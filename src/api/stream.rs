@@ -75,7 +75,12 @@ pub async fn stream(
                 retry_after_s: STREAM_RETRY_AFTER_S,
             },
         })?;
-    Ok(upgrade.on_upgrade(move |socket| serve_client(state, site_id, socket, slot)))
+    let threads = state.streams.clone();
+    Ok(upgrade.on_upgrade(move |socket| async move {
+        threads
+            .run(serve_client(state, site_id, socket, slot))
+            .await;
+    }))
 }
 
 /// Resolves once the server is stopping (or its state is gone).

@@ -7,7 +7,7 @@ use tokio_tungstenite::tungstenite::Message;
 
 use tagsight::events::EventKey;
 
-use crate::helpers::{TestApp, spawn_app};
+use crate::helpers::{TestApp, spawn_app, spawn_app_with};
 
 type Socket =
     tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
@@ -87,9 +87,18 @@ async fn metric(app: &TestApp, name: &str) -> u64 {
         .unwrap()
 }
 
+/// Clients on the test's own single thread, so a loop without an await holds them still.
+async fn spawn_app_on_one_thread() -> TestApp {
+    spawn_app_with(tagsight::app::Settings {
+        stream_threads: 0,
+        ..tagsight::app::Settings::default()
+    })
+    .await
+}
+
 #[tokio::test]
 async fn a_slow_client_gets_the_latest_state_not_a_backlog() {
-    let app = spawn_app().await;
+    let app = spawn_app_on_one_thread().await;
     let site = app.surveyed_site("lab").await;
     let guitar = app.create_object(site, "guitar", &["E1"]).await;
     let mut slow = connect(&app, site).await;
@@ -123,11 +132,12 @@ async fn a_slow_client_gets_the_latest_state_not_a_backlog() {
 
 #[tokio::test]
 async fn each_camera_and_object_keeps_its_own_latest_state() {
-    let app = spawn_app().await;
+    let app = spawn_app_on_one_thread().await;
     let site = app.create_site("lab").await;
     let mut client = connect(&app, site).await;
     tokio::time::sleep(Duration::from_millis(100)).await;
     let bus = app.state().tracker.events().clone();
+    // As above, nothing else runs during this loop.
     for seq in 0..10 {
         bus.publish(
             site,
