@@ -23,7 +23,7 @@ use crate::ingest::network::{Networks, is_loopback};
 use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
 use crate::metrics::Metrics;
 pub use crate::state::AppState;
-use crate::state::Guard;
+use crate::state::{Guard, StreamThreads};
 use crate::store::{Store, StoreError};
 use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
@@ -140,7 +140,16 @@ pub struct Settings {
     pub rate_per_address: RateLimit,
     pub rate_per_token: RateLimit,
     pub streams: StreamCaps,
+    /// Flushes per second to each WebSocket client: the most location updates per object and
+    /// frame updates per camera a client gets.
+    pub stream_rate_hz: f64,
+    /// Threads of their own for WebSocket clients; 0 runs them on the server's runtime.
+    pub stream_threads: usize,
 }
+
+/// One thread of their own for WebSocket clients: fan-out then takes at most that core's worth
+/// and never delays a request in the server's run queue.
+pub const STREAM_THREADS: usize = 1;
 
 /// Requests per second one address may sustain, and its burst: a page load is a few dozen
 /// requests, a reader posts a few batches a second; a flood is cut to this.
@@ -153,8 +162,8 @@ pub const RATE_PER_TOKEN: RateLimit = RateLimit {
     per_second: 200.0,
     burst: 400.0,
 };
-/// Open WebSocket clients: each costs a task and a share of every event's fan-out, so 1000
-/// clients once cut readings throughput fifty-fold (#13).
+/// Open WebSocket clients: each costs a task and a socket; conflation keeps its share of the
+/// fan-out to at most one flush per stream period.
 pub const STREAM_CAPS: StreamCaps = StreamCaps {
     global: 256,
     per_address: 16,
@@ -177,6 +186,8 @@ impl Default for Settings {
             rate_per_address: RATE_PER_ADDRESS,
             rate_per_token: RATE_PER_TOKEN,
             streams: STREAM_CAPS,
+            stream_rate_hz: crate::events::DEFAULT_STREAM_RATE_HZ,
+            stream_threads: STREAM_THREADS,
         }
     }
 }
@@ -191,7 +202,8 @@ pub async fn state_with(
     settings: Settings,
 ) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
-    let tracker = Arc::new(Tracker::new(store.clone(), EventBus::default()).await?);
+    let tracker =
+        Arc::new(Tracker::new(store.clone(), EventBus::new(settings.stream_rate_hz)).await?);
     let metrics = Arc::<Metrics>::default();
     let devices = Arc::<DeviceRegistry>::default();
     let llrp = Arc::new(LlrpDevices::new(
@@ -222,6 +234,7 @@ pub async fn state_with(
             )),
             shutdown,
             guard,
+            streams: Arc::new(StreamThreads::new(settings.stream_threads)),
         },
         stopping,
     ))

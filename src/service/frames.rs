@@ -10,6 +10,7 @@ use tokio::sync::oneshot;
 use utoipa::ToSchema;
 
 use super::{ServiceError, ServiceResult, detectors, image_end, lookup, sites};
+use crate::events::EventKey;
 use crate::fusion::pipeline::{Mode, RfidPrior};
 use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
@@ -365,10 +366,12 @@ impl PendingFrame {
             detections: &result.detections,
             timings_ms: result.timings_ms,
         };
-        state
-            .tracker
-            .events()
-            .publish(camera.site_id, Vec::new(), &event);
+        state.tracker.events().publish(
+            camera.site_id,
+            EventKey::Camera(camera.id),
+            Vec::new(),
+            &event,
+        );
         Ok(result)
     }
 
