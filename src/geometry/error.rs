@@ -39,4 +39,7 @@ pub enum GeometryError {
 
     #[error("depth scale must be finite and positive, got {scale_m} m per unit")]
     BadDepthScale { scale_m: f64 },
+
+    #[error("floor plan: {at}: {problem}")]
+    BadFloorPlan { at: String, problem: String },
 }
