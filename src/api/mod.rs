@@ -7,6 +7,7 @@ pub mod detectors;
 pub mod devices;
 pub mod extract;
 pub mod fingerprints;
+pub mod floorplans;
 pub mod frames;
 pub mod health;
 pub mod impinj;
@@ -40,6 +41,7 @@ pub fn routes() -> Router<AppState> {
         .merge(sites::router())
         .merge(readers::router())
         .merge(fingerprints::router())
+        .merge(floorplans::router())
         .merge(locate::router())
         .merge(captures::router())
         .merge(readings::router())

@@ -1,6 +1,7 @@
 //! Objects and their locations: what the phone app asks "where is my X" of.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
+use std::sync::Arc;
 
 use axum::Router;
 use axum::extract::State;
@@ -15,12 +16,12 @@ use super::problem::{ApiError, ApiResult, Problem};
 use super::rules;
 use super::validate;
 use crate::fusion::FixSource;
-use crate::fusion::guidance;
+use crate::fusion::guidance::{self, Guidance, Situation};
 use crate::fusion::tracker::MotionState;
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::{NewObject, Object, Window};
-use crate::tracking::{Answer, millis_to_datetime};
+use crate::tracking::{Answer, SiteRuntime, millis_to_datetime};
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -65,6 +66,13 @@ pub struct LocationView {
     pub timestamp: DateTime<Utc>,
     /// Seconds since then, on the site's clock (the readings' own timestamps).
     pub age_s: f64,
+    /// The floor plan's zone that holds (x, y); null without one.
+    pub zone: Option<String>,
+    /// The nearest landmark within 1.5 m of (x, y); null without one.
+    pub near: Option<String>,
+    /// What a screen reader says: zone, landmark, directions (with from_x and from_y), how
+    /// sure and, when stale, how old.
+    pub phrase: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame_id: Option<i64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -75,8 +83,6 @@ pub struct LocationView {
     pub bearing_deg: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub clock: Option<u8>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub phrase: Option<String>,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -88,7 +94,7 @@ pub struct ObjectView {
 
 #[derive(Debug, Deserialize, IntoParams)]
 pub struct NameFilter {
-    /// Only objects with exactly this name.
+    /// Only objects with this name; case does not count.
     pub name: Option<String>,
 }
 
@@ -113,8 +119,25 @@ pub struct FromWhere {
 /// Milliseconds per second, for `age_s`.
 const MS_PER_S: f64 = 1_000.0;
 
-fn location_view(answer: &Answer, age_ms: i64) -> LocationView {
+/// The answer as the API gives it: named by the site's floor plan, with directions when given.
+fn location_view(
+    name: &str,
+    answer: &Answer,
+    age_ms: i64,
+    runtime: Option<&SiteRuntime>,
+    directions: Option<&Guidance>,
+) -> LocationView {
     let fix = answer.fix();
+    let (zone, near) = runtime.map_or((None, None), |r| r.place(fix.x, fix.y));
+    let age_s = age_ms as f64 / MS_PER_S;
+    let phrase = guidance::phrase(&Situation {
+        name,
+        zone,
+        near,
+        directions,
+        error_m: fix.error_m,
+        age_s,
+    });
     LocationView {
         x: fix.x,
         y: fix.y,
@@ -125,22 +148,39 @@ fn location_view(answer: &Answer, age_ms: i64) -> LocationView {
         since: millis_to_datetime(answer.location.since_ms),
         confidence: answer.location.confidence,
         timestamp: millis_to_datetime(fix.timestamp_ms),
-        age_s: age_ms as f64 / MS_PER_S,
+        age_s,
+        zone: zone.map(str::to_owned),
+        near: near.map(|(n, _)| n.to_owned()),
+        phrase,
         frame_id: answer.frame_id,
         camera_id: answer.camera_id,
-        distance_m: None,
-        bearing_deg: None,
-        clock: None,
-        phrase: None,
+        distance_m: directions.map(|g| g.distance_m),
+        bearing_deg: directions.map(|g| g.bearing_deg),
+        clock: directions.map(|g| g.clock),
     }
 }
 
-fn object_view(state: &AppState, object: Object) -> ObjectView {
+fn object_view(state: &AppState, runtime: Option<&SiteRuntime>, object: Object) -> ObjectView {
     let location = state
         .tracker
         .location(object.id)
-        .map(|(answer, age_ms)| location_view(&answer, age_ms));
+        .map(|(answer, age_ms)| location_view(&object.name, &answer, age_ms, runtime, None));
     ObjectView { object, location }
+}
+
+/// Views of objects, each named by its own site's plan (loaded once per site).
+async fn object_views(state: &AppState, objects: Vec<Object>) -> ApiResult<Vec<ObjectView>> {
+    let mut runtimes: HashMap<i64, Option<Arc<SiteRuntime>>> = HashMap::new();
+    let mut views = Vec::with_capacity(objects.len());
+    for object in objects {
+        if !runtimes.contains_key(&object.site_id) {
+            let runtime = state.tracker.runtime(object.site_id).await?;
+            runtimes.insert(object.site_id, runtime);
+        }
+        let runtime = runtimes.get(&object.site_id).and_then(Option::as_deref);
+        views.push(object_view(state, runtime, object));
+    }
+    Ok(views)
 }
 
 fn check_window(window: Option<WindowInput>) -> ApiResult<Window> {
@@ -157,6 +197,7 @@ pub fn router() -> Router<AppState> {
             "/api/v1/sites/{site}/objects",
             routing::post(create).get(list),
         )
+        .route("/api/v1/objects", routing::get(find))
         .route("/api/v1/objects/{object}", routing::get(get).delete(delete))
         .route("/api/v1/objects/{object}/location", routing::get(location))
 }
@@ -200,7 +241,10 @@ pub async fn create(
     };
     let object = state.store.create_object(site_id, &object).await?;
     state.tracker.invalidate(site_id);
-    Ok((StatusCode::CREATED, Json(object_view(&state, object))))
+    if let Some(mqtt) = &state.mqtt {
+        mqtt.object_created(site_id, object.id, &object.name);
+    }
+    Ok((StatusCode::CREATED, Json(object_view(&state, None, object))))
 }
 
 #[utoipa::path(operation_id = "objects_list", get, path = "/api/v1/sites/{site}/objects", tag = "objects", params(("site" = i64, Path), NameFilter),
@@ -216,12 +260,17 @@ pub async fn list(
         .store
         .list_objects(site_id, filter.name.as_deref())
         .await?;
-    Ok(Json(
-        objects
-            .into_iter()
-            .map(|o| object_view(&state, o))
-            .collect(),
-    ))
+    Ok(Json(object_views(&state, objects).await?))
+}
+
+#[utoipa::path(operation_id = "objects_find", get, path = "/api/v1/objects", tag = "objects", params(NameFilter),
+    responses((status = 200, description = "Objects of every site the token may read, with their locations; with name, only those so named (case does not count)", body = [ObjectView])))]
+pub async fn find(
+    State(state): State<AppState>,
+    Query(filter): Query<NameFilter>,
+) -> ApiResult<Json<Vec<ObjectView>>> {
+    let objects = state.store.objects_named(filter.name.as_deref()).await?;
+    Ok(Json(object_views(&state, objects).await?))
 }
 
 #[utoipa::path(operation_id = "objects_get", get, path = "/api/v1/objects/{object}", tag = "objects", params(("object" = i64, Path)),
@@ -232,7 +281,8 @@ pub async fn get(
     Path(id): Path<i64>,
 ) -> ApiResult<Json<ObjectView>> {
     let object = lookup::existing_object(&state, id).await?;
-    Ok(Json(object_view(&state, object)))
+    let runtime = state.tracker.runtime(object.site_id).await?;
+    Ok(Json(object_view(&state, runtime.as_deref(), object)))
 }
 
 #[utoipa::path(operation_id = "objects_delete", delete, path = "/api/v1/objects/{object}", tag = "objects", params(("object" = i64, Path)),
@@ -242,6 +292,9 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
     let object = lookup::existing_object(&state, id).await?;
     state.store.delete_object(id).await?;
     state.tracker.forget_object(object.site_id, id);
+    if let Some(mqtt) = &state.mqtt {
+        mqtt.object_deleted(object.site_id, id);
+    }
     Ok(StatusCode::NO_CONTENT)
 }
 
@@ -261,8 +314,7 @@ pub async fn location(
             object.name
         ))
     })?;
-    let mut view = location_view(&answer, age_ms);
-    match (from.from_x, from.from_y) {
+    let directions = match (from.from_x, from.from_y) {
         (Some(from_x), Some(from_y)) => {
             let from_x = validate::in_range("from_x", from_x, -MAX_FROM_M, MAX_FROM_M)?;
             let from_y = validate::in_range("from_y", from_y, -MAX_FROM_M, MAX_FROM_M)?;
@@ -272,14 +324,19 @@ pub async fn location(
                 -MAX_HEADING_DEG,
                 MAX_HEADING_DEG,
             )?;
-            let g = guidance::guide(&object.name, view.x, view.y, from_x, from_y, heading);
-            view.distance_m = Some(g.distance_m);
-            view.bearing_deg = Some(g.bearing_deg);
-            view.clock = Some(g.clock);
-            view.phrase = Some(g.phrase);
+            let fix = answer.fix();
+            Some(guidance::guide(fix.x, fix.y, from_x, from_y, heading))
         }
-        (None, None) => {}
+        (None, None) => None,
         _ => return Err(ApiError::invalid("give both from_x and from_y, or neither")),
-    }
+    };
+    let runtime = state.tracker.runtime(object.site_id).await?;
+    let view = location_view(
+        &object.name,
+        &answer,
+        age_ms,
+        runtime.as_deref(),
+        directions.as_ref(),
+    );
     Ok(Json(view))
 }

@@ -328,7 +328,11 @@ mod tests {
         assert_eq!(plan.walls, vec![vec![[0.0, 2.0], [3.0, 2.0]]]);
         let zone = |x, y| plan.zone_at(x, y).map(|z| z.name.as_str());
         assert_eq!(zone(2.0, 1.5), Some("living room"));
-        assert_eq!(zone(0.5, 0.5), Some("reading corner"), "the smaller of nested zones");
+        assert_eq!(
+            zone(0.5, 0.5),
+            Some("reading corner"),
+            "the smaller of nested zones"
+        );
         assert_eq!(zone(3.5, 0.5), None, "inside the hole");
         assert_eq!(zone(4.5, 1.0), None);
         // a concave zone: an L, its notch outside
@@ -383,7 +387,10 @@ mod tests {
         ];
         for (value, at, problem) in cases {
             let message = parse(&value).unwrap_err().to_string();
-            assert!(message.contains(at) && message.contains(problem), "{message}");
+            assert!(
+                message.contains(at) && message.contains(problem),
+                "{message}"
+            );
         }
     }
 
@@ -392,7 +399,10 @@ mod tests {
         let plan = parse(&home()).unwrap();
         assert!(plan.check_inside(4.0, 2.0).is_ok());
         let message = plan.check_inside(3.5, 2.0).unwrap_err().to_string();
-        assert!(message.contains("living room") && message.contains("(4, 0)"), "{message}");
+        assert!(
+            message.contains("living room") && message.contains("(4, 0)"),
+            "{message}"
+        );
         let message = plan.check_inside(4.0, 1.5).unwrap_err().to_string();
         assert!(message.contains("wall 0"), "{message}");
     }

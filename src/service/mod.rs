@@ -7,6 +7,7 @@
 pub mod detectors;
 pub mod devices;
 mod error;
+pub mod floorplans;
 pub mod frames;
 mod image_end;
 pub mod lookup;

@@ -9,6 +9,7 @@ mod detectors;
 mod devices;
 mod error;
 mod fingerprints;
+mod floorplans;
 mod frames;
 mod locations;
 mod objects;

@@ -87,6 +87,12 @@ pub(super) async fn insert_object(
     object_from_row(&row, object.tags.clone())
 }
 
+/// Names match as a person types them: case and surrounding space do not count. SQLite's
+/// NOCASE folds ASCII only, so this is done here.
+fn same_name(stored: &str, asked: &str) -> bool {
+    stored.trim().to_lowercase() == asked.trim().to_lowercase()
+}
+
 impl Store {
     /// Creates the object and its tags in one transaction.
     pub async fn create_object(&self, site_id: i64, object: &NewObject) -> StoreResult<Object> {
@@ -96,22 +102,38 @@ impl Store {
         Ok(object)
     }
 
-    /// The site's objects, optionally only those with the given name.
+    /// The site's objects, optionally only those with the given name (in any case).
     pub async fn list_objects(&self, site_id: i64, name: Option<&str>) -> StoreResult<Vec<Object>> {
         let rows = sqlx::query(&format!(
-            "SELECT {OBJECT_COLUMNS} FROM objects WHERE site_id = $1 AND ($2 IS NULL OR name = $2) ORDER BY id"
+            "SELECT {OBJECT_COLUMNS} FROM objects WHERE site_id = $1 ORDER BY id"
         ))
         .bind(site_id)
-        .bind(name)
         .fetch_all(&self.pool)
         .await?;
         let mut tags = self.tags_by_object(site_id).await?;
-        rows.iter()
-            .map(|row| {
-                let id: i64 = row.try_get("id")?;
-                object_from_row(row, tags.remove(&id).unwrap_or_default())
-            })
-            .collect()
+        let mut objects = Vec::new();
+        for row in &rows {
+            let stored: String = row.try_get("name")?;
+            if !name.is_none_or(|n| same_name(&stored, n)) {
+                continue;
+            }
+            let id: i64 = row.try_get("id")?;
+            objects.push(object_from_row(row, tags.remove(&id).unwrap_or_default())?);
+        }
+        Ok(objects)
+    }
+
+    /// Objects of every site, optionally only those with this name (in any case): "where is my
+    /// guitar" without naming a site.
+    pub async fn objects_named(&self, name: Option<&str>) -> StoreResult<Vec<Object>> {
+        let sites: Vec<i64> = sqlx::query_scalar("SELECT id FROM sites ORDER BY id")
+            .fetch_all(&self.pool)
+            .await?;
+        let mut objects = Vec::new();
+        for site_id in sites {
+            objects.extend(self.list_objects(site_id, name).await?);
+        }
+        Ok(objects)
     }
 
     pub async fn object(&self, id: i64) -> StoreResult<Option<Object>> {

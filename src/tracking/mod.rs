@@ -88,6 +88,10 @@ pub struct LocationEvent<'a> {
     /// The probability that the object is within a metre of (x, y).
     pub confidence: f64,
     pub timestamp: DateTime<Utc>,
+    /// The floor plan's zone that holds the fix; null without one.
+    pub zone: Option<&'a str>,
+    /// The nearest landmark within 1.5 m; null without one.
+    pub near: Option<&'a str>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub frame_id: Option<i64>,
 }
@@ -427,6 +431,7 @@ impl Tracker {
             .objects
             .get(&object_id)
             .map_or("", |o| o.name.as_str());
+        let (zone, near) = runtime.place(fix.x, fix.y);
         let event = LocationEvent {
             kind: "location",
             object_id,
@@ -438,6 +443,8 @@ impl Tracker {
             since: millis_to_datetime(answer.location.since_ms),
             confidence: answer.location.confidence,
             timestamp,
+            zone,
+            near: near.map(|(name, _)| name),
             frame_id: answer.frame_id,
         };
         self.events
@@ -516,11 +523,13 @@ mod tests {
             since: millis_to_datetime(0),
             confidence: 0.5,
             timestamp: millis_to_datetime(0),
+            zone: Some("living room"),
+            near: None,
             frame_id: Some(3),
         };
         assert_eq!(
             serde_json::to_string(&event).unwrap(),
-            r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","state":"stationary","since":"1970-01-01T00:00:00Z","confidence":0.5,"timestamp":"1970-01-01T00:00:00Z","frame_id":3}"#
+            r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","state":"stationary","since":"1970-01-01T00:00:00Z","confidence":0.5,"timestamp":"1970-01-01T00:00:00Z","zone":"living room","near":null,"frame_id":3}"#
         );
     }
 }

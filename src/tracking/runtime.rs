@@ -3,6 +3,7 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
+use crate::geometry::{FloorPlan, floorplan};
 use crate::rfid::{
     self, FieldModel, LocateMethod, LocateParams, MissingReaders, ReferencePoint, Survey,
 };
@@ -30,6 +31,8 @@ pub struct SiteRuntime {
     pub survey: Survey,
     pub params: LocateParams,
     pub objects: HashMap<i64, TrackedObject>,
+    /// Walls, zones and landmarks, for naming where a fix is; `None` until a plan is sent.
+    pub floorplan: Option<FloorPlan>,
     tag_owner: HashMap<String, i64>,
     derived_delta_m: OnceLock<Option<f64>>,
     /// Fitted on first use by a `field` site; `None` when the survey cannot be fitted.
@@ -95,6 +98,17 @@ impl SiteRuntime {
         let fingerprints = store.list_fingerprints(site_id, None).await?;
         let objects = store.list_objects(site_id, None).await?;
         let survey = build_survey(&readers, &fingerprints);
+        let floorplan = match store.floorplan(site_id).await? {
+            Some(geojson) => match floorplan::parse(&geojson) {
+                Ok(plan) => Some(plan),
+                Err(error) => {
+                    // Validated when stored, so only a hand-edited database gets here.
+                    tracing::warn!(site = site_id, %error, "ignoring a stored floor plan");
+                    None
+                }
+            },
+            None => None,
+        };
         let mut tag_owner = HashMap::new();
         let objects = objects
             .into_iter()
@@ -122,6 +136,7 @@ impl SiteRuntime {
             readers,
             survey,
             objects,
+            floorplan,
             tag_owner,
             derived_delta_m: OnceLock::new(),
             field: OnceLock::new(),
@@ -140,6 +155,17 @@ impl SiteRuntime {
                 .locate(rssi_dbm, &self.params)
                 .ok(),
         }
+    }
+
+    /// The zone that holds (x, y) and the nearest landmark within 1.5 m, with its distance.
+    pub fn place(&self, x: f64, y: f64) -> (Option<&str>, Option<(&str, f64)>) {
+        let Some(plan) = &self.floorplan else {
+            return (None, None);
+        };
+        (
+            plan.zone_at(x, y).map(|z| z.name.as_str()),
+            plan.near(x, y).map(|(l, d)| (l.name.as_str(), d)),
+        )
     }
 
     pub fn reader_index(&self, name: &str) -> Option<usize> {

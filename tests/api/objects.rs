@@ -90,11 +90,21 @@ async fn location_with_directions_for_a_person() {
         .await;
     assert_eq!(location["clock"], 3);
     assert_eq!(location["distance_m"], 2.0);
-    assert_eq!(location["phrase"], "guitar: 2.0 metres, at 3 o'clock");
+    let phrase = location["phrase"].as_str().unwrap();
+    assert!(
+        phrase.starts_with("guitar: 2 metres at 3 o'clock, within about "),
+        "{phrase}"
+    );
     let plain = app
         .get_ok(&format!("/api/v1/objects/{object}/location"))
         .await;
-    assert!(plain.get("phrase").is_none());
+    assert!(plain.get("clock").is_none());
+    let phrase = plain["phrase"].as_str().unwrap();
+    assert!(
+        phrase.starts_with("guitar: within about ") && !phrase.contains("o'clock"),
+        "{phrase}"
+    );
+    assert_eq!(plain["zone"], json!(null), "no floor plan, no zone");
     let response = app
         .get(&format!("/api/v1/objects/{object}/location?from_x=1"))
         .await;
