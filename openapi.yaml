@@ -417,6 +417,55 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/objects:
+    get:
+      tags:
+      - objects
+      operationId: objects_find
+      parameters:
+      - name: name
+        in: query
+        description: Only objects with this name; case does not count.
+        required: false
+        schema:
+          type:
+          - string
+          - 'null'
+      responses:
+        '200':
+          description: Objects of every site the token may read, with their locations; with name, only those so named (case does not count)
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/ObjectView'
+        '400':
+          description: A query parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects/{object}:
     get:
       tags:
@@ -1945,6 +1994,131 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sites/{site}/floorplan:
+    get:
+      tags:
+      - sites
+      operationId: floorplan_get
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The plan as it was sent
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FloorPlanDocument'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site, or no plan yet
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    put:
+      tags:
+      - sites
+      operationId: floorplan_put
+      parameters:
+      - name: site
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/FloorPlanDocument'
+        required: true
+      responses:
+        '200':
+          description: The plan, stored and in force
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FloorPlanDocument'
+        '400':
+          description: Not JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such site
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Over 1 MiB
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Not a FeatureCollection of LineStrings, named Polygons and named Points; a ring not closed; a name used twice; a position off the site's floor
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sites/{site}/locate:
     post:
       tags:
@@ -2034,7 +2208,7 @@ paths:
           format: int64
       - name: name
         in: query
-        description: Only objects with exactly this name.
+        description: Only objects with this name; case does not count.
         required: false
         schema:
           type:
@@ -3525,6 +3699,87 @@ components:
       - rfid
       - depth
       - rgb
+    FloorPlanDocument:
+      type: object
+      description: 'A site''s floor plan: a GeoJSON FeatureCollection in site metres.'
+      required:
+      - type
+      - features
+      properties:
+        features:
+          type: array
+          items:
+            $ref: '#/components/schemas/FloorPlanFeature'
+          maxItems: 2000
+        type:
+          type: string
+          pattern: ^FeatureCollection$
+      example:
+        features:
+        - geometry:
+            coordinates:
+            - - - 0
+                - 0
+              - - 4
+                - 0
+              - - 4
+                - 2
+              - - 0
+                - 2
+              - - 0
+                - 0
+            type: Polygon
+          properties:
+            name: living room
+          type: Feature
+        - geometry:
+            coordinates:
+            - 2
+            - 1
+            type: Point
+          properties:
+            name: sofa
+          type: Feature
+        - geometry:
+            coordinates:
+            - - 0
+              - 2
+            - - 3
+              - 2
+            type: LineString
+          properties: {}
+          type: Feature
+        type: FeatureCollection
+    FloorPlanFeature:
+      type: object
+      required:
+      - type
+      - geometry
+      properties:
+        geometry:
+          $ref: '#/components/schemas/FloorPlanGeometry'
+        properties:
+          type:
+          - object
+          - 'null'
+          description: '`name` is required for zones and landmarks, unique among each (case does not count).'
+        type:
+          type: string
+          pattern: ^Feature$
+    FloorPlanGeometry:
+      type: object
+      description: A GeoJSON geometry in site metres (x along width_m, y along length_m).
+      required:
+      - type
+      - coordinates
+      properties:
+        coordinates:
+          type: object
+          description: '`[x, y]` for a Point, a list of them for a LineString, a list of closed rings for a Polygon.'
+        type:
+          type: string
+          description: '`LineString` (a wall), `Polygon` (a zone, rings closed) or `Point` (a landmark).'
+          pattern: ^(LineString|Polygon|Point)$
     FrameAccepted:
       type: object
       required:
@@ -3822,6 +4077,7 @@ components:
       - confidence
       - timestamp
       - age_s
+      - phrase
       properties:
         age_s:
           type: number
@@ -3861,10 +4117,16 @@ components:
           - integer
           - 'null'
           format: int64
-        phrase:
+        near:
           type:
           - string
           - 'null'
+          description: The nearest landmark within 1.5 m of (x, y); null without one.
+        phrase:
+          type: string
+          description: |-
+            What a screen reader says: zone, landmark, directions (with from_x and from_y), how
+            sure and, when stale, how old.
         since:
           type: string
           format: date-time
@@ -3886,6 +4148,11 @@ components:
         z:
           type: number
           format: double
+        zone:
+          type:
+          - string
+          - 'null'
+          description: The floor plan's zone that holds (x, y); null without one.
     MissingMode:
       type: string
       enum:

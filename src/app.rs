@@ -22,6 +22,7 @@ use crate::events::EventBus;
 use crate::ingest::network::{Networks, is_loopback};
 use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
 use crate::metrics::Metrics;
+use crate::mqtt::{self, MqttTarget};
 pub use crate::state::AppState;
 use crate::state::Guard;
 use crate::store::{Store, StoreError};
@@ -62,6 +63,7 @@ pub fn router(state: AppState) -> Router {
         .merge(api::routes())
         .route_service("/", ServeFile::new(pages.join("index.html")))
         .route_service("/survey", ServeFile::new(pages.join("survey.html")))
+        .route_service("/find", ServeFile::new(pages.join("find.html")))
         .fallback_service(static_files)
         // Inside the trace layer, so refusals are traced too; per route, so it sees the
         // matched path its table is keyed by.
@@ -140,6 +142,8 @@ pub struct Settings {
     pub rate_per_address: RateLimit,
     pub rate_per_token: RateLimit,
     pub streams: StreamCaps,
+    /// The broker locations are published to (Home Assistant discovery); none by default.
+    pub mqtt: Option<MqttTarget>,
 }
 
 /// Requests per second one address may sustain, and its burst: a page load is a few dozen
@@ -177,6 +181,7 @@ impl Default for Settings {
             rate_per_address: RATE_PER_ADDRESS,
             rate_per_token: RATE_PER_TOKEN,
             streams: STREAM_CAPS,
+            mqtt: None,
         }
     }
 }
@@ -209,6 +214,9 @@ pub async fn state_with(
         StreamSlots::new(settings.streams),
     ));
     let (stopping, shutdown) = watch::channel(false);
+    let mqtt = settings
+        .mqtt
+        .map(|target| mqtt::start(target, tracker.clone(), shutdown.clone()));
     Ok((
         AppState {
             store,
@@ -222,6 +230,7 @@ pub async fn state_with(
             )),
             shutdown,
             guard,
+            mqtt,
         },
         stopping,
     ))

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 use crate::app::Settings;
 use crate::auth::Role;
 use crate::ingest::network::{BadNetwork, Network, Networks};
+use crate::mqtt::MqttTarget;
 use crate::store::TextEnum;
 
 #[derive(Debug, Parser)]
@@ -174,6 +175,10 @@ pub struct ServeArgs {
     /// Address ranges LLRP devices may be in (CIDR); private and loopback ranges by default.
     #[arg(long = "device-network", env = "TAGSIGHT_DEVICE_NETWORKS", value_parser = parse_list, action = clap::ArgAction::Append)]
     pub device_networks: Vec<Vec<String>>,
+    /// An MQTT broker to publish locations to, with Home Assistant discovery:
+    /// mqtt://[user:password@]host[:port] or mqtts://….
+    #[arg(long = "mqtt-url", env = "TAGSIGHT_MQTT_URL")]
+    pub mqtt_url: Option<MqttTarget>,
 }
 
 impl ServeArgs {
@@ -183,6 +188,7 @@ impl ServeArgs {
         let mut settings = Settings {
             allowed_hosts: flat(&self.allowed_hosts),
             cors_origins: flat(&self.cors_origins),
+            mqtt: self.mqtt_url.clone(),
             ..Settings::default()
         };
         let networks = flat(&self.device_networks);

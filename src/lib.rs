@@ -7,7 +7,7 @@
 //! The core (`rfid`, `geometry`, `vision`, `fusion`, `sim`) is synchronous Rust over plain data;
 //! the shell adapts it to the outside: `api` (HTTP handlers) calls `service` (the use cases),
 //! which works on `state` (store, tracker, workers), `store` (SQLite) and `tracking` (live
-//! state); `app` wires them into a server.
+//! state); `mqtt` publishes locations to a broker; `app` wires them into a server.
 
 pub mod api;
 pub mod app;
@@ -22,6 +22,7 @@ pub mod healthcheck;
 pub mod ingest;
 pub mod limits;
 pub mod metrics;
+pub mod mqtt;
 pub mod rfid;
 pub mod seed;
 pub mod service;

@@ -11,6 +11,7 @@ use tokio::sync::watch;
 use crate::ingest::network::Networks;
 use crate::limits::{RateLimiter, StreamSlots};
 use crate::metrics::Metrics;
+use crate::mqtt::MqttHandle;
 use crate::store::{Device, Store, StoreError};
 use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
@@ -30,6 +31,8 @@ pub struct AppState {
     /// Flips to true when the server stops, so upgraded WebSockets close themselves.
     pub shutdown: watch::Receiver<bool>,
     pub guard: Arc<Guard>,
+    /// The MQTT adapter, when a broker is configured.
+    pub mqtt: Option<MqttHandle>,
 }
 
 /// Who may reach the server and how much of it they may take: the policy the API's access

@@ -92,6 +92,7 @@ pub const ROUTES: &[Rule] = &[
     rule("GET", "/metrics", Who::Roles(&[Metrics])),
     rule("GET", "/", Who::Anyone),
     rule("GET", "/survey", Who::Anyone),
+    rule("GET", "/find", Who::Anyone),
     rule("POST", "/api/v1/sites", SETUP),
     rule("GET", "/api/v1/sites", READ),
     // A site's whole setup, out and in: an installer's tool (devices go without credentials).
@@ -101,6 +102,8 @@ pub const ROUTES: &[Rule] = &[
     rule("PATCH", "/api/v1/sites/{site}", SETUP),
     rule("DELETE", "/api/v1/sites/{site}", SETUP),
     rule("POST", "/api/v1/sites/{site}/tune", SETUP),
+    rule("PUT", "/api/v1/sites/{site}/floorplan", SETUP),
+    rule("GET", "/api/v1/sites/{site}/floorplan", READ),
     rule("POST", "/api/v1/sites/{site}/readers", SETUP),
     rule("GET", "/api/v1/sites/{site}/readers", READ),
     rule("DELETE", "/api/v1/sites/{site}/readers/{reader}", SETUP),
@@ -131,6 +134,8 @@ pub const ROUTES: &[Rule] = &[
     rule("DELETE", "/api/v1/devices/{device}", SETUP),
     rule("POST", "/api/v1/sites/{site}/objects", SETUP),
     rule("GET", "/api/v1/sites/{site}/objects", READ),
+    // Every READ role sees every site, so a search by name spans them all.
+    rule("GET", "/api/v1/objects", READ),
     rule("GET", "/api/v1/objects/{object}", READ),
     rule("DELETE", "/api/v1/objects/{object}", SETUP),
     rule("GET", "/api/v1/objects/{object}/location", READ),
@@ -447,6 +452,7 @@ impl utoipa::Modify for SecurityDocs {
         for (path, item) in openapi.paths.paths.iter_mut() {
             for (method, operation) in [
                 (Method::GET, &mut item.get),
+                (Method::PUT, &mut item.put),
                 (Method::POST, &mut item.post),
                 (Method::PATCH, &mut item.patch),
                 (Method::DELETE, &mut item.delete),

@@ -6,8 +6,8 @@ use utoipa::{Modify, OpenApi};
 
 use super::access::SecurityDocs;
 use super::{
-    cameras, captures, detectors, devices, fingerprints, frames, health, impinj, locate, objects,
-    readers, readings, sites, stream, transfer,
+    cameras, captures, detectors, devices, fingerprints, floorplans, frames, health, impinj,
+    locate, objects, readers, readings, sites, stream, transfer,
 };
 
 /// The media type of every error body.
@@ -19,6 +19,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
     paths(
         health::healthz, health::metrics,
         sites::create, sites::list, sites::get, sites::update, sites::delete, sites::tune,
+        floorplans::put, floorplans::get,
         transfer::export, transfer::import,
         readers::create, readers::list, readers::delete,
         fingerprints::create, fingerprints::import, fingerprints::list, fingerprints::delete, fingerprints::evaluation,
@@ -29,7 +30,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
         devices::create, devices::list, devices::get, devices::delete,
         frames::upload, frames::get, frames::rgb,
         detectors::add_samples, detectors::train, detectors::get,
-        objects::create, objects::list, objects::get, objects::delete, objects::location,
+        objects::create, objects::list, objects::find, objects::get, objects::delete, objects::location,
         stream::stream,
     ),
     modifiers(&ProblemResponses, &SecurityDocs),

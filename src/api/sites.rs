@@ -227,6 +227,11 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
         return Err(ApiError::not_found("site", id));
     }
     state.tracker.forget_site(id, &objects);
+    if let Some(mqtt) = &state.mqtt {
+        for &object in &objects {
+            mqtt.object_deleted(id, object);
+        }
+    }
     Ok(StatusCode::NO_CONTENT)
 }
 

@@ -1,0 +1,216 @@
+//! The MQTT adapter against a real broker: Debian's mosquitto on a free port, started here.
+
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use reqwest::StatusCode;
+use rumqttc::{AsyncClient, Event, MqttOptions, Packet, QoS};
+use serde_json::{Value, json};
+use tagsight::app;
+use tokio::sync::mpsc;
+
+use crate::helpers::spawn_app_with;
+
+/// A mosquitto of our own; killed when dropped.
+struct Broker {
+    child: Child,
+}
+
+impl Drop for Broker {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn mosquitto_binary() -> String {
+    let on_path = std::env::var_os("PATH")
+        .map(|paths| {
+            std::env::split_paths(&paths)
+                .map(|dir| dir.join("mosquitto"))
+                .find(|p| p.is_file())
+        })
+        .unwrap_or_default();
+    on_path
+        .or_else(|| {
+            ["/usr/sbin/mosquitto", "/usr/bin/mosquitto"]
+                .iter()
+                .map(std::path::PathBuf::from)
+                .find(|p| p.is_file())
+        })
+        .expect("mosquitto is not installed: apt-get install mosquitto (.ci/run does)")
+        .display()
+        .to_string()
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+async fn start_broker(port: u16) -> Broker {
+    let child = Command::new(mosquitto_binary())
+        .args(["-p", &port.to_string()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("mosquitto starts");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while tokio::net::TcpStream::connect(("127.0.0.1", port))
+        .await
+        .is_err()
+    {
+        assert!(
+            Instant::now() < deadline,
+            "mosquitto did not listen on {port}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    Broker { child }
+}
+
+/// Subscribes to everything tagsight and discovery publish, resubscribing after reconnects;
+/// messages arrive as (topic, payload).
+fn subscriber(port: u16, name: &str) -> mpsc::UnboundedReceiver<(String, Vec<u8>)> {
+    let (tx, rx) = mpsc::unbounded_channel();
+    let mut options = MqttOptions::new(format!("test-{name}-{port}"), "127.0.0.1", port);
+    options.set_keep_alive(Duration::from_secs(5));
+    let (client, mut eventloop) = AsyncClient::new(options, 64);
+    tokio::spawn(async move {
+        loop {
+            match eventloop.poll().await {
+                Ok(Event::Incoming(Packet::ConnAck(_))) => {
+                    for filter in ["homeassistant/#", "tagsight/#"] {
+                        let _ = client.try_subscribe(filter, QoS::AtLeastOnce);
+                    }
+                }
+                Ok(Event::Incoming(Packet::Publish(p))) => {
+                    if tx.send((p.topic.clone(), p.payload.to_vec())).is_err() {
+                        return;
+                    }
+                }
+                Ok(_) => {}
+                Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+            }
+        }
+    });
+    rx
+}
+
+/// The first message on `topic` that `accept` takes, within `limit`.
+async fn wait_for(
+    messages: &mut mpsc::UnboundedReceiver<(String, Vec<u8>)>,
+    topic: &str,
+    limit: Duration,
+    accept: impl Fn(&[u8]) -> bool,
+) -> Vec<u8> {
+    let deadline = tokio::time::Instant::now() + limit;
+    loop {
+        let received = tokio::time::timeout_at(deadline, messages.recv())
+            .await
+            .unwrap_or_else(|_| panic!("nothing acceptable on {topic} within {limit:?}"))
+            .expect("the subscriber runs");
+        if received.0 == topic && accept(&received.1) {
+            return received.1;
+        }
+    }
+}
+
+#[tokio::test]
+async fn locations_and_discovery_reach_a_real_broker_and_come_back_after_it_restarts() {
+    let port = free_port();
+    let broker = start_broker(port).await;
+    let settings = app::Settings {
+        mqtt: Some(format!("mqtt://127.0.0.1:{port}").parse().unwrap()),
+        ..app::Settings::default()
+    };
+    let app = spawn_app_with(settings).await;
+    let site = app.surveyed_site("home").await;
+    let plan = json!({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"name": "living room"}, "geometry": {"type": "Polygon",
+            "coordinates": [[[1, 1], [3, 1], [3, 3], [1, 3], [1, 1]]]}},
+        {"type": "Feature", "properties": {"name": "sofa"}, "geometry": {"type": "Point", "coordinates": [2.3, 2.0]}}]});
+    assert_eq!(
+        app.put(&format!("/api/v1/sites/{site}/floorplan"), &plan)
+            .await
+            .status(),
+        StatusCode::OK
+    );
+    let object = app.create_object(site, "guitar", &["E1"]).await;
+    let mut messages = subscriber(port, "main");
+
+    let config_topic = format!("homeassistant/device_tracker/tagsight_{site}_{object}/config");
+    let config = wait_for(&mut messages, &config_topic, Duration::from_secs(10), |p| {
+        !p.is_empty()
+    })
+    .await;
+    let config: Value = serde_json::from_slice(&config).unwrap();
+    let state_topic = format!("tagsight/{site}/{object}/state");
+    let zone_topic = format!("tagsight/{site}/{object}/zone");
+    assert_eq!(config["json_attributes_topic"], state_topic.as_str());
+    assert_eq!(config["state_topic"], zone_topic.as_str());
+    assert_eq!(config["availability_topic"], "tagsight/status");
+    assert_eq!(config["unique_id"], format!("tagsight_{site}_{object}"));
+    assert_eq!(config["device"]["name"], "guitar");
+
+    let readings = json!([
+        {"epc": "E1", "reader": "r1", "rssi_dbm": -70.0},
+        {"epc": "E1", "reader": "r2", "rssi_dbm": -70.0},
+    ]);
+    let posted = Instant::now();
+    app.post_readings(site, readings).await;
+    let state = wait_for(&mut messages, &state_topic, Duration::from_secs(2), |_| {
+        true
+    })
+    .await;
+    assert!(posted.elapsed() < Duration::from_secs(2));
+    let state: Value = serde_json::from_slice(&state).unwrap();
+    assert_eq!(state["zone"], "living room");
+    assert_eq!(state["near"], "sofa");
+    assert_eq!(state["source"], "rfid");
+    for key in ["x", "y", "z", "error_m", "confidence"] {
+        assert!(state[key].is_f64(), "{key} in {state}");
+    }
+    assert!(
+        state["timestamp"].is_string() && state["state"].is_string(),
+        "{state}"
+    );
+    let zone = wait_for(&mut messages, &zone_topic, Duration::from_secs(2), |_| true).await;
+    assert_eq!(zone, b"living room");
+
+    // The broker goes away and comes back empty (no persistence): every state is published again.
+    drop(broker);
+    let _broker = start_broker(port).await;
+    let again = wait_for(&mut messages, &state_topic, Duration::from_secs(15), |_| {
+        true
+    })
+    .await;
+    assert_eq!(
+        serde_json::from_slice::<Value>(&again).unwrap()["zone"],
+        "living room"
+    );
+    let mut late = subscriber(port, "late");
+    wait_for(&mut late, "tagsight/status", Duration::from_secs(5), |p| {
+        p == b"online"
+    })
+    .await;
+
+    // Deleting the object removes its tracker from Home Assistant: an empty retained config.
+    assert_eq!(
+        app.delete(&format!("/api/v1/objects/{object}"))
+            .await
+            .status(),
+        StatusCode::NO_CONTENT
+    );
+    wait_for(
+        &mut messages,
+        &config_topic,
+        Duration::from_secs(2),
+        <[u8]>::is_empty,
+    )
+    .await;
+    app.stop().await;
+}
