@@ -125,6 +125,7 @@ export function apiClient(baseUrl) {
   return {
     get: (urlPath) => call('GET', urlPath),
     post: (urlPath, body, contentType) => call('POST', urlPath, body, contentType),
+    put: (urlPath, body) => call('PUT', urlPath, body),
     delete: (urlPath) => call('DELETE', urlPath),
   };
 }
