@@ -1,5 +1,6 @@
 //! Objects and their locations: what the phone app asks "where is my X" of.
 
+use std::collections::hash_map::Entry;
 use std::collections::{BTreeSet, HashMap};
 use std::sync::Arc;
 
@@ -173,9 +174,8 @@ async fn object_views(state: &AppState, objects: Vec<Object>) -> ApiResult<Vec<O
     let mut runtimes: HashMap<i64, Option<Arc<SiteRuntime>>> = HashMap::new();
     let mut views = Vec::with_capacity(objects.len());
     for object in objects {
-        if !runtimes.contains_key(&object.site_id) {
-            let runtime = state.tracker.runtime(object.site_id).await?;
-            runtimes.insert(object.site_id, runtime);
+        if let Entry::Vacant(slot) = runtimes.entry(object.site_id) {
+            slot.insert(state.tracker.runtime(object.site_id).await?);
         }
         let runtime = runtimes.get(&object.site_id).and_then(Option::as_deref);
         views.push(object_view(state, runtime, object));
