@@ -22,6 +22,7 @@ use crate::events::EventBus;
 use crate::ingest::network::{Networks, is_loopback};
 use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
 use crate::metrics::Metrics;
+use crate::mqtt::{self, MqttTarget};
 pub use crate::state::AppState;
 use crate::state::{Guard, StreamThreads};
 use crate::store::{Store, StoreError};
@@ -62,6 +63,7 @@ pub fn router(state: AppState) -> Router {
         .merge(api::routes())
         .route_service("/", ServeFile::new(pages.join("index.html")))
         .route_service("/survey", ServeFile::new(pages.join("survey.html")))
+        .route_service("/find", ServeFile::new(pages.join("find.html")))
         .fallback_service(static_files)
         // Inside the trace layer, so refusals are traced too; per route, so it sees the
         // matched path its table is keyed by.
@@ -145,6 +147,8 @@ pub struct Settings {
     pub stream_rate_hz: f64,
     /// Threads of their own for WebSocket clients; 0 runs them on the server's runtime.
     pub stream_threads: usize,
+    /// The broker locations are published to (Home Assistant discovery); none by default.
+    pub mqtt: Option<MqttTarget>,
 }
 
 /// One thread of their own for WebSocket clients: fan-out then takes at most that core's worth
@@ -188,6 +192,7 @@ impl Default for Settings {
             streams: STREAM_CAPS,
             stream_rate_hz: crate::events::DEFAULT_STREAM_RATE_HZ,
             stream_threads: STREAM_THREADS,
+            mqtt: None,
         }
     }
 }
@@ -221,6 +226,9 @@ pub async fn state_with(
         StreamSlots::new(settings.streams),
     ));
     let (stopping, shutdown) = watch::channel(false);
+    let mqtt = settings
+        .mqtt
+        .map(|target| mqtt::start(target, tracker.clone(), shutdown.clone()));
     Ok((
         AppState {
             store,
@@ -235,6 +243,7 @@ pub async fn state_with(
             shutdown,
             guard,
             streams: Arc::new(StreamThreads::new(settings.stream_threads)),
+            mqtt,
         },
         stopping,
     ))

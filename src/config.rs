@@ -11,6 +11,7 @@ use crate::auth::Role;
 use crate::events::DEFAULT_STREAM_RATE_HZ;
 use crate::ingest::network::{BadNetwork, Network, Networks};
 use crate::limits::{RateLimit, StreamCaps};
+use crate::mqtt::MqttTarget;
 use crate::store::TextEnum;
 
 #[derive(Debug, Parser)]
@@ -200,6 +201,10 @@ pub struct ServeArgs {
     /// Requests per second one token may sustain (twice that as a burst); 0 turns it off.
     #[arg(long, env = "TAGSIGHT_RATE_PER_TOKEN", default_value_t = RATE_PER_TOKEN.per_second, value_parser = parse_request_rate)]
     pub rate_per_token: f64,
+    /// An MQTT broker to publish locations to, with Home Assistant discovery:
+    /// mqtt://[user:password@]host[:port] or mqtts://….
+    #[arg(long = "mqtt-url", env = "TAGSIGHT_MQTT_URL")]
+    pub mqtt_url: Option<MqttTarget>,
 }
 
 fn parse_stream_rate(text: &str) -> Result<f64, String> {
@@ -241,6 +246,7 @@ impl ServeArgs {
             stream_threads: self.stream_threads,
             rate_per_address: request_limit(self.rate_per_address),
             rate_per_token: request_limit(self.rate_per_token),
+            mqtt: self.mqtt_url.clone(),
             ..Settings::default()
         };
         let networks = flat(&self.device_networks);

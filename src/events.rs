@@ -46,6 +46,16 @@ impl SiteEvent {
     }
 }
 
+/// An event as an adapter sees it: every site's, in publish order.
+#[derive(Debug)]
+pub struct TapEvent {
+    pub site_id: i64,
+    pub json: Arc<str>,
+}
+
+/// Events an adapter may fall behind by before it is told it lagged.
+const TAP_CAPACITY: usize = 1024;
+
 /// The latest event per key, numbered in publish order, so a reader that last looked at
 /// number `n` can take exactly what changed since, once per key.
 #[derive(Debug, Default)]
@@ -141,6 +151,9 @@ impl Board {
 #[derive(Debug)]
 struct Inner {
     boards: Mutex<HashMap<i64, Arc<Board>>>,
+    /// Every event of every site, for adapters that forward them elsewhere (MQTT): a bounded
+    /// broadcast, so a slow adapter lags and resynchronises rather than holding publishers.
+    tap: tokio::sync::broadcast::Sender<Arc<TapEvent>>,
     period: Duration,
     flusher_started: AtomicBool,
     /// Tells the flusher a board is dirty and due, so it need not wait for its tick.
@@ -188,6 +201,7 @@ impl EventBus {
         Self {
             inner: Arc::new(Inner {
                 boards: Mutex::default(),
+                tap: tokio::sync::broadcast::channel(TAP_CAPACITY).0,
                 period: Duration::from_secs_f64(1.0 / rate),
                 flusher_started: AtomicBool::new(false),
                 due: Arc::default(),
@@ -214,12 +228,25 @@ impl EventBus {
         let json: Arc<str> = serde_json::to_string(event)
             .expect("events are plain data and always serialise")
             .into();
+        if self.inner.tap.receiver_count() > 0 {
+            // Fails only when the last adapter left since the check: nobody to tell.
+            let _ = self.inner.tap.send(Arc::new(TapEvent {
+                site_id,
+                json: Arc::clone(&json),
+            }));
+        }
         let board = self.board(site_id);
         lock(&board.latest).put(key, Arc::new(SiteEvent { object_ids, json }));
         board.dirty.store(true, Ordering::Release);
         if board.due(Instant::now(), self.inner.period) {
             self.inner.due.notify_one();
         }
+    }
+
+    /// Every event of every site from now on, for an adapter; a receiver that falls
+    /// [`TAP_CAPACITY`] events behind gets `Lagged` and should resynchronise.
+    pub fn tap(&self) -> tokio::sync::broadcast::Receiver<Arc<TapEvent>> {
+        self.inner.tap.subscribe()
     }
 
     /// A subscription to what the site publishes from now on. Starts the flusher on first use,

@@ -4,6 +4,7 @@ use std::collections::HashMap;
 use std::sync::OnceLock;
 
 use crate::fusion::tracker::ERROR_COVERAGE;
+use crate::geometry::{FloorPlan, floorplan};
 use crate::rfid::{
     self, FieldModel, LocateMethod, LocateParams, MissingReaders, ReferencePoint, Survey,
 };
@@ -31,6 +32,8 @@ pub struct SiteRuntime {
     pub survey: Survey,
     pub params: LocateParams,
     pub objects: HashMap<i64, TrackedObject>,
+    /// Walls, zones and landmarks, for naming where a fix is; `None` until a plan is sent.
+    pub floorplan: Option<FloorPlan>,
     tag_owner: HashMap<String, i64>,
     /// Each reference tag's EPC -> what the survey predicts each reader hears from it.
     reference_rssi: HashMap<String, Vec<Option<f64>>>,
@@ -113,6 +116,17 @@ impl SiteRuntime {
                 reference_rssi.insert(epc.clone(), expected.clone());
             }
         }
+        let floorplan = match store.floorplan(site_id).await? {
+            Some(geojson) => match floorplan::parse(&geojson) {
+                Ok(plan) => Some(plan),
+                Err(error) => {
+                    // Validated when stored, so only a hand-edited database gets here.
+                    tracing::warn!(site = site_id, %error, "ignoring a stored floor plan");
+                    None
+                }
+            },
+            None => None,
+        };
         let mut tag_owner = HashMap::new();
         let objects = objects
             .into_iter()
@@ -140,6 +154,7 @@ impl SiteRuntime {
             readers,
             survey,
             objects,
+            floorplan,
             tag_owner,
             reference_rssi,
             leave_one_out: OnceLock::new(),
@@ -160,6 +175,17 @@ impl SiteRuntime {
                 .locate(rssi_dbm, &self.params)
                 .ok(),
         }
+    }
+
+    /// The zone that holds (x, y) and the nearest landmark within 1.5 m, with its distance.
+    pub fn place(&self, x: f64, y: f64) -> (Option<&str>, Option<(&str, f64)>) {
+        let Some(plan) = &self.floorplan else {
+            return (None, None);
+        };
+        (
+            plan.zone_at(x, y).map(|z| z.name.as_str()),
+            plan.near(x, y).map(|(l, d)| (l.name.as_str(), d)),
+        )
     }
 
     pub fn reader_index(&self, name: &str) -> Option<usize> {
