@@ -417,6 +417,91 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/devices/{device}/impinj:
+    post:
+      tags:
+      - readings
+      operationId: impinj_post_to_device
+      parameters:
+      - name: device
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        description: 'The same events as the site''s Impinj route, from this device whatever hostname they carry: the reader''s webhook URL needs no hostname match'
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ImpinjEvents'
+          application/x-ndjson:
+            schema:
+              type: string
+        required: true
+      responses:
+        '202':
+          description: Events accepted
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ImpinjAccepted'
+        '400':
+          description: Not JSON / NDJSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such device
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The device is disabled
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Not an impinj-iot device, an invalid EPC, an RSSI out of range or a timestamp more than 5 s ahead; nothing was accepted
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/objects:
     get:
       tags:
@@ -772,6 +857,177 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/objects/{object}/reference:
+    get:
+      tags:
+      - objects
+      operationId: references_get
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: Where the reference tag is fixed
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ReferenceTag'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object, or it is not a reference tag
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    put:
+      tags:
+      - objects
+      operationId: references_put
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PutReference'
+        required: true
+      responses:
+        '200':
+          description: The object is a reference tag at (x, y); its readings now measure reader drift
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ReferenceTag'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: A position off the site
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    delete:
+      tags:
+      - objects
+      operationId: references_delete
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: The object is an ordinary object again
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object, or it is not a reference tag
           content:
             application/problem+json:
               schema:
@@ -2609,7 +2865,7 @@ paths:
           type: integer
           format: int64
       requestBody:
-        description: A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream)
+        description: A JSON array of Impinj IoT events (webhook), or NDJSON (HTTP stream); each event's hostname picks the device
         content:
           application/json:
             schema:
@@ -2689,7 +2945,7 @@ paths:
           format: int64
       responses:
         '101':
-          description: 'WebSocket of JSON events: location, frame, lagged'
+          description: 'WebSocket of JSON events, location and frame: the latest of each object and camera, at most at the server''s stream rate'
         '400':
           description: Not a WebSocket upgrade
           content:
@@ -3043,6 +3299,9 @@ components:
       - connected
       - error
       - disabled
+      - waiting
+      - receiving
+      - silent
     CreateCamera:
       type: object
       required:
@@ -3364,6 +3623,9 @@ components:
         object_id:
           type: integer
           format: int64
+        pyramid:
+          $ref: '#/components/schemas/Pyramid'
+          description: Absent for detectors trained before the fast pyramid existed (they are exact).
         trained_at:
           type: string
           format: date-time
@@ -3453,7 +3715,6 @@ components:
         - site_id
         - name
         - kind
-        - port
         - antennas
         - enabled
         - created_at
@@ -3481,12 +3742,20 @@ components:
           name:
             type: string
           port:
-            type: integer
+            type:
+            - integer
+            - 'null'
             format: int32
+            description: The port tagsight dials; null for an `impinj-iot` device, which tagsight never dials.
             minimum: 0
           site_id:
             type: integer
             format: int64
+          webhook_path:
+            type:
+            - string
+            - 'null'
+            description: Where an `impinj-iot` device posts its events (its webhook URL's path); null for LLRP.
     Epc:
       type: string
       pattern: '^[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*(?:[-: \t]*[0-9A-Fa-f]){1,128}[-: \t]*[\t\n\u000B\u000C\r \u0085\u00A0\u1680\u2000-\u200A\u2028\u2029\u202F\u205F\u3000]*$'
@@ -4208,6 +4477,11 @@ components:
           minimum: 0.01
         name:
           $ref: '#/components/schemas/Name'
+        reference:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/ReferenceDocument'
+            description: Where the object is fixed, if it is a reference tag.
         tags:
           type: array
           items:
@@ -4278,6 +4552,32 @@ components:
           type: string
         type:
           type: string
+    PutReference:
+      type: object
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+          description: Where the tag is fixed, in site metres.
+          maximum: 200
+          minimum: 0
+        y:
+          type: number
+          format: double
+          maximum: 200
+          minimum: 0
+      additionalProperties: false
+    Pyramid:
+      type: string
+      description: |-
+        How the detector's pyramid levels are computed: `exact` (OpenCV's, bit for bit) or `fast`
+        (one exact octave, the levels between approximated; several times faster).
+      enum:
+      - exact
+      - fast
     Reader:
       type: object
       description: A fixed antenna at world position (x, y, z) metres.
@@ -4326,6 +4626,32 @@ components:
           type: number
           format: double
       additionalProperties: false
+    ReaderOffsetView:
+      type: object
+      description: One reader's drift as the reference tags measure it.
+      required:
+      - reader
+      - offset_db
+      - residuals
+      - applied
+      properties:
+        applied:
+          type: boolean
+          description: |-
+            Whether live readings are corrected by it: once enough reads are in, and while the
+            offset stays plausible (a larger one means a moved tag or a changed antenna).
+        offset_db:
+          type: number
+          format: double
+          description: |-
+            Live RSSI minus the survey's at the reference tags (median of recent reads): positive
+            when the reader now hears louder than on the survey day.
+        reader:
+          type: string
+        residuals:
+          type: integer
+          description: Reference reads behind the estimate (the most recent are kept).
+          minimum: 0
     ReadingInput:
       type: object
       required:
@@ -4424,6 +4750,39 @@ components:
         y:
           type: integer
           format: int32
+    ReferenceDocument:
+      type: object
+      required:
+      - x
+      - y
+      properties:
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
+      additionalProperties: false
+    ReferenceTag:
+      type: object
+      required:
+      - object_id
+      - x
+      - y
+      - created_at
+      properties:
+        created_at:
+          type: string
+          format: date-time
+        object_id:
+          type: integer
+          format: int64
+        x:
+          type: number
+          format: double
+        y:
+          type: number
+          format: double
     SampleCounts:
       type: object
       description: Sample counts of an object per label.
@@ -4643,6 +5002,7 @@ components:
       - type: object
         required:
         - effective_delta_m
+        - reader_offsets
         properties:
           derived_delta_m:
             type:
@@ -4656,6 +5016,13 @@ components:
             type: number
             format: double
             description: '`delta_m` if fixed, else the derived value, else the paper''s 1.04 m.'
+          reader_offsets:
+            type: array
+            items:
+              $ref: '#/components/schemas/ReaderOffsetView'
+            description: |-
+              Each reader's drift since the survey, measured by the site's reference tags (empty
+              until one is heard); applied offsets correct live readings before matching.
       description: A site with the RoS half-width in force.
     TimingsMs:
       type: object
@@ -4692,6 +5059,13 @@ components:
           description: SVM cost; absent = chosen by 5-fold cross-validation.
           maximum: 1000000
           minimum: 1e-6
+        pyramid:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/Pyramid'
+            description: |-
+              How frames are searched: `exact` (the default, OpenCV's pyramid bit for bit) or `fast`
+              (exact once per octave, the levels between approximated).
       additionalProperties: false
     Triple:
       type: array

@@ -150,15 +150,6 @@ impl TestApp {
             .unwrap()
     }
 
-    pub async fn put(&self, path: &str, body: &Value) -> Response {
-        self.client
-            .put(self.url(path))
-            .json(body)
-            .send()
-            .await
-            .unwrap()
-    }
-
     /// PUTs and asserts 200, returning the JSON body.
     pub async fn put_ok(&self, path: &str, body: &Value) -> Value {
         let response = self.put(path, body).await;
