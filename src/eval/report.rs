@@ -342,7 +342,9 @@ pub fn markdown(report: &Report) -> String {
     if let Some(coverage) = t2.rfid_details.claimed_coverage {
         let _ = writeln!(
             out,
-            "RFID error claims: the true error is within the claimed error_m in {:.0}% of              frames ({:.0}% before the survey's leave-one-out calibration, factor {:.2}); the              service claims 68%.\n",
+            "RFID error claims: the true error is within the claimed error_m in {:.0}% of frames \
+             ({:.0}% before the survey's leave-one-out calibration, factor {:.2}); the service \
+             claims 68%.\n",
             coverage * 100.0,
             t2.rfid_details.claimed_coverage_raw.unwrap_or(f64::NAN) * 100.0,
             t2.rfid_details.error_scale
