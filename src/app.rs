@@ -57,7 +57,9 @@ async fn observe(State(metrics): State<Arc<Metrics>>, request: Request, next: Ne
 /// The whole application: API, web pages, access control, request metrics and tracing.
 pub fn router(state: AppState) -> Router {
     let pages = static_dir();
-    let static_files = ServeDir::new(pages).fallback(ServeFile::new(pages.join("index.html")));
+    // An unknown path is a 404 with a page saying so, not the dashboard under another name.
+    let static_files =
+        ServeDir::new(pages).not_found_service(ServeFile::new(pages.join("404.html")));
     let cors = api::access::cors(&state.guard.cors_origins);
     let app = Router::new()
         .merge(api::routes())
@@ -297,6 +299,24 @@ pub async fn check_exposure(store: &Store, addr: SocketAddr) -> Result<(), Start
 }
 
 /// Starts a server on `listener` in the background (tests, the demo).
+/// Binds the server's address; an address in use is named, with what to do about it, rather
+/// than the bare "Address already in use".
+pub async fn bind(addr: std::net::SocketAddr) -> std::io::Result<TcpListener> {
+    TcpListener::bind(addr).await.map_err(|error| {
+        if error.kind() == std::io::ErrorKind::AddrInUse {
+            std::io::Error::new(
+                error.kind(),
+                format!(
+                    "{addr} is already in use (another tagsight, or another server): stop it, \
+                     or choose another address with --bind, e.g. --bind 127.0.0.1:8081"
+                ),
+            )
+        } else {
+            std::io::Error::new(error.kind(), format!("cannot listen on {addr}: {error}"))
+        }
+    })
+}
+
 pub async fn spawn(listener: TcpListener, database: &Path) -> Result<Server, StartError> {
     spawn_with(listener, database, Settings::default()).await
 }

@@ -312,7 +312,7 @@ async fn drive(
 /// Runs the demo until SIGINT or SIGTERM.
 pub async fn run(bind: SocketAddr, seed: u64) -> DemoResult<()> {
     let dir = tempfile::tempdir()?;
-    let listener = tokio::net::TcpListener::bind(bind).await?;
+    let listener = crate::app::bind(bind).await?;
     let server = crate::app::spawn(listener, &dir.path().join("demo.db")).await?;
     let base = format!("http://{}", server.addr);
     println!("tagsight listening on {base}");

@@ -214,7 +214,7 @@ async fn token(command: TokenCommand) -> Result<(), Box<dyn std::error::Error>> 
 
 async fn serve(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
     let settings = args.settings()?;
-    let listener = tokio::net::TcpListener::bind(args.bind).await?;
+    let listener = tagsight::app::bind(args.bind).await?;
     let (state, stopping) = tagsight::app::state_with(&args.database, settings).await?;
     let addr = listener.local_addr()?;
     if let Err(refused) = tagsight::app::check_exposure(&state.store, addr).await {

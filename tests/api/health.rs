@@ -72,3 +72,27 @@ async fn unknown_api_path_is_not_a_500() {
     let response = app.get("/api/v1/sites/not-a-number").await;
     assert_problem(response, StatusCode::BAD_REQUEST).await;
 }
+
+#[tokio::test]
+async fn an_unknown_page_is_a_404_page_not_the_dashboard() {
+    let app = spawn_app().await;
+    for path in ["/docs", "/nonexistent.html", "/js/nothing.js"] {
+        let response = app.get(path).await;
+        assert_eq!(response.status(), StatusCode::NOT_FOUND, "{path}");
+        let body = response.text().await.unwrap();
+        assert!(body.contains("No such page"), "{path}: {body}");
+    }
+    let dashboard = app.get("/").await;
+    assert_eq!(dashboard.status(), StatusCode::OK);
+    assert!(!dashboard.text().await.unwrap().contains("No such page"));
+}
+
+#[tokio::test]
+async fn an_address_in_use_is_named_with_what_to_do() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = taken.local_addr().unwrap();
+    let error = tagsight::app::bind(addr).await.unwrap_err();
+    let message = error.to_string();
+    assert!(message.contains(&addr.to_string()), "{message}");
+    assert!(message.contains("--bind"), "{message}");
+}
