@@ -4975,10 +4975,10 @@ components:
           maximum: 10000
           minimum: 0.1
         method:
-          oneOf:
-          - type: 'null'
-          - $ref: '#/components/schemas/LocateMethod'
-            description: 'Absent in documents exported before sites had a method: `wknn`.'
+          $ref: '#/components/schemas/LocateMethod'
+          description: |-
+            Absent in documents exported before sites had a method: `wknn`. Not nullable: absent
+            is the way to say "the default".
         missing:
           $ref: '#/components/schemas/MissingMode'
         name:

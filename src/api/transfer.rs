@@ -53,9 +53,9 @@ pub struct SiteSettings {
     pub window_ms: i64,
     #[schema(minimum = 0.01, maximum = 10000.0)]
     pub delta_m: Option<f64>,
-    /// Absent in documents exported before sites had a method: `wknn`.
+    /// Absent in documents exported before sites had a method: `wknn`. Not nullable: absent
+    /// is the way to say "the default".
     #[serde(default)]
-    #[schema(value_type = Option<LocateMethod>)]
     pub method: LocateMethod,
     #[schema(minimum = 0.5, maximum = 30.0)]
     #[serde(default)]
