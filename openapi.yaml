@@ -4026,7 +4026,67 @@ components:
       - geometry
       properties:
         geometry:
-          $ref: '#/components/schemas/FloorPlanGeometry'
+          oneOf:
+          - type: object
+            required:
+            - type
+            - coordinates
+            properties:
+              coordinates:
+                type: array
+                items:
+                  type: number
+                  maximum: 10000
+                  minimum: 0
+                maxItems: 2
+                minItems: 2
+              type:
+                type: string
+                enum:
+                - Point
+          - type: object
+            required:
+            - type
+            - coordinates
+            properties:
+              coordinates:
+                type: array
+                items:
+                  type: array
+                  items:
+                    type: number
+                    maximum: 10000
+                    minimum: 0
+                  maxItems: 2
+                  minItems: 2
+                minItems: 2
+              type:
+                type: string
+                enum:
+                - LineString
+          - type: object
+            required:
+            - type
+            - coordinates
+            properties:
+              coordinates:
+                type: array
+                items:
+                  type: array
+                  items:
+                    type: array
+                    items:
+                      type: number
+                      maximum: 10000
+                      minimum: 0
+                    maxItems: 2
+                    minItems: 2
+                  minItems: 4
+                minItems: 1
+              type:
+                type: string
+                enum:
+                - Polygon
         properties:
           type:
           - object
@@ -4035,20 +4095,6 @@ components:
         type:
           type: string
           pattern: ^Feature$
-    FloorPlanGeometry:
-      type: object
-      description: A GeoJSON geometry in site metres (x along width_m, y along length_m).
-      required:
-      - type
-      - coordinates
-      properties:
-        coordinates:
-          type: object
-          description: '`[x, y]` for a Point, a list of them for a LineString, a list of closed rings for a Polygon.'
-        type:
-          type: string
-          description: '`LineString` (a wall), `Polygon` (a zone, rings closed) or `Point` (a landmark).'
-          pattern: ^(LineString|Polygon|Point)$
     FrameAccepted:
       type: object
       required:
@@ -4805,7 +4851,6 @@ components:
       description: One setting's score on the site's surveys.
       required:
       - mean_m
-      - p50_m
       - located
       - total
       properties:
@@ -4817,9 +4862,13 @@ components:
           format: double
           description: Mean error, an unlocated point counting as half the survey's extent, m.
         p50_m:
-          type: number
+          type:
+          - number
+          - 'null'
           format: double
-          description: Median error of the located points, m.
+          description: |-
+            Median error of the located points, m.
+            Null when no point could be located.
         total:
           type: integer
           minimum: 0

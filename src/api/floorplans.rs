@@ -3,7 +3,6 @@
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, State};
 use axum::routing;
-use serde::Serialize;
 use serde_json::Value;
 use utoipa::ToSchema;
 
@@ -15,23 +14,58 @@ use crate::state::AppState;
 /// A plan of a home is a few kilobytes; a detailed office with many rooms stays well under this.
 pub const FLOORPLAN_BODY_LIMIT: usize = 1024 * 1024;
 
-/// A GeoJSON geometry in site metres (x along width_m, y along length_m).
-#[derive(Debug, Serialize, ToSchema)]
-pub struct FloorPlanGeometry {
-    /// `LineString` (a wall), `Polygon` (a zone, rings closed) or `Point` (a landmark).
-    #[schema(pattern = "^(LineString|Polygon|Point)$")]
-    #[serde(rename = "type")]
-    pub kind: String,
-    /// `[x, y]` for a Point, a list of them for a LineString, a list of closed rings for a Polygon.
-    #[schema(value_type = Object)]
-    pub coordinates: Value,
+/// A GeoJSON geometry in site metres (x along width_m, y along length_m), for the schema: a
+/// `Point` (a landmark) at `[x, y]`, a `LineString` (a wall) of two or more positions, or a
+/// `Polygon` (a zone) of closed rings of four or more.
+pub struct FloorPlanGeometry;
+
+impl utoipa::PartialSchema for FloorPlanGeometry {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, OneOfBuilder, Type};
+        let position = || {
+            ArrayBuilder::new()
+                .items(
+                    ObjectBuilder::new()
+                        .schema_type(Type::Number)
+                        .minimum(Some(0.0))
+                        .maximum(Some(super::rules::MAX_SIDE_M)),
+                )
+                .min_items(Some(2))
+                .max_items(Some(2))
+        };
+        let geometry = |kind: &str, coordinates: ArrayBuilder| {
+            ObjectBuilder::new()
+                .property(
+                    "type",
+                    ObjectBuilder::new()
+                        .schema_type(Type::String)
+                        .enum_values(Some([kind])),
+                )
+                .property("coordinates", coordinates)
+                .required("type")
+                .required("coordinates")
+        };
+        let line = || ArrayBuilder::new().items(position()).min_items(Some(2));
+        let ring = ArrayBuilder::new().items(position()).min_items(Some(4));
+        OneOfBuilder::new()
+            .item(geometry("Point", position()))
+            .item(geometry("LineString", line()))
+            .item(geometry(
+                "Polygon",
+                ArrayBuilder::new().items(ring).min_items(Some(1)),
+            ))
+            .into()
+    }
 }
 
-#[derive(Debug, Serialize, ToSchema)]
+impl ToSchema for FloorPlanGeometry {}
+
+#[derive(ToSchema)]
 pub struct FloorPlanFeature {
     #[schema(pattern = "^Feature$")]
     #[serde(rename = "type")]
     pub kind: String,
+    #[schema(inline)]
     pub geometry: FloorPlanGeometry,
     /// `name` is required for zones and landmarks, unique among each (case does not count).
     #[schema(value_type = Option<Object>)]
@@ -39,7 +73,7 @@ pub struct FloorPlanFeature {
 }
 
 /// A site's floor plan: a GeoJSON FeatureCollection in site metres.
-#[derive(Debug, Serialize, ToSchema)]
+#[derive(ToSchema)]
 #[schema(example = json!({"type": "FeatureCollection", "features": [
     {"type": "Feature", "properties": {"name": "living room"}, "geometry": {"type": "Polygon", "coordinates": [[[0, 0], [4, 0], [4, 2], [0, 2], [0, 0]]]}},
     {"type": "Feature", "properties": {"name": "sofa"}, "geometry": {"type": "Point", "coordinates": [2, 1]}},

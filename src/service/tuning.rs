@@ -32,7 +32,8 @@ pub struct ScoreView {
     /// Mean error, an unlocated point counting as half the survey's extent, m.
     pub mean_m: f64,
     /// Median error of the located points, m.
-    pub p50_m: f64,
+    /// Null when no point could be located.
+    pub p50_m: Option<f64>,
     pub located: usize,
     pub total: usize,
 }
@@ -41,7 +42,7 @@ impl From<TuneScore> for ScoreView {
     fn from(score: TuneScore) -> Self {
         Self {
             mean_m: score.mean_m,
-            p50_m: score.p50_m,
+            p50_m: score.p50_m.is_finite().then_some(score.p50_m),
             located: score.located,
             total: score.total,
         }
