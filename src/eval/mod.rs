@@ -436,10 +436,7 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
     let (records, example) = localization::run_frames(&setup, &placements, &queries, RENDER_BATCH)?;
     stages.table2 = stage.elapsed().as_secs_f64();
 
-    let error_scale = crate::rfid::error_scale(
-        &crate::rfid::leave_one_out(&survey, &options.locate),
-        crate::fusion::tracker::ERROR_COVERAGE,
-    );
+    let error_scale = rfid::error_scale(&leave_one_out, crate::fusion::tracker::ERROR_COVERAGE);
     let table2 = summary::table2(&records, delta_m, error_scale);
     let ros1_rules = summary::ros1_rules(&records);
     let weighting = rfid_cases::compare_variants(&options.locate, &case_data[0], &survey, &queries);
