@@ -13,6 +13,9 @@
 //! on a shared machine the wall time counts other processes' turns on the CPU. The OpenCV side
 //! of compare_opencv.py uses the same clock (`time.thread_time`).
 
+#[path = "support/paper_detectors.rs"]
+mod paper_detectors;
+
 use std::hint::black_box;
 use std::path::Path;
 
@@ -21,8 +24,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use tagsight::geometry::PixelRect;
 use tagsight::vision::hog::{self, BlockGrid, HogParams, HogScratch};
 use tagsight::vision::{
-    DetectOptions, DetectScratch, LinearSvm, LoadedImage, PyramidMode, detect_multiscale,
-    detect_single_scale,
+    DetectOptions, DetectScratch, LoadedImage, PyramidMode, detect_multiscale, detect_single_scale,
 };
 
 /// The region of search used by the RoS benchmark (also in compare_opencv.py): ~120x240.
@@ -32,34 +34,6 @@ fn fixture(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/fixtures/hog")
         .join(name)
-}
-
-fn detectors_and_threshold() -> (LinearSvm, LinearSvm, f32) {
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(fixture("detect_cases.json")).unwrap()).unwrap();
-    let weights: Vec<f32> = json["detectors"]["paper_random"]["weights"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap() as f32)
-        .collect();
-    let threshold = json["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "paper_random_gray")
-        .unwrap()["hit_threshold"]
-        .as_f64()
-        .unwrap() as f32;
-    let frontal = LinearSvm {
-        weights: weights.clone(),
-        bias: 0.0,
-    };
-    let side = LinearSvm {
-        weights: weights.into_iter().rev().collect(),
-        bias: 0.0,
-    };
-    (frontal, side, threshold)
 }
 
 /// CPU time of the calling thread.
@@ -130,7 +104,7 @@ impl Measurement for ThreadCpuTime {
 }
 
 fn bench(c: &mut Criterion<ThreadCpuTime>) {
-    let (frontal, side, threshold) = detectors_and_threshold();
+    let (frontal, side, threshold) = paper_detectors::detectors_and_threshold(&fixture(""));
     let params = HogParams::PAPER;
     let options = DetectOptions {
         hit_threshold: threshold,

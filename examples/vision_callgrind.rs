@@ -7,11 +7,14 @@
 //! CASE one of `whole_gray`, `whole_rgb`, `ros_gray`, `ros_rgb`, `grid_gray`, `grid_rgb`, MODE
 //! `exact` or `fast`.
 
+#[path = "../benches/support/paper_detectors.rs"]
+mod paper_detectors;
+
 use std::path::Path;
 
 use tagsight::geometry::PixelRect;
 use tagsight::vision::hog::{self, BlockGrid, HogParams, HogScratch};
-use tagsight::vision::{DetectOptions, DetectScratch, LinearSvm, LoadedImage, detect_multiscale};
+use tagsight::vision::{DetectOptions, DetectScratch, LoadedImage, detect_multiscale};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -20,31 +23,7 @@ fn main() {
     let mode = args.get(2).expect(usage);
     let reps: usize = args.get(3).expect(usage).parse().expect("REPS is a number");
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/hog");
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(fixtures.join("detect_cases.json")).unwrap())
-            .unwrap();
-    let weights: Vec<f32> = json["detectors"]["paper_random"]["weights"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap() as f32)
-        .collect();
-    let threshold = json["cases"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["name"] == "paper_random_gray")
-        .unwrap()["hit_threshold"]
-        .as_f64()
-        .unwrap() as f32;
-    let frontal = LinearSvm {
-        weights: weights.clone(),
-        bias: 0.0,
-    };
-    let side = LinearSvm {
-        weights: weights.into_iter().rev().collect(),
-        bias: 0.0,
-    };
+    let (frontal, side, threshold) = paper_detectors::detectors_and_threshold(&fixtures);
     let (what, color) = case.split_once('_').expect(usage);
     let image =
         LoadedImage::open(&fixtures.join(format!("motorcycle_640x480_{color}.png"))).unwrap();
