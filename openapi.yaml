@@ -1823,7 +1823,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '409':
-          description: Name taken in the site
+          description: Name taken in the site, or MQTT topic taken by another device
           content:
             application/problem+json:
               schema:
@@ -1841,7 +1841,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Invalid kind, host, antenna or unknown reader; an LLRP host outside the allowed device networks; too many devices
+          description: Invalid kind, host, antenna, MQTT topic or unknown reader; an LLRP host outside the allowed device networks; too many devices
           content:
             application/problem+json:
               schema:
@@ -3398,6 +3398,16 @@ components:
           type: string
           description: '`llrp` (tagsight connects to it) or `impinj-iot` (it posts events to tagsight).'
           pattern: ^(llrp|impinj-iot)$
+        mqtt_topic:
+          type:
+          - string
+          - 'null'
+          description: |-
+            For an `impinj-iot` reader in MQTT mode: the topic it publishes its events to, on the
+            broker of `--mqtt-url`. No wildcards; unique among devices.
+          maxLength: 256
+          minLength: 1
+          pattern: ^[^+#]+$
         name:
           $ref: '#/components/schemas/Name'
         port:
@@ -3665,6 +3675,14 @@ components:
         kind:
           type: string
           pattern: ^(llrp|impinj-iot)$
+        mqtt_topic:
+          type:
+          - string
+          - 'null'
+          description: The MQTT topic of an `impinj-iot` device in MQTT mode.
+          maxLength: 256
+          minLength: 1
+          pattern: ^[^+#]+$
         name:
           $ref: '#/components/schemas/Name'
         port:
@@ -3739,6 +3757,11 @@ components:
             format: int64
           kind:
             type: string
+          mqtt_topic:
+            type:
+            - string
+            - 'null'
+            description: The MQTT topic an `impinj-iot` device publishes to; null when it posts by HTTP.
           name:
             type: string
           port:
@@ -4961,6 +4984,11 @@ components:
           type: array
           items:
             $ref: '#/components/schemas/FingerprintDocument'
+        floorplan:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/FloorPlanDocument'
+            description: The site's floor plan (walls, zones, landmarks), when it has one.
         format:
           type: string
           description: Always `tagsight-site`.

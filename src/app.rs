@@ -230,7 +230,14 @@ pub async fn state_with(
     let (stopping, shutdown) = watch::channel(false);
     let mqtt = settings
         .mqtt
-        .map(|target| mqtt::start(target, tracker.clone(), shutdown.clone()));
+        .map(|target| {
+            let shared = mqtt::Shared {
+                tracker: tracker.clone(),
+                devices: devices.clone(),
+                metrics: metrics.clone(),
+            };
+            mqtt::start(target, shared, shutdown.clone())
+        });
     Ok((
         AppState {
             store,

@@ -30,16 +30,19 @@ pub enum ReadingSource {
     Impinj,
     /// LLRP reader sessions.
     Llrp,
+    /// Impinj IoT readers in MQTT mode, through the broker.
+    Mqtt,
 }
 
 impl ReadingSource {
-    const ALL: [ReadingSource; 3] = [Self::Json, Self::Impinj, Self::Llrp];
+    const ALL: [ReadingSource; 4] = [Self::Json, Self::Impinj, Self::Llrp, Self::Mqtt];
 
     fn label(self) -> &'static str {
         match self {
             Self::Json => "json",
             Self::Impinj => "impinj",
             Self::Llrp => "llrp",
+            Self::Mqtt => "mqtt",
         }
     }
 }

@@ -135,14 +135,21 @@ impl Guard {
 }
 
 impl AppState {
-    /// Connects to a new enabled LLRP device; its status starts as connecting.
+    /// Connects to a new enabled LLRP device (its status starts as connecting), and subscribes
+    /// to a new MQTT reader's topic.
     pub fn device_added(&self, device: &Device) {
         self.llrp.start(device);
+        if let Some(mqtt) = &self.mqtt {
+            mqtt.devices_changed();
+        }
     }
 
     /// Closes the device's session before forgetting its status, so none comes back.
     pub fn device_removed(&self, device_id: i64) {
         self.llrp.stop(device_id);
         self.devices.forget(device_id);
+        if let Some(mqtt) = &self.mqtt {
+            mqtt.devices_changed();
+        }
     }
 }

@@ -38,6 +38,10 @@ pub struct CreateDevice {
     /// Antenna id as the reader numbers it -> one of the site's reader names.
     pub antennas: BTreeMap<String, String>,
     pub enabled: Option<bool>,
+    /// For an `impinj-iot` reader in MQTT mode: the topic it publishes its events to, on the
+    /// broker of `--mqtt-url`. No wildcards; unique among devices.
+    #[schema(min_length = 1, max_length = 256, pattern = "^[^+#]+$")]
+    pub mqtt_topic: Option<String>,
 }
 
 #[derive(Debug, Serialize, ToSchema)]
@@ -51,6 +55,8 @@ pub struct DeviceView {
     pub port: Option<u16>,
     /// Where an `impinj-iot` device posts its events (its webhook URL's path); null for LLRP.
     pub webhook_path: Option<String>,
+    /// The MQTT topic an `impinj-iot` device publishes to; null when it posts by HTTP.
+    pub mqtt_topic: Option<String>,
     #[schema(value_type = BTreeMap<String, String>)]
     pub antennas: BTreeMap<u16, String>,
     pub enabled: bool,
@@ -75,6 +81,7 @@ pub fn device_view(state: &AppState, device: Device) -> DeviceView {
         host: device.host,
         port: (!pushes).then_some(device.port),
         webhook_path: pushes.then(|| format!("/api/v1/devices/{}/impinj", device.id)),
+        mqtt_topic: device.mqtt_topic,
         antennas: device.antennas,
         enabled: device.enabled,
         created_at: device.created_at,
@@ -96,8 +103,8 @@ pub fn router() -> Router<AppState> {
     request_body = CreateDevice,
     responses((status = 201, description = "Device created; an enabled LLRP device is connected to at once", body = DeviceView),
               (status = 404, description = "No such site", body = Problem),
-              (status = 409, description = "Name taken in the site", body = Problem),
-              (status = 422, description = "Invalid kind, host, antenna or unknown reader; an LLRP host outside the allowed device networks; too many devices", body = Problem)))]
+              (status = 409, description = "Name taken in the site, or MQTT topic taken by another device", body = Problem),
+              (status = 422, description = "Invalid kind, host, antenna, MQTT topic or unknown reader; an LLRP host outside the allowed device networks; too many devices", body = Problem)))]
 pub async fn create(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
@@ -119,6 +126,16 @@ pub async fn create(
             ));
         };
         devices::check_llrp_host(&state, host, port).await?;
+    }
+    let mqtt_topic = body
+        .mqtt_topic
+        .as_deref()
+        .map(|topic| validate::mqtt_topic("mqtt_topic", topic))
+        .transpose()?;
+    if mqtt_topic.is_some() && kind != "impinj-iot" {
+        return Err(ApiError::invalid(
+            "mqtt_topic is for impinj-iot devices: an llrp reader is read by tagsight's own session",
+        ));
     }
     devices::check_capacity(&state).await?;
     if body.antennas.is_empty() {
@@ -147,6 +164,7 @@ pub async fn create(
         port,
         antennas,
         enabled: body.enabled.unwrap_or(true),
+        mqtt_topic,
     };
     let device = state.store.create_device(site_id, &device).await?;
     state.device_added(&device);

@@ -8,19 +8,17 @@ use axum::body::Bytes;
 use axum::extract::{DefaultBodyLimit, State};
 use axum::http::{HeaderMap, StatusCode, header};
 use axum::routing;
-use chrono::Utc;
 use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
-use super::validate;
 use crate::ingest::impinj::{self, TagEvent};
 use crate::metrics::ReadingSource;
-use crate::service::lookup;
+use crate::service::{self, lookup};
 use crate::state::AppState;
 use crate::store::Device;
-use crate::tracking::{LiveReading, SiteRuntime};
+use crate::tracking::SiteRuntime;
 
 /// An R700 posting a few seconds of 130 reads/s (about 400 bytes an event) stays far below
 /// this; 10 000 events fit.
@@ -49,13 +47,6 @@ impl utoipa::PartialSchema for ImpinjEvents {
 }
 
 impl ToSchema for ImpinjEvents {}
-
-/// One device's share of a webhook body.
-#[derive(Default)]
-struct DeviceCounts {
-    reads: u64,
-    unknown_epc: u64,
-}
 
 /// This resource's routes; its upload routes carry their own body limit.
 pub fn router() -> Router<AppState> {
@@ -153,61 +144,26 @@ fn parse(headers: &HeaderMap, body: &[u8]) -> ApiResult<impinj::ParsedEvents> {
     impinj::parse_body(body).map_err(|e| ApiError::BadRequest(e.to_string()))
 }
 
-/// Validates every tag event (all or nothing), feeds the tracker, and counts each device's
-/// reads. `device_of` names the device an event came from, or none when no device claims it.
+/// Feeds the events through the shared Impinj use case and says what became of them.
 async fn ingest<'d>(
     state: &AppState,
     runtime: &SiteRuntime,
     parsed: &impinj::ParsedEvents,
     device_of: impl Fn(&TagEvent) -> Option<&'d Device>,
 ) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
-    let now_ms = Utc::now().timestamp_millis();
-    let mut readings = Vec::with_capacity(parsed.tags.len());
-    let mut per_device: HashMap<i64, DeviceCounts> = HashMap::new();
-    let mut unknown = 0;
-    for (i, tag) in parsed.tags.iter().enumerate() {
-        let reader = device_of(tag).and_then(|device| {
-            let name = device.antennas.get(&tag.antenna_port)?;
-            Some((device.id, runtime.reader_index(name)?))
-        });
-        let Some((device_id, reader)) = reader else {
-            unknown += 1;
-            continue;
-        };
-        let reading = LiveReading {
-            epc: validate::epc(&format!("[{i}].epcHex"), &tag.epc)?,
-            reader,
-            rssi_dbm: validate::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm)?,
-            timestamp_ms: validate::not_future(
-                &format!("[{i}].timestamp"),
-                tag.timestamp.timestamp_millis(),
-                now_ms,
-            )?,
-            doppler_hz: None,
-            channel_index: None,
-            phase_rad: tag.phase_rad,
-        };
-        let counts = per_device.entry(device_id).or_default();
-        counts.reads += 1;
-        if runtime.owner_of(&reading.epc).is_none() {
-            counts.unknown_epc += 1;
-        }
-        readings.push(reading);
-    }
-    let summary = state.tracker.ingest(runtime, &readings).await?;
-    for (device_id, counts) in per_device {
-        state.devices.report(device_id, counts.reads, now_ms);
-        state.devices.count_unknown(device_id, counts.unknown_epc);
-    }
-    state
-        .metrics
-        .readings_from(ReadingSource::Impinj, summary.accepted as u64);
+    let sink = service::impinj::Sink {
+        tracker: &state.tracker,
+        devices: &state.devices,
+        metrics: &state.metrics,
+        source: ReadingSource::Impinj,
+    };
+    let ingested = service::impinj::ingest(&sink, runtime, parsed, device_of).await?;
     Ok((
         StatusCode::ACCEPTED,
         Json(ImpinjAccepted {
-            accepted: summary.accepted,
-            unknown,
-            ignored: parsed.ignored,
+            accepted: ingested.accepted,
+            unknown: ingested.unknown,
+            ignored: ingested.ignored,
         }),
     ))
 }

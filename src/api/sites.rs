@@ -238,6 +238,8 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
         for &object in &objects {
             mqtt.object_deleted(id, object);
         }
+        // Its devices went with it (a cascade): their topics are read no more.
+        mqtt.devices_changed();
     }
     Ok(StatusCode::NO_CONTENT)
 }

@@ -11,9 +11,11 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::extract::{Json, Path};
+use super::floorplans::FloorPlanDocument;
 use super::problem::{ApiError, ApiResult, Problem};
 use super::rules;
 use super::validate;
+use crate::geometry::floorplan;
 use crate::rfid::{LocateMethod, Weighting};
 use crate::service::transfer::{self, SiteSnapshot};
 use crate::state::AppState;
@@ -162,6 +164,10 @@ pub struct DeviceDocument {
     #[schema(value_type = BTreeMap<String, String>)]
     pub antennas: BTreeMap<String, String>,
     pub enabled: bool,
+    /// The MQTT topic of an `impinj-iot` device in MQTT mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_length = 1, max_length = 256, pattern = "^[^+#]+$")]
+    pub mqtt_topic: Option<String>,
 }
 
 /// An object's newest trained detector: the model as the detector service stores it.
@@ -199,6 +205,10 @@ pub struct SiteDocument {
     pub devices: Vec<DeviceDocument>,
     #[serde(default)]
     pub detectors: Vec<DetectorDocument>,
+    /// The site's floor plan (walls, zones, landmarks), when it has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<FloorPlanDocument>)]
+    pub floorplan: Option<serde_json::Value>,
 }
 
 /// The site an import made.
@@ -224,6 +234,7 @@ fn document(snapshot: SiteSnapshot) -> ApiResult<SiteDocument> {
         devices,
         detectors,
         references,
+        floorplan,
     } = snapshot;
     let json = |text: &str| serde_json::from_str(text).map_err(ApiError::internal);
     Ok(SiteDocument {
@@ -304,6 +315,7 @@ fn document(snapshot: SiteSnapshot) -> ApiResult<SiteDocument> {
                     .map(|(antenna, reader)| (antenna.to_string(), reader))
                     .collect(),
                 enabled: d.enabled,
+                mqtt_topic: d.mqtt_topic,
             })
             .collect(),
         detectors: detectors
@@ -316,6 +328,7 @@ fn document(snapshot: SiteSnapshot) -> ApiResult<SiteDocument> {
                 })
             })
             .collect::<ApiResult<_>>()?,
+        floorplan,
     })
 }
 
@@ -429,6 +442,16 @@ fn check_device(
         }
         antennas.insert(antenna, reader);
     }
+    let mqtt_topic = input
+        .mqtt_topic
+        .as_deref()
+        .map(|topic| validate::mqtt_topic(&format!("{at}mqtt_topic"), topic))
+        .transpose()?;
+    if mqtt_topic.is_some() && kind != "impinj-iot" {
+        return Err(ApiError::invalid(format!(
+            "{at}mqtt_topic is for impinj-iot devices"
+        )));
+    }
     Ok(NewDevice {
         name: validate::name(&format!("{at}name"), &input.name)?,
         kind,
@@ -436,6 +459,7 @@ fn check_device(
         port: input.port,
         antennas,
         enabled: input.enabled,
+        mqtt_topic,
     })
 }
 
@@ -581,6 +605,15 @@ fn check_document(doc: SiteDocument) -> ApiResult<SiteImport> {
             })
         })
         .collect::<ApiResult<Vec<_>>>()?;
+    let floorplan = doc
+        .floorplan
+        .map(|plan| {
+            floorplan::parse(&plan)
+                .and_then(|parsed| parsed.check_inside(site.width_m, site.length_m))
+                .map_err(|error| ApiError::invalid(format!("floorplan: {error}")))?;
+            Ok::<_, ApiError>(plan)
+        })
+        .transpose()?;
     Ok(SiteImport {
         site,
         readers,
@@ -590,6 +623,7 @@ fn check_document(doc: SiteDocument) -> ApiResult<SiteImport> {
         devices,
         detectors,
         references,
+        floorplan,
     })
 }
 

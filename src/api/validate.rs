@@ -120,6 +120,30 @@ pub fn name(field: &str, value: &str) -> Result<String, ApiError> {
     Ok(trimmed.to_owned())
 }
 
+/// Longest MQTT topic a device may name; MQTT allows 65535 bytes, no reader needs a tenth.
+pub const MAX_MQTT_TOPIC_LEN: usize = 256;
+
+/// A topic a reader publishes to: MQTT's rules for a topic name (no wildcards, no NUL, not
+/// empty), and no control characters or surrounding spaces, which are typing mistakes.
+pub fn mqtt_topic(field: &str, value: &str) -> Result<String, ApiError> {
+    if value.is_empty() || value.len() > MAX_MQTT_TOPIC_LEN {
+        return Err(ApiError::invalid(format!(
+            "{field} must be 1 to {MAX_MQTT_TOPIC_LEN} bytes long"
+        )));
+    }
+    if value.contains(['+', '#']) {
+        return Err(ApiError::invalid(format!(
+            "{field} names the one topic the reader publishes to: it cannot hold the wildcards + or #"
+        )));
+    }
+    if value.chars().any(char::is_control) || value.trim() != value {
+        return Err(ApiError::invalid(format!(
+            "{field} must not hold control characters or start or end with a space"
+        )));
+    }
+    Ok(value.to_owned())
+}
+
 /// An EPC in its canonical spelling (upper-case hex, separators stripped), so that every
 /// spelling of one tag matches.
 pub fn epc(field: &str, value: &str) -> Result<String, ApiError> {

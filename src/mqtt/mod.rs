@@ -4,7 +4,10 @@
 //! Shell code: it listens to the location event bus (`events`) like a WebSocket client does,
 //! and reads the tracker's current answers to re-publish them whenever the broker comes back.
 //! Sites and objects are named by id in topics, since names may hold `/`, `+` or `#`.
+//!
+//! It also subscribes to the topics of Impinj IoT readers in MQTT mode (`readings`).
 
+mod readings;
 mod target;
 
 use std::collections::HashSet;
@@ -20,7 +23,10 @@ use tokio::sync::{broadcast, mpsc, watch};
 
 pub use target::MqttTarget;
 
+use crate::metrics::Metrics;
+use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::{Tracker, millis_to_datetime};
+use readings::{Feed, ReaderTopics};
 
 /// Where tagsight says whether it is online; the broker says `offline` for it (last will).
 pub const AVAILABILITY_TOPIC: &str = "tagsight/status";
@@ -35,6 +41,10 @@ const MAX_BACKOFF: Duration = Duration::from_secs(30);
 /// Requests queued for the broker: every object's three messages on a reconnect fit.
 const REQUEST_CAPACITY: usize = 4_096;
 const KEEP_ALIVE: Duration = Duration::from_secs(30);
+/// Largest message read from the broker: a reader's batch of events, as the webhook's limit.
+const MAX_INCOMING_PACKET: usize = 4 * 1024 * 1024;
+/// Largest message sent: a discovery config or a state is well under a kilobyte.
+const MAX_OUTGOING_PACKET: usize = 64 * 1024;
 
 /// The JSON attributes of `tagsight/<site>/<object>/state`.
 pub fn state_topic(site_id: i64, object_id: i64) -> String {
@@ -117,6 +127,8 @@ enum Command {
         site_id: i64,
         object_id: i64,
     },
+    /// A device was added or removed: its MQTT topic may need (un)subscribing.
+    DevicesChanged,
 }
 
 /// The API's way to reach the adapter; cheap to clone.
@@ -140,6 +152,11 @@ impl MqttHandle {
     pub fn object_deleted(&self, site_id: i64, object_id: i64) {
         let _ = self.commands.send(Command::Forget { site_id, object_id });
     }
+
+    /// Re-reads the devices, so a new reader's topic is subscribed and a deleted one's is not.
+    pub fn devices_changed(&self) {
+        let _ = self.commands.send(Command::DevicesChanged);
+    }
 }
 
 fn options(target: &MqttTarget) -> MqttOptions {
@@ -147,6 +164,7 @@ fn options(target: &MqttTarget) -> MqttOptions {
     let mut options = MqttOptions::new(client_id, target.host.clone(), target.port);
     options.set_keep_alive(KEEP_ALIVE);
     options.set_request_channel_capacity(REQUEST_CAPACITY);
+    options.set_max_packet_size(MAX_INCOMING_PACKET, MAX_OUTGOING_PACKET);
     options.set_last_will(LastWill::new(
         AVAILABILITY_TOPIC,
         OFFLINE,
@@ -185,15 +203,19 @@ fn tls_config() -> rustls::ClientConfig {
 }
 
 /// Starts the adapter on the current runtime; it runs until `shutdown` turns true.
-pub fn start(
-    target: MqttTarget,
-    tracker: Arc<Tracker>,
-    shutdown: watch::Receiver<bool>,
-) -> MqttHandle {
+pub fn start(target: MqttTarget, shared: Shared, shutdown: watch::Receiver<bool>) -> MqttHandle {
     let (commands, received) = mpsc::unbounded_channel();
-    let events = tracker.events().tap();
-    tokio::spawn(run(target, tracker, events, received, shutdown));
+    let events = shared.tracker.events().tap();
+    tokio::spawn(run(target, shared, events, received, shutdown));
     MqttHandle { commands }
+}
+
+/// What the adapter reads and feeds: the tracker, and the device counts and metrics that
+/// readings arriving over MQTT update.
+pub struct Shared {
+    pub tracker: Arc<Tracker>,
+    pub devices: Arc<DeviceRegistry>,
+    pub metrics: Arc<Metrics>,
 }
 
 struct Publisher {
@@ -307,7 +329,7 @@ impl Publisher {
 
 async fn run(
     target: MqttTarget,
-    tracker: Arc<Tracker>,
+    shared: Shared,
     mut events: broadcast::Receiver<Arc<crate::events::TapEvent>>,
     mut commands: mpsc::UnboundedReceiver<Command>,
     mut shutdown: watch::Receiver<bool>,
@@ -317,6 +339,13 @@ async fn run(
         client,
         announced: HashSet::new(),
     };
+    let tracker = &shared.tracker;
+    let feed = Feed {
+        tracker,
+        devices: &shared.devices,
+        metrics: &shared.metrics,
+    };
+    let mut readers = ReaderTopics::default();
     let mut backoff = MIN_BACKOFF;
     let mut connected = false;
     loop {
@@ -326,7 +355,13 @@ async fn run(
                     tracing::info!(broker = %target, "MQTT connected");
                     connected = true;
                     backoff = MIN_BACKOFF;
-                    publisher.republish(&tracker).await;
+                    publisher.republish(tracker).await;
+                    readers.refresh(tracker.store(), &publisher.client, true).await;
+                }
+                Ok(Event::Incoming(Packet::Publish(message))) => {
+                    if let Some(device) = readers.device(&message.topic) {
+                        feed.message(device, &message.payload).await;
+                    }
                 }
                 Ok(_) => {}
                 Err(error) => {
@@ -347,7 +382,7 @@ async fn run(
                 Ok(event) => publisher.location(event.site_id, &event.json),
                 Err(broadcast::error::RecvError::Lagged(_)) => {
                     if connected {
-                        publisher.republish(&tracker).await;
+                        publisher.republish(tracker).await;
                     }
                 }
                 Err(broadcast::error::RecvError::Closed) => break,
@@ -357,6 +392,11 @@ async fn run(
                     publisher.announce(site_id, object_id, &name);
                 }
                 Command::Forget { site_id, object_id } => publisher.forget(site_id, object_id),
+                Command::DevicesChanged => {
+                    if connected {
+                        readers.refresh(tracker.store(), &publisher.client, false).await;
+                    }
+                }
             },
             _ = shutdown.changed() => break,
         }

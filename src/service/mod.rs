@@ -10,6 +10,7 @@ mod error;
 pub mod floorplans;
 pub mod frames;
 mod image_end;
+pub mod impinj;
 pub mod lookup;
 pub mod sites;
 pub mod tokens;

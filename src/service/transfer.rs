@@ -20,6 +20,7 @@ pub struct SiteSnapshot {
     /// The newest detector of each object that has one, by the object's name.
     pub detectors: Vec<(String, StoredDetector)>,
     pub references: Vec<ReferenceTag>,
+    pub floorplan: Option<serde_json::Value>,
 }
 
 pub async fn snapshot(state: &AppState, site_id: i64) -> ServiceResult<SiteSnapshot> {
@@ -37,6 +38,7 @@ pub async fn snapshot(state: &AppState, site_id: i64) -> ServiceResult<SiteSnaps
         cameras: state.store.list_cameras(site_id).await?,
         devices: state.store.list_devices(Some(site_id)).await?,
         references: state.store.list_reference_tags(site_id).await?,
+        floorplan: state.store.floorplan(site_id).await?,
         site,
         objects,
         detectors,

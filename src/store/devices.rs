@@ -20,6 +20,8 @@ pub struct Device {
     /// Antenna id (as the reader numbers it) to reader name.
     pub antennas: BTreeMap<u16, String>,
     pub enabled: bool,
+    /// For an `impinj-iot` device in MQTT mode: the topic its events are published on.
+    pub mqtt_topic: Option<String>,
     pub created_at: DateTime<Utc>,
 }
 
@@ -31,10 +33,11 @@ pub struct NewDevice {
     pub port: u16,
     pub antennas: BTreeMap<u16, String>,
     pub enabled: bool,
+    pub mqtt_topic: Option<String>,
 }
 
 const DEVICE_COLUMNS: &str =
-    "id, site_id, name, kind, host, port, antennas_json, enabled, created_at";
+    "id, site_id, name, kind, host, port, antennas_json, enabled, mqtt_topic, created_at";
 
 fn device_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Device> {
     Ok(Device {
@@ -47,6 +50,7 @@ fn device_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Device> {
         antennas: serde_json::from_str(row.try_get("antennas_json")?)
             .map_err(corrupt_json("devices", "antennas_json"))?,
         enabled: row.try_get("enabled")?,
+        mqtt_topic: row.try_get("mqtt_topic")?,
         created_at: row.try_get("created_at")?,
     })
 }
@@ -58,8 +62,9 @@ pub(super) async fn insert_device(
     device: &NewDevice,
 ) -> StoreResult<Device> {
     let row = sqlx::query(&format!(
-        "INSERT INTO devices (site_id, name, kind, host, port, antennas_json, enabled, created_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {DEVICE_COLUMNS}"
+        "INSERT INTO devices
+                 (site_id, name, kind, host, port, antennas_json, enabled, mqtt_topic, created_at)
+             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING {DEVICE_COLUMNS}"
     ))
     .bind(site_id)
     .bind(&device.name)
@@ -68,6 +73,7 @@ pub(super) async fn insert_device(
     .bind(i64::from(device.port))
     .bind(serde_json::to_string(&device.antennas).expect("a map of numbers to names serialises"))
     .bind(device.enabled)
+    .bind(&device.mqtt_topic)
     .bind(Utc::now())
     .fetch_one(conn)
     .await?;

@@ -63,6 +63,10 @@ const USER_CONFLICTS: &[(&str, &str)] = &[
         "devices.site_id, devices.name",
         "a device with this name already exists in the site",
     ),
+    (
+        "devices.mqtt_topic",
+        "another device already reads this MQTT topic",
+    ),
     ("tokens.name", "a token with this name already exists"),
 ];
 

@@ -8,7 +8,8 @@ use sqlx::{ConnectOptions, Connection};
 
 use super::{
     Device, NewCamera, NewDevice, NewFingerprint, NewObject, NewReader, NewSite, Site, Store,
-    StoreResult, cameras, detectors, devices, fingerprints, objects, readers, references, sites,
+    StoreResult, cameras, detectors, devices, fingerprints, floorplans, objects, readers,
+    references, sites,
 };
 
 /// A trained detector to import, for the object at `object` in `SiteImport::objects`.
@@ -30,6 +31,8 @@ pub struct SiteImport {
     pub devices: Vec<NewDevice>,
     pub detectors: Vec<ImportedDetector>,
     pub references: Vec<ImportedReference>,
+    /// The site's floor plan, as validated GeoJSON.
+    pub floorplan: Option<serde_json::Value>,
 }
 
 /// A reference-tag mark to import, for the object at `object` in `SiteImport::objects`.
@@ -84,6 +87,9 @@ impl Store {
                 reference.y,
             )
             .await?;
+        }
+        if let Some(plan) = &import.floorplan {
+            floorplans::upsert_floorplan(&mut tx, site.id, plan).await?;
         }
         tx.commit().await?;
         Ok(ImportedSite {

@@ -32,6 +32,10 @@ async fn devices_map_antennas_to_readers() {
         (json!({"name": "a", "kind": "impinj-iot", "antennas": {"one": "r1"}}), "antenna id"),
         (json!({"name": "a", "kind": "impinj-iot", "antennas": {"1": "r9"}}), "unknown reader"),
         (json!({"name": "a", "kind": "impinj-iot", "antennas": {}}), "at least one"),
+        (json!({"name": "a", "kind": "llrp", "host": "10.0.0.9", "antennas": {"1": "r1"}, "mqtt_topic": "t"}), "mqtt_topic is for impinj-iot"),
+        (json!({"name": "a", "kind": "impinj-iot", "antennas": {"1": "r1"}, "mqtt_topic": "readers/+"}), "wildcards"),
+        (json!({"name": "a", "kind": "impinj-iot", "antennas": {"1": "r1"}, "mqtt_topic": ""}), "1 to 256 bytes"),
+        (json!({"name": "a", "kind": "impinj-iot", "antennas": {"1": "r1"}, "mqtt_topic": " t"}), "space"),
     ];
     for (body, expected) in cases {
         let detail = assert_problem(
@@ -50,6 +54,22 @@ async fn devices_map_antennas_to_readers() {
         StatusCode::NOT_FOUND,
     )
     .await;
+}
+
+#[tokio::test]
+async fn an_mqtt_topic_names_one_device() {
+    let app = spawn_app().await;
+    let site = app.surveyed_site("lab").await;
+    let path = format!("/api/v1/sites/{site}/devices");
+    let body = json!({"name": "r700", "kind": "impinj-iot", "antennas": {"1": "r1"}, "mqtt_topic": "impinj/r700/events"});
+    let device = app.post_ok(&path, &body, StatusCode::CREATED).await;
+    assert_eq!(device["mqtt_topic"], "impinj/r700/events");
+    let again = json!({"name": "r720", "kind": "impinj-iot", "antennas": {"1": "r1"}, "mqtt_topic": "impinj/r700/events"});
+    let detail = assert_problem(app.post(&path, &again).await, StatusCode::CONFLICT).await;
+    assert!(detail.contains("MQTT topic"), "{detail}");
+    let webhook = json!({"name": "r720", "kind": "impinj-iot", "antennas": {"1": "r1"}});
+    let device = app.post_ok(&path, &webhook, StatusCode::CREATED).await;
+    assert_eq!(device["mqtt_topic"], Value::Null);
 }
 
 fn event(host: &str, antenna: u16, epc: &str, cdbm: i32) -> Value {

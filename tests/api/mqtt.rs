@@ -214,3 +214,98 @@ async fn locations_and_discovery_reach_a_real_broker_and_come_back_after_it_rest
     .await;
     app.stop().await;
 }
+
+/// Publishes `payload` to `topic` from a client of its own, waiting until the broker has it.
+async fn publish(port: u16, topic: &str, payload: Vec<u8>) {
+    let options = MqttOptions::new(format!("test-reader-{port}"), "127.0.0.1", port);
+    let (client, mut eventloop) = AsyncClient::new(options, 16);
+    client
+        .publish(topic, QoS::AtLeastOnce, false, payload)
+        .await
+        .unwrap();
+    let acked = async {
+        loop {
+            match eventloop.poll().await {
+                Ok(Event::Incoming(Packet::PubAck(_))) => return,
+                Ok(_) => {}
+                Err(error) => panic!("publishing to the broker: {error}"),
+            }
+        }
+    };
+    tokio::time::timeout(Duration::from_secs(5), acked)
+        .await
+        .expect("the broker acknowledges");
+    let _ = client.disconnect().await;
+}
+
+#[tokio::test]
+async fn an_impinj_reader_in_mqtt_mode_locates_objects_through_the_broker() {
+    let port = free_port();
+    let _broker = start_broker(port).await;
+    let settings = app::Settings {
+        mqtt: Some(format!("mqtt://127.0.0.1:{port}").parse().unwrap()),
+        ..app::Settings::default()
+    };
+    let app = spawn_app_with(settings).await;
+    let site = app.surveyed_site("home").await;
+    let object = app.create_object(site, "keys", &["E2801190A5021F80055817CA"]).await;
+    let topic = "impinj/r700/events";
+    let device = app
+        .post_ok(
+            &format!("/api/v1/sites/{site}/devices"),
+            &json!({"name": "r700", "kind": "impinj-iot", "antennas": {"1": "r1", "2": "r2"}, "mqtt_topic": topic}),
+            StatusCode::CREATED,
+        )
+        .await;
+    let device = device["id"].as_i64().unwrap();
+    // The reader's own spelling: lower-case hex, one event per line, its hostname unmatched.
+    let events = |at: chrono::DateTime<chrono::Utc>| {
+        [(1, -4000), (2, -7500)]
+            .iter()
+            .map(|(antenna, cdbm)| {
+                json!({"timestamp": at.to_rfc3339(), "hostname": "not-the-device-name",
+                       "tagInventoryEvent": {"epcHex": "e2801190a5021f80055817ca",
+                                             "antennaPort": antenna, "peakRssiCdbm": cdbm}})
+                .to_string()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+            .into_bytes()
+    };
+    // The adapter subscribes once it hears of the device; publish until the object is located.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let location = loop {
+        publish(port, topic, events(chrono::Utc::now())).await;
+        let response = app.get(&format!("/api/v1/objects/{object}/location")).await;
+        if response.status() == StatusCode::OK {
+            break response.json::<Value>().await.unwrap();
+        }
+        assert!(Instant::now() < deadline, "the MQTT events never located the object");
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    };
+    assert_eq!(location["source"], "rfid");
+    assert!(location["x"].as_f64().unwrap() < 1.0, "nearest r1: {location}");
+    let status = app.get_ok(&format!("/api/v1/devices/{device}")).await;
+    assert_eq!(status["status"], "receiving", "{status}");
+    assert!(status["reads_total"].as_u64().unwrap() >= 2, "{status}");
+
+    // A message dated an hour ahead is refused whole, as the webhook refuses it: the object
+    // is not pinned to a future fix.
+    let before = app.get_ok(&format!("/api/v1/objects/{object}/location")).await;
+    publish(port, topic, events(chrono::Utc::now() + chrono::Duration::hours(1))).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let after = app.get_ok(&format!("/api/v1/objects/{object}/location")).await;
+    assert_eq!(before["timestamp"], after["timestamp"]);
+
+    // A deleted device's topic is read no more.
+    assert_eq!(
+        app.delete(&format!("/api/v1/devices/{device}")).await.status(),
+        StatusCode::NO_CONTENT
+    );
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    publish(port, topic, events(chrono::Utc::now())).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let last = app.get_ok(&format!("/api/v1/objects/{object}/location")).await;
+    assert_eq!(last["timestamp"], after["timestamp"]);
+    app.stop().await;
+}

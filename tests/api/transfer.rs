@@ -56,7 +56,18 @@ async fn furnished_site(app: &TestApp, name: &str) -> i64 {
         StatusCode::CREATED,
     )
     .await;
+    app.put_ok(&format!("/api/v1/sites/{site}/floorplan"), &floor_plan())
+        .await;
     site
+}
+
+/// A wall, the living room and the sofa in it.
+fn floor_plan() -> Value {
+    json!({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "LineString", "coordinates": [[0, 1.6], [3, 1.6]]}},
+        {"type": "Feature", "properties": {"name": "living room"}, "geometry": {"type": "Polygon",
+            "coordinates": [[[0, 0], [3, 0], [3, 1.6], [0, 1.6], [0, 0]]]}},
+        {"type": "Feature", "properties": {"name": "sofa"}, "geometry": {"type": "Point", "coordinates": [1.5, 0.5]}}]})
 }
 
 fn assert_close(a: &Value, b: &Value, what: &str) {
@@ -75,6 +86,7 @@ async fn export_then_import_gives_the_same_leave_one_out_error() {
     assert_eq!(doc["objects"][1]["reference"], json!({"x": 1.4, "y": 1.2}));
     assert!(doc["objects"][0].get("reference").is_none());
     assert!(doc["devices"][0].get("id").is_none());
+    assert_eq!(doc["floorplan"], floor_plan());
     doc["site"]["name"] = json!("home, restored");
     let imported = app
         .post_ok("/api/v1/sites/import", &doc, StatusCode::CREATED)
@@ -108,6 +120,7 @@ async fn export_then_import_gives_the_same_leave_one_out_error() {
         "cameras",
         "devices",
         "detectors",
+        "floorplan",
     ] {
         assert_eq!(again[part], doc[part], "{part} survive the round trip");
     }
@@ -179,6 +192,16 @@ async fn import_is_all_or_nothing() {
     )
     .await;
     assert!(detail.starts_with("detectors[0].model"), "{detail}");
+
+    let mut bad = doc.clone();
+    bad["site"]["name"] = json!("elsewhere");
+    bad["floorplan"]["features"][2]["geometry"]["coordinates"] = json!([9.0, 0.5]);
+    let detail = assert_problem(
+        app.post("/api/v1/sites/import", &bad).await,
+        StatusCode::UNPROCESSABLE_ENTITY,
+    )
+    .await;
+    assert!(detail.starts_with("floorplan: "), "{detail}");
 
     let mut bad = doc;
     bad["format"] = json!("something-else");

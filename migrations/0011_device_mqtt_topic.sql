@@ -1,0 +1,4 @@
+-- An Impinj IoT reader in MQTT mode publishes its tag events to a topic of the broker tagsight
+-- subscribes to; the topic names the device, so no two devices share one.
+ALTER TABLE devices ADD COLUMN mqtt_topic TEXT;
+CREATE UNIQUE INDEX devices_by_mqtt_topic ON devices (mqtt_topic) WHERE mqtt_topic IS NOT NULL;
