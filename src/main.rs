@@ -1,5 +1,6 @@
 //! The tagsight binary: parses the command line and hands over to the library.
 
+use std::io::IsTerminal;
 use std::process::ExitCode;
 
 use clap::Parser;
@@ -9,11 +10,15 @@ use tagsight::vision::{HogParams, LoadedImage, VisionError, hog};
 use tracing_subscriber::EnvFilter;
 
 fn main() -> ExitCode {
+    // Colour only on a terminal, and never when NO_COLOR is set (https://no-color.org): a log
+    // redirected to a file or a journal gets no escape codes.
+    let colour = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
     tracing_subscriber::fmt()
         .with_env_filter(
             EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,sqlx=warn")),
         )
         .with_writer(std::io::stderr)
+        .with_ansi(colour)
         .init();
     let cli = Cli::parse();
     let runtime = tokio::runtime::Builder::new_multi_thread()

@@ -5,6 +5,8 @@
 //! its training samples and detector; then a driver walks the guitar around the floor and
 //! streams its tag's readings (10 Hz) and RGB-D frames (5 fps).
 
+mod progress;
+
 use std::io::Cursor;
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -18,6 +20,7 @@ use serde_json::{Value, json};
 use crate::sim::SimSite;
 use crate::sim::samples::{self, SamplePlan};
 use crate::sim::scene::{GuitarPlacement, Scene, SceneConfig};
+use progress::Progress;
 
 /// The demo guitar's tag.
 pub const DEMO_EPC: &str = "E2801190A5021F80055817CA";
@@ -129,7 +132,7 @@ pub async fn seed_trained_site(
         base: base.to_owned(),
     };
     let (site, camera, object) = seed_site(&client, sim, config, seed).await?;
-    train(&client, config, object, seed).await?;
+    train(&client, config, object, seed, &mut Progress::new(TRAINING_STEPS)).await?;
     Ok((site, camera, object))
 }
 
@@ -195,8 +198,18 @@ async fn seed_site(
     Ok((site, camera, object))
 }
 
-async fn train(client: &Client, config: &SceneConfig, object: i64, seed: u64) -> DemoResult<()> {
+/// Steps of [`train`], for its progress.
+const TRAINING_STEPS: u64 = 5;
+
+async fn train(
+    client: &Client,
+    config: &SceneConfig,
+    object: i64,
+    seed: u64,
+    progress: &mut Progress,
+) -> DemoResult<()> {
     let config = config.clone();
+    progress.step("rendering training samples");
     let sets = tokio::task::spawn_blocking(move || {
         samples::generate(&config, &SamplePlan::default(), seed)
     })
@@ -206,6 +219,7 @@ async fn train(client: &Client, config: &SceneConfig, object: i64, seed: u64) ->
         ("side", &sets.side),
         ("negative", &sets.negatives),
     ] {
+        progress.step(&format!("uploading {} {label} samples", images.len()));
         let mut form = Form::new().text("label", label);
         for (i, image) in images.iter().enumerate() {
             let bytes = png(DynamicImage::ImageRgb8(image.clone()));
@@ -218,13 +232,14 @@ async fn train(client: &Client, config: &SceneConfig, object: i64, seed: u64) ->
             .post_form(&format!("/api/v1/objects/{object}/samples"), form)
             .await?;
     }
+    progress.step("training the guitar detector");
     let summary = client
         .post(
             &format!("/api/v1/objects/{object}/detector/train"),
             &json!({}),
         )
         .await?;
-    println!(
+    progress.finish(&format!(
         "trained the guitar detector: frontal {:.1}%, side {:.1}% on its training set",
         summary["views"]["frontal"]["train_accuracy"]
             .as_f64()
@@ -234,7 +249,7 @@ async fn train(client: &Client, config: &SceneConfig, object: i64, seed: u64) ->
             .as_f64()
             .unwrap_or(0.0)
             * 100.0
-    );
+    ));
     Ok(())
 }
 
@@ -327,7 +342,8 @@ pub async fn run(bind: SocketAddr, seed: u64) -> DemoResult<()> {
         "seeded site {site}: {} readers, camera {camera}, object {object} (guitar); training its detector…",
         sim.readers().len()
     );
-    train(&client, &config, object, seed).await?;
+    let mut progress = Progress::new(TRAINING_STEPS);
+    train(&client, &config, object, seed, &mut progress).await?;
     println!("live: dashboard {base}/?site={site}, survey {base}/survey?site={site}; Ctrl-C stops");
     tokio::select! {
         result = drive(&client, &sim, &config, site, camera, seed) => result?,

@@ -96,3 +96,39 @@ async fn an_address_in_use_is_named_with_what_to_do() {
     assert!(message.contains(&addr.to_string()), "{message}");
     assert!(message.contains("--bind"), "{message}");
 }
+
+/// Logs written anywhere but a terminal (a file, a pipe, a journal) carry no colour codes.
+#[tokio::test]
+async fn logs_to_a_file_carry_no_colour_codes() {
+    use std::io::{BufRead, BufReader, Read};
+    use std::process::{Command, Stdio};
+
+    let dir = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tagsight"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--database"])
+        .arg(dir.path().join("t.db"))
+        .env_remove("NO_COLOR")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    stdout.read_line(&mut line).unwrap();
+    assert!(line.starts_with("tagsight listening on"), "{line}");
+    let stopped = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(stopped.success());
+    let mut log = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut log)
+        .unwrap();
+    child.wait().unwrap();
+    assert!(log.contains("shutting down"), "{log}");
+    assert!(!log.contains('\x1b'), "escape codes in {log:?}");
+}
