@@ -8,7 +8,8 @@
 //! its equally likely neighbours. The kernel's width is the survey's own spacing, so one model
 //! fits a 0.4 m RFID grid and a 2 m WiFi walk alike.
 
-use super::distance::{Distance, Query};
+use super::distance::Query;
+use super::nearest::KNearest;
 use super::locate::{GRID_QUANTISATION_RMS_PER_CELL, weights};
 use super::survey::check_rssi;
 use super::{Evaluation, Fix, LocateError, LocateParams, PointError, ReferencePoint, Survey};
@@ -153,12 +154,7 @@ impl FieldModel {
         params.validate()?;
         check_rssi(rssi_dbm, self.cells.readers().len())?;
         let query = Query::new(rssi_dbm, params.missing)?;
-        let mut scored: Vec<(f64, usize)> = Vec::with_capacity(self.cells.len());
-        let mut best_shared = 0;
-        let mut score = |index: usize, distance: Distance| match distance {
-            Distance::Candidate(d) => scored.push((d, index)),
-            Distance::TooFewShared(shared) => best_shared = best_shared.max(shared),
-        };
+        let mut nearest = KNearest::new(params.k.min(self.cells.len()));
         let mut next_refit = refitted.iter().peekable();
         let mut sparse = (Vec::new(), Vec::new());
         for index in 0..self.cells.len() {
@@ -174,45 +170,41 @@ impl FieldModel {
                     }
                     next_refit.next();
                     if !sparse.0.is_empty() {
-                        score(index, query.distance(&sparse.0, &sparse.1));
+                        nearest.offer(index, query.distance(&sparse.0, &sparse.1));
                     }
                 }
                 _ => {
                     let (readers, values) = self.cells.heard(index);
                     if !readers.is_empty() {
-                        score(index, query.distance(readers, values));
+                        nearest.offer(index, query.distance(readers, values));
                     }
                 }
             }
         }
-        if scored.is_empty() {
-            return Err(LocateError::TooFewSharedReaders {
-                shared: best_shared,
+        // A field whose every cell heard nothing offered no candidate: no reader is shared.
+        let scored = nearest.into_sorted(query.needed_shared()).map_err(|error| match error {
+            LocateError::EmptySurvey => LocateError::TooFewSharedReaders {
+                shared: 0,
                 needed: query.needed_shared(),
-            });
-        }
-        let k = params.k.min(scored.len());
-        let by_distance =
-            |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
-        if k < scored.len() {
-            scored.select_nth_unstable_by(k - 1, by_distance);
-            scored.truncate(k);
-        }
-        scored.sort_by(by_distance);
-        let distances: Vec<f64> = scored.iter().map(|s| s.0).collect();
+            },
+            other => other,
+        })?;
+        let distances: Vec<f64> = scored.iter().map(|c| c.distance).collect();
         let weights = weights(&distances, params.weighting);
         let cells = self.cells.points();
         let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
-        for (&(_, index), &w) in scored.iter().zip(&weights) {
-            x += w * cells[index].x;
-            y += w * cells[index].y;
-            z += w * cells[index].z;
+        for (candidate, &w) in scored.iter().zip(&weights) {
+            let cell = &cells[candidate.index];
+            x += w * cell.x;
+            y += w * cell.y;
+            z += w * cell.z;
         }
         let spread_sq: f64 = scored
             .iter()
             .zip(&weights)
-            .map(|(&(_, index), &w)| {
-                w * ((cells[index].x - x).powi(2) + (cells[index].y - y).powi(2))
+            .map(|(candidate, &w)| {
+                let cell = &cells[candidate.index];
+                w * ((cell.x - x).powi(2) + (cell.y - y).powi(2))
             })
             .sum();
         Ok(Fix {

@@ -1,11 +1,9 @@
 //! Weighted k-nearest-neighbour matching of a live RSSI vector against the survey.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use serde::Serialize;
 
-use super::distance::{Distance, Query};
+use super::distance::Query;
+use super::nearest::{Candidate, KNearest};
 use super::survey::check_rssi;
 use super::{LocateError, LocateParams, Survey, Weighting};
 use crate::geometry::Position;
@@ -75,71 +73,16 @@ pub(super) fn locate_excluding(
     Ok(fix_from(survey, &nearest, params.weighting))
 }
 
-/// A candidate ordered by (distance, survey index): the deterministic tie-break.
-#[derive(Clone, Copy, Debug)]
-struct Candidate {
-    distance: f64,
-    index: usize,
-}
-
-impl PartialEq for Candidate {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-impl Eq for Candidate {}
-impl PartialOrd for Candidate {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Candidate {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.distance
-            .total_cmp(&other.distance)
-            .then(self.index.cmp(&other.index))
-    }
-}
-
-/// The k nearest candidates, nearest first, by a bounded max-heap: one pass, no full sort.
+/// The k nearest candidates, nearest first.
 fn nearest(
     survey: &Survey,
     query: &Query,
     k: usize,
     excluded: impl Fn(usize) -> bool,
 ) -> Result<Vec<Candidate>, LocateError> {
-    let mut heap: BinaryHeap<Candidate> = BinaryHeap::with_capacity(k.min(survey.len()));
-    let mut considered = 0usize;
-    let mut best_shared = 0usize;
-    query.scan(survey, excluded, |index, distance| {
-        considered += 1;
-        let distance = match distance {
-            Distance::Candidate(distance) => distance,
-            Distance::TooFewShared(shared) => {
-                best_shared = best_shared.max(shared);
-                return;
-            }
-        };
-        let candidate = Candidate { distance, index };
-        if heap.len() < k {
-            heap.push(candidate);
-        } else if let Some(mut worst) = heap.peek_mut() {
-            // Scanning in survey order, an equal distance never displaces an earlier point.
-            if candidate < *worst {
-                *worst = candidate;
-            }
-        }
-    });
-    if considered == 0 {
-        return Err(LocateError::EmptySurvey);
-    }
-    if heap.is_empty() {
-        return Err(LocateError::TooFewSharedReaders {
-            shared: best_shared,
-            needed: query.needed_shared(),
-        });
-    }
-    Ok(heap.into_sorted_vec())
+    let mut nearest = KNearest::new(k.min(survey.len()));
+    query.scan(survey, excluded, |index, distance| nearest.offer(index, distance));
+    nearest.into_sorted(query.needed_shared())
 }
 
 /// Normalised weights of the neighbours (nearest first), per weighting mode.

@@ -11,6 +11,7 @@ mod error;
 mod evaluation;
 mod field;
 mod locate;
+mod nearest;
 mod params;
 mod rssi;
 mod survey;
