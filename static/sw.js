@@ -1,7 +1,7 @@
 // Keeps /find's page files for a home-screen launch with a poor connection; API answers are
 // never cached, since a stale location is worse than none.
-const CACHE = 'tagsight-find-v1';
-const SHELL = ['/find', '/style.css', '/favicon.svg', '/manifest.webmanifest', '/js/find.js', '/js/api.js'];
+const CACHE = 'tagsight-find-v2';
+const SHELL = ['/find', '/style.css', '/favicon.svg', '/manifest.webmanifest', '/js/find.js', '/js/api.js', '/js/floorplan.js'];
 
 self.addEventListener('install', (event) => {
   event.waitUntil(caches.open(CACHE).then((cache) => cache.addAll(SHELL)));

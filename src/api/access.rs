@@ -127,6 +127,7 @@ pub const ROUTES: &[Rule] = &[
     rule("GET", "/api/v1/cameras/{camera}", READ),
     rule("DELETE", "/api/v1/cameras/{camera}", SETUP),
     rule("POST", "/api/v1/cameras/{camera}/frames", FEED),
+    rule("GET", "/api/v1/cameras/{camera}/frames/latest", READ),
     rule("GET", "/api/v1/cameras/{camera}/frames/{frame}", READ),
     rule("GET", "/api/v1/cameras/{camera}/frames/{frame}/rgb", READ),
     rule("POST", "/api/v1/sites/{site}/devices", SETUP),

@@ -89,6 +89,10 @@ pub fn router() -> Router<AppState> {
             "/api/v1/cameras/{camera}/frames",
             routing::post(upload).layer(DefaultBodyLimit::max(FRAME_BODY_LIMIT)),
         )
+        .route(
+            "/api/v1/cameras/{camera}/frames/latest",
+            routing::get(latest),
+        )
         .route("/api/v1/cameras/{camera}/frames/{frame}", routing::get(get))
         .route(
             "/api/v1/cameras/{camera}/frames/{frame}/rgb",
@@ -145,6 +149,15 @@ pub async fn get(
             StoredResult::Pending(result) => Json(result).into_response(),
         },
     )
+}
+
+#[utoipa::path(operation_id = "frames_latest", get, path = "/api/v1/cameras/{camera}/frames/latest", tag = "frames",
+    params(("camera" = i64, Path)),
+    responses((status = 200, description = "The result of the camera's newest processed frame, as its frame event carried it", body = FrameResult),
+              (status = 404, description = "No such camera, or no frame processed yet", body = Problem)))]
+pub async fn latest(State(state): State<AppState>, Path(camera_id): Path<i64>) -> ApiResult<Response> {
+    let json = frames::latest_result(&state, camera_id).await?;
+    Ok(([(header::CONTENT_TYPE, "application/json")], json).into_response())
 }
 
 #[utoipa::path(operation_id = "frames_rgb", get, path = "/api/v1/cameras/{camera}/frames/{frame}/rgb", tag = "frames",

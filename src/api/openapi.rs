@@ -28,7 +28,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
         readings::post, impinj::post, impinj::post_to_device,
         cameras::create, cameras::list, cameras::get, cameras::delete,
         devices::create, devices::list, devices::get, devices::delete,
-        frames::upload, frames::get, frames::rgb,
+        frames::upload, frames::latest, frames::get, frames::rgb,
         detectors::add_samples, detectors::train, detectors::get,
         objects::create, objects::list, objects::find, objects::get, objects::delete, objects::location,
         references::put, references::get, references::delete,

@@ -428,6 +428,19 @@ pub async fn stored_result(
     })
 }
 
+/// The stored result of the camera's newest processed frame: what the stream last said about
+/// it, for a client that connected after.
+pub async fn latest_result(state: &AppState, camera_id: i64) -> ServiceResult<String> {
+    lookup::existing_camera(state, camera_id).await?;
+    state
+        .store
+        .latest_finished_frame(camera_id)
+        .await?
+        .ok_or_else(|| {
+            ServiceError::NotFound(format!("camera {camera_id} has no processed frame yet"))
+        })
+}
+
 /// The uploaded image of one of the camera's latest frames, with its content type.
 pub fn kept_image(
     state: &AppState,

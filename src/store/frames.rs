@@ -101,4 +101,15 @@ impl Store {
         })
         .transpose()
     }
+
+    /// The result of the camera's newest processed frame (done or failed), for a page that
+    /// opens between frames; None before any.
+    pub async fn latest_finished_frame(&self, camera_id: i64) -> StoreResult<Option<String>> {
+        Ok(sqlx::query_scalar(
+            "SELECT result_json FROM frames WHERE camera_id = $1 AND result_json IS NOT NULL ORDER BY id DESC LIMIT 1",
+        )
+        .bind(camera_id)
+        .fetch_optional(&self.pool)
+        .await?)
+    }
 }

@@ -109,6 +109,25 @@ export const api = {
   objects: (id) => request(`${site(id)}/objects`),
   cameras: (id) => request(`${site(id)}/cameras`),
   devices: (id) => request(`${site(id)}/devices`),
+  /** The site's GeoJSON plan, or null when it has none yet (404). */
+  floorplan: async (id) => {
+    try {
+      return await request(`${site(id)}/floorplan`);
+    } catch (error) {
+      if (error.status === 404) return null;
+      throw error;
+    }
+  },
+  putFloorplan: (id, plan) => request(`${site(id)}/floorplan`, { method: 'PUT', json: plan }),
+  /** The camera's newest processed frame, or null before any (404). */
+  latestFrame: async (cameraId) => {
+    try {
+      return await request(`/api/v1/cameras/${encodeURIComponent(cameraId)}/frames/latest`);
+    } catch (error) {
+      if (error.status === 404) return null;
+      throw error;
+    }
+  },
   /** The frame's image as a blob: an <img src> could not send the token. */
   frameImage: async (cameraId, frameId) => {
     const path = `/api/v1/cameras/${encodeURIComponent(cameraId)}/frames/${encodeURIComponent(frameId)}/rgb`;

@@ -1,10 +1,11 @@
-// The dashboard (GET /): the site's floor plan with readers, reference points and camera views,
-// objects moving live over the WebSocket, each camera's latest frame, and device status.
+// The dashboard (GET /): the site's floor plan (walls, zones, landmarks) with readers, reference
+// points and camera views, objects moving live over the WebSocket, each camera's latest frame,
+// and device status.
 
 import { api } from './api.js';
 import { CameraView } from './camera-view.js';
-import { FloorPlan, svg } from './floorplan.js';
-import { ago, deltaOf, html } from './format.js';
+import { FloorPlan, planFeatures, svg } from './floorplan.js';
+import { ago, counted, deltaOf, html } from './format.js';
 import { cameraCentre, floorFootprint } from './geometry.js';
 import { siteChooser } from './sites.js';
 import { LiveStream } from './stream.js';
@@ -20,6 +21,7 @@ const state = {
   readers: [],
   points: [],
   cameras: [],
+  features: planFeatures(null),
   objects: new Map(), // id (string) -> {id, name, location, trail}
   cameraViews: new Map(),
   stream: null,
@@ -29,9 +31,11 @@ const state = {
 
 const plan = new FloorPlan($('dashboard-plan'), { label: 'Floor plan' });
 
+// Fixed things are labelled first, so their names keep their places and moving ones give way.
 plan.onDraw(() => {
   plan.drawReaders(state.readers);
   drawCameras();
+  plan.drawFeatures(state.features);
   drawReferencePoints();
   drawObjects();
   describePlan();
@@ -60,7 +64,7 @@ function drawCameras() {
     const group = svg('g', { class: 'camera', transform: `translate(${sx} ${sy}) rotate(${(heading * 180) / Math.PI})` }, plan.layers.footprints);
     svg('title', {}, group, `Camera ${camera.name} at x ${cx.toFixed(2)} m, y ${cy.toFixed(2)} m, height ${cameraHeight(camera).toFixed(2)} m`);
     svg('path', { class: 'camera-mark', d: `M${s} 0L${-s * 0.8} ${s * 0.8}L${-s * 0.8} ${-s * 0.8}Z` }, group);
-    svg('text', { x: sx, y: sy + 26 * px, 'text-anchor': 'middle', class: 'label' }, plan.layers.footprints, camera.name);
+    plan.label(plan.layers.footprints, camera.name, sx, sy, s + 4 * px, { class: 'label' });
   }
 }
 
@@ -105,7 +109,7 @@ function drawObjects() {
     } else {
       svg('circle', { class: 'marker', cx: sx, cy: sy, r: s }, group);
     }
-    svg('text', { class: 'name', x: sx + s + 5 * px, y: sy - s - 2 * px }, group, object.name);
+    plan.label(group, object.name, sx, sy, s * 1.35 + 3 * px, { class: 'name' });
   }
 }
 
@@ -113,11 +117,15 @@ function drawObjects() {
 function describePlan() {
   if (!state.site) return;
   const located = [...state.objects.values()].filter((object) => object.location);
+  const { zones, landmarks } = state.features;
+  const named = (things, noun) => (things.length ? `${counted(things.length, noun)} (${things.map((thing) => thing.name).join(', ')}), ` : '');
   plan.root.setAttribute(
     'aria-label',
     `Floor plan of ${state.site.name}, ${state.site.width_m} by ${state.site.length_m} metres: ` +
-      `${state.readers.length} readers, ${state.points.length} reference points, ${state.cameras.length} cameras, ` +
-      `${located.length} located objects. The objects table lists their positions.`,
+      named(zones, 'zone') +
+      named(landmarks, 'landmark') +
+      `${counted(state.readers.length, 'reader')}, ${counted(state.points.length, 'reference point')}, ${counted(state.cameras.length, 'camera')}, ` +
+      `${counted(located.length, 'located object')}. The objects table lists their positions.`,
   );
 }
 
@@ -202,6 +210,27 @@ function renderCameras() {
   });
   $('camera-cards').replaceChildren(
     ...(cards.length ? cards : [html('p', { class: 'empty' }, 'No cameras in this site.')]),
+  );
+}
+
+/**
+ * Shows each camera's newest processed frame at once: the stream only carries frames made after
+ * the page connected, so a camera between frames would otherwise say "No frame yet".
+ */
+async function loadLatestFrames(generation) {
+  await Promise.all(
+    state.cameras.map(async (camera) => {
+      let frame;
+      try {
+        frame = await api.latestFrame(camera.id);
+      } catch {
+        return; // the card keeps waiting for the stream
+      }
+      const view = state.cameraViews.get(String(camera.id));
+      if (!frame || !view || generation !== state.generation) return;
+      // A frame event may have overtaken the answer.
+      if (!view.frame || view.frame.frame_id < frame.frame_id) view.showFrame(frame, objectNames());
+    }),
   );
 }
 
@@ -322,6 +351,7 @@ async function selectSite(site) {
   state.readers = [];
   state.points = [];
   state.cameras = [];
+  state.features = planFeatures(null);
   if (!site) {
     $('site-summary').innerHTML = '';
     $('site-summary').append('No sites yet. ', html('a', { href: '/survey' }, 'Create one on the survey page.'));
@@ -331,10 +361,11 @@ async function selectSite(site) {
     return;
   }
   plan.setSite(site);
-  const [readers, fingerprints, cameras] = await Promise.allSettled([
+  const [readers, fingerprints, cameras, floorplan] = await Promise.allSettled([
     api.readers(site.id),
     api.fingerprints(site.id),
     api.cameras(site.id),
+    api.floorplan(site.id),
   ]);
   if (generation !== state.generation) return;
   const problems = [];
@@ -347,16 +378,20 @@ async function selectSite(site) {
   } else {
     problems.push(`Reference points: ${fingerprints.reason.message}`);
   }
+  if (floorplan.status === 'fulfilled') state.features = planFeatures(floorplan.value);
+  else problems.push(`Floor plan: ${floorplan.reason.message}`);
   $('site-message').textContent = problems.join(' ');
   if (cameras.status === 'fulfilled') {
     state.cameras = cameras.value;
     renderCameras();
+    // Names for the detections first, then the frames.
+    loadObjects(generation).then(() => loadLatestFrames(generation));
   } else {
     $('camera-cards').replaceChildren(html('p', { class: 'message error' }, `Cameras: ${cameras.reason.message}`));
   }
   $('site-summary').textContent =
-    `${site.width_m} m × ${site.length_m} m, ${state.readers.length} readers, ${state.points.length} reference points, ` +
-    `${state.cameras.length} cameras, delta ${deltaOf(site).text}.`;
+    `${site.width_m} m × ${site.length_m} m, ${counted(state.readers.length, 'reader')}, ` +
+    `${counted(state.points.length, 'reference point')}, ${counted(state.cameras.length, 'camera')}, delta ${deltaOf(site).text}.`;
   scheduleRedraw();
   startStream();
   loadDevices(generation);

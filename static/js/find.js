@@ -2,7 +2,8 @@
 // person is (a landmark chosen as "I am at", or x/y), speaks the answer's phrase and puts it in
 // an ARIA live region for screen readers.
 
-import { request } from './api.js';
+import { api, request } from './api.js';
+import { planFeatures } from './floorplan.js';
 
 const answer = document.getElementById('answer');
 const again = document.getElementById('again');
@@ -28,13 +29,6 @@ function speak(text) {
   const utterance = new SpeechSynthesisUtterance(text);
   utterance.lang = document.documentElement.lang || 'en';
   window.speechSynthesis.speak(utterance);
-}
-
-/** The landmarks of a GeoJSON plan. */
-function planLandmarks(plan) {
-  return (plan.features || [])
-    .filter((f) => f.geometry && f.geometry.type === 'Point' && f.properties && f.properties.name)
-    .map((f) => ({ name: f.properties.name, x: f.geometry.coordinates[0], y: f.geometry.coordinates[1] }));
 }
 
 /** Where the person is for an object of `siteId`: the chosen landmark, else x/y, else null. */
@@ -128,11 +122,7 @@ async function load() {
   try {
     const [sites, objects] = await Promise.all([request('/api/v1/sites'), request('/api/v1/objects')]);
     await Promise.all(sites.map(async (site) => {
-      try {
-        landmarks.set(site.id, planLandmarks(await request(`/api/v1/sites/${site.id}/floorplan`)));
-      } catch (error) {
-        if (error.status !== 404) throw error;
-      }
+      landmarks.set(site.id, planFeatures(await api.floorplan(site.id)).landmarks);
     }));
     showLandmarks(sites);
     showObjects(objects);

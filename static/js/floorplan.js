@@ -8,7 +8,11 @@ const UNITS_PER_M = 100;
 const MARGIN_PX = { left: 34, right: 12, top: 30, bottom: 62 };
 /** The plan never takes more of the window's height than this. */
 const MAX_HEIGHT_FRACTION = 0.75;
-const LAYERS = ['base', 'heat', 'footprints', 'grid', 'points', 'readers', 'trails', 'objects', 'overlay'];
+const LAYERS = ['base', 'heat', 'plan', 'footprints', 'grid', 'points', 'readers', 'trails', 'objects', 'overlay'];
+/** Labels keep this far (screen pixels) from other labels and the axes' text. */
+const LABEL_GAP_PX = 2;
+/** The plan's text size in screen pixels. */
+const FONT_PX = 15;
 
 export function svg(tag, attributes = {}, parent = null, text = null) {
   const element = document.createElementNS(SVG_NS, tag);
@@ -40,6 +44,7 @@ export class FloorPlan {
     this.painters = [];
     this.site = null;
     this.px = 1;
+    this.taken = []; // boxes of the text drawn so far, in user units
     container.replaceChildren(this.root);
     this.resizeObserver = new ResizeObserver(() => this.measure());
     this.resizeObserver.observe(container);
@@ -79,7 +84,7 @@ export class FloorPlan {
       h + (MARGIN_PX.top + MARGIN_PX.bottom) * px,
     ];
     this.root.setAttribute('viewBox', this.viewBox.map((v) => v.toFixed(2)).join(' '));
-    this.root.style.fontSize = `${(15 * px).toFixed(3)}px`;
+    this.root.style.fontSize = `${(FONT_PX * px).toFixed(3)}px`;
     this.root.style.maxWidth = `${(this.viewBox[2] / px).toFixed(0)}px`;
     this.redraw();
   }
@@ -109,7 +114,9 @@ export class FloorPlan {
     const focused = this.root.contains(document.activeElement) ? document.activeElement : null;
     const focusKey = focused && focused.getAttribute('data-focus-key');
     for (const layer of Object.values(this.layers)) layer.replaceChildren();
+    this.taken = [];
     this.drawBase();
+    for (const text of this.layers.base.querySelectorAll('text')) this.reserve(text);
     for (const painter of this.painters) painter(this);
     if (focusKey) {
       const again = this.root.querySelector(`[data-focus-key="${CSS.escape(focusKey)}"]`);
@@ -175,9 +182,134 @@ export class FloorPlan {
       const group = svg('g', { class: 'reader', 'data-reader': reader.name }, this.layers.readers);
       svg('title', {}, group, `Reader ${reader.name} at x ${reader.x} m, y ${reader.y} m, height ${reader.z} m`);
       svg('rect', { x: sx - size / 2, y: sy - size / 2, width: size, height: size }, group);
-      svg('text', { x: sx, y: sy - size / 2 - 5 * px, 'text-anchor': 'middle', class: 'label' }, group, reader.name);
+      this.label(group, reader.name, sx, sy, size / 2 + 4 * px, { class: 'label' });
     }
   }
+
+  /** Marks a drawn element's box as taken, so later labels keep clear of it. */
+  reserve(element) {
+    const box = boxOf(element);
+    if (box) this.taken.push(box);
+  }
+
+  /**
+   * Writes `text` next to the point (sx, sy), `clearance` user units away from it: above,
+   * below, right, left or on a diagonal, whichever first overlaps no label or axis text
+   * already drawn and stays in the picture (else the one overlapping least), so names never
+   * sit on the ticks or on each other.
+   */
+  label(parent, text, sx, sy, clearance, attributes = {}) {
+    const element = svg('text', { ...attributes, x: sx, y: sy, 'text-anchor': 'middle' }, parent, text);
+    // Hidden plans have no layout: estimate the box from the font size then.
+    const em = FONT_PX * this.px;
+    const box = boxOf(element) ?? { x: sx - 0.3 * em * text.length, y: sy - 0.9 * em, width: 0.6 * em * text.length, height: 1.2 * em };
+    const halfW = box.width / 2;
+    const halfH = box.height / 2;
+    // The baseline sits this far below the text's visual centre.
+    const baseline = sy - (box.y + halfH);
+    const gap = LABEL_GAP_PX * this.px;
+    const [vx, vy, vw, vh] = this.viewBox;
+    let best = null;
+    const [ax, ay] = [clearance + halfW, clearance + halfH];
+    const [bx, by] = [clearance * Math.SQRT1_2 + halfW, clearance * Math.SQRT1_2 + halfH];
+    const sides = [[0, -ay], [0, ay], [ax, 0], [-ax, 0], [bx, -by], [-bx, -by], [bx, by], [-bx, by]];
+    for (const [dx, dy] of sides) {
+      const placed = { x: sx + dx - halfW - gap, y: sy + dy - halfH - gap, width: box.width + 2 * gap, height: box.height + 2 * gap };
+      const outside = placed.x < vx || placed.y < vy || placed.x + placed.width > vx + vw || placed.y + placed.height > vy + vh;
+      const overlap = this.taken.reduce((sum, other) => sum + overlapArea(placed, other), outside ? placed.width * placed.height : 0);
+      if (!best || overlap < best.overlap) best = { cx: sx + dx, cy: sy + dy, overlap };
+      if (overlap === 0) break;
+    }
+    element.setAttribute('x', best.cx.toFixed(2));
+    element.setAttribute('y', (best.cy + baseline).toFixed(2));
+    this.taken.push({ x: best.cx - halfW, y: best.cy - halfH, width: box.width, height: box.height });
+    return element;
+  }
+
+  /** Walls, zones and landmarks of the site's GeoJSON plan (see `planFeatures`). */
+  drawFeatures({ walls, zones, landmarks }) {
+    const px = this.px;
+    const layer = this.layers.plan;
+    for (const zone of zones) {
+      const group = svg('g', { class: 'zone', 'data-zone': zone.name }, layer);
+      svg('title', {}, group, `Zone ${zone.name}`);
+      const d = zone.rings.map((ring) => `M${this.points(ring).replace(/ /g, 'L')}Z`).join('');
+      svg('path', { class: 'zone-area', d, 'fill-rule': 'evenodd' }, group);
+    }
+    for (const wall of walls) {
+      svg('polyline', { class: 'wall', points: this.points(wall) }, layer);
+    }
+    // Named after the walls are drawn, so the names lie on top.
+    for (const zone of zones) {
+      const [cx, cy] = this.pt(...ringCentroid(zone.rings[0]));
+      this.label(layer, zone.name, cx, cy, 0, { class: 'zone-name', 'data-zone-name': zone.name });
+    }
+    for (const landmark of landmarks) {
+      const [sx, sy] = this.pt(landmark.x, landmark.y);
+      const s = 6 * px;
+      const group = svg('g', { class: 'landmark', 'data-landmark': landmark.name }, layer);
+      svg('title', {}, group, `Landmark ${landmark.name} at x ${landmark.x} m, y ${landmark.y} m`);
+      svg('path', { class: 'landmark-mark', d: `M${sx - s} ${sy - s}L${sx + s} ${sy + s}M${sx - s} ${sy + s}L${sx + s} ${sy - s}` }, group);
+      this.label(group, landmark.name, sx, sy, s + 3 * px, { class: 'landmark-name' });
+    }
+  }
+}
+
+/**
+ * A GeoJSON floor plan as the page draws it: LineStrings are walls, named Polygons zones
+ * (their rings) and named Points landmarks, in site metres. Anything else is left out.
+ */
+export function planFeatures(plan) {
+  const walls = [];
+  const zones = [];
+  const landmarks = [];
+  for (const feature of (plan && plan.features) || []) {
+    const geometry = feature && feature.geometry;
+    if (!geometry) continue;
+    const name = feature.properties && typeof feature.properties.name === 'string' ? feature.properties.name : null;
+    if (geometry.type === 'LineString') walls.push(geometry.coordinates);
+    else if (geometry.type === 'Polygon' && name) zones.push({ name, rings: geometry.coordinates });
+    else if (geometry.type === 'Point' && name) {
+      landmarks.push({ name, x: geometry.coordinates[0], y: geometry.coordinates[1] });
+    }
+  }
+  return { walls, zones, landmarks };
+}
+
+/** The area centroid of a closed ring, falling back to its vertices' mean when it has no area. */
+function ringCentroid(ring) {
+  let twice = 0;
+  let cx = 0;
+  let cy = 0;
+  for (let i = 0; i + 1 < ring.length; i += 1) {
+    const [x0, y0] = ring[i];
+    const [x1, y1] = ring[i + 1];
+    const cross = x0 * y1 - x1 * y0;
+    twice += cross;
+    cx += (x0 + x1) * cross;
+    cy += (y0 + y1) * cross;
+  }
+  if (Math.abs(twice) < 1e-12) {
+    const n = ring.length;
+    return [ring.reduce((sum, p) => sum + p[0], 0) / n, ring.reduce((sum, p) => sum + p[1], 0) / n];
+  }
+  return [cx / (3 * twice), cy / (3 * twice)];
+}
+
+/** An SVG element's box in user units, or null while it is not rendered. */
+function boxOf(element) {
+  try {
+    const box = element.getBBox();
+    return box.width > 0 || box.height > 0 ? { x: box.x, y: box.y, width: box.width, height: box.height } : null;
+  } catch {
+    return null;
+  }
+}
+
+function overlapArea(a, b) {
+  const w = Math.min(a.x + a.width, b.x + b.width) - Math.max(a.x, b.x);
+  const h = Math.min(a.y + a.height, b.y + b.height) - Math.max(a.y, b.y);
+  return w > 0 && h > 0 ? w * h : 0;
 }
 
 function formatTick(value) {

@@ -7,6 +7,9 @@ export const dbm = (value) => (Number.isFinite(value) ? `${value.toFixed(1)} dBm
 
 export const millis = (value) => (Number.isFinite(value) ? `${value.toFixed(value < 10 ? 2 : 1)} ms` : '—');
 
+/** "1 camera", "2 cameras": a count with its noun in the right number. */
+export const counted = (count, singular, plural = `${singular}s`) => `${count} ${count === 1 ? singular : plural}`;
+
 /** "12 s ago" style age of an RFC 3339 timestamp; "never" for null. */
 export function ago(timestamp, now = Date.now()) {
   if (!timestamp) return 'never';

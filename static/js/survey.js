@@ -1,10 +1,11 @@
-// The survey page (GET /survey): choose or create a site, walk the grid of reference points
-// capturing a fingerprint at each, and watch the survey's coverage and accuracy grow.
+// The survey page (GET /survey): choose or create a site, import its floor plan, walk the grid
+// of reference points capturing a fingerprint at each, and watch the survey's coverage and
+// accuracy grow.
 
 import { api } from './api.js';
 import { CaptureController } from './capture.js';
-import { FloorPlan } from './floorplan.js';
-import { deltaOf, html, metres } from './format.js';
+import { FloorPlan, planFeatures } from './floorplan.js';
+import { counted, deltaOf, html, metres } from './format.js';
 import { siteChooser } from './sites.js';
 import { ErrorMap, HeatMap } from './survey-maps.js';
 import { SurveyGrid } from './survey-grid.js';
@@ -17,6 +18,7 @@ const state = {
   readers: [],
   fingerprints: [],
   evaluation: null,
+  features: planFeatures(null),
 };
 
 const stored = {
@@ -61,6 +63,7 @@ function showOk(element, text) {
 
 const surveyPlan = new FloorPlan($('survey-plan'), { label: 'Floor plan with the survey grid', role: 'group' });
 const grid = new SurveyGrid(surveyPlan, { onActivate: (point) => capturePoint(point) });
+surveyPlan.onDraw(() => surveyPlan.drawFeatures(state.features));
 const heatPlan = new FloorPlan($('heat-plan'), { label: 'RSSI heatmap for the chosen reader' });
 const heatMap = new HeatMap(heatPlan, $('heat-legend'));
 const evalPlan = new FloorPlan($('eval-plan'), { label: 'Leave-one-out error of each fingerprint' });
@@ -122,6 +125,13 @@ function renderSiteSummary() {
   $('site-summary').textContent =
     `${site.width_m} m × ${site.length_m} m, ${state.readers.length} ${state.readers.length === 1 ? 'reader' : 'readers'}, ` +
     `K ${site.k}, ${site.weighting} weighting, ${site.window_ms} ms window, delta ${delta}.`;
+}
+
+function renderFloorplan() {
+  const { walls, zones, landmarks } = state.features;
+  const parts = [counted(zones.length, 'zone'), counted(landmarks.length, 'landmark'), counted(walls.length, 'wall')];
+  $('floorplan-count').textContent = walls.length + zones.length + landmarks.length ? parts.join(', ') : 'none';
+  surveyPlan.redraw();
 }
 
 function renderReaders() {
@@ -329,7 +339,9 @@ async function selectSite(site) {
   state.readers = [];
   state.fingerprints = [];
   state.evaluation = null;
+  state.features = planFeatures(null);
   $('site-message').textContent = '';
+  $('floorplan-message').textContent = '';
   if (!site) {
     renderSiteSummary();
     $('new-site').open = true;
@@ -339,11 +351,13 @@ async function selectSite(site) {
   $('cell-size').value = stored.get(`cell.${site.id}`, String(DEFAULT_CELL_M));
   if (!stored.get('duration_ms', null)) $('capture-duration').value = site.window_ms || 1000;
   for (const plan of [surveyPlan, heatPlan, evalPlan]) plan.setSite(site);
-  try {
-    state.readers = await api.readers(site.id);
-  } catch (error) {
-    showError($('site-message'), error);
-  }
+  const [readers, floorplan] = await Promise.allSettled([api.readers(site.id), api.floorplan(site.id)]);
+  if (!state.site || state.site.id !== site.id) return;
+  if (readers.status === 'fulfilled') state.readers = readers.value;
+  else showError($('site-message'), readers.reason);
+  if (floorplan.status === 'fulfilled') state.features = planFeatures(floorplan.value);
+  else showError($('floorplan-message'), floorplan.reason);
+  renderFloorplan();
   if (state.readers.length === 0) $('readers-box').open = true;
   renderReaders();
   renderSiteSummary();
@@ -496,6 +510,35 @@ $('import-form').addEventListener('submit', async (event) => {
     await loadFingerprints();
   } catch (error) {
     showError($('import-message'), error);
+  }
+});
+
+$('floorplan-form').addEventListener('submit', async (event) => {
+  event.preventDefault();
+  if (!state.site) return;
+  const site = state.site;
+  const message = $('floorplan-message');
+  const file = $('floorplan-file').files[0];
+  if (!file) {
+    showError(message, new Error('Choose a GeoJSON file first.'));
+    return;
+  }
+  let plan;
+  try {
+    plan = JSON.parse(await file.text());
+  } catch (error) {
+    showError(message, new Error(`${file.name} is not JSON: ${error.message}`));
+    return;
+  }
+  try {
+    const stored = await api.putFloorplan(site.id, plan);
+    if (!state.site || state.site.id !== site.id) return;
+    state.features = planFeatures(stored);
+    renderFloorplan();
+    showOk(message, `Imported the plan from ${file.name}: ${$('floorplan-count').textContent}.`);
+  } catch (error) {
+    // The server names what is wrong (a ring not closed, a name used twice, a position off the floor).
+    showError(message, new Error(`${file.name} was not imported: ${error.message}`));
   }
 });
 

@@ -521,3 +521,68 @@ async fn a_full_queue_answers_503_with_retry_after() {
         "and some get through"
     );
 }
+
+/// A page that opens between frames asks for the camera's latest result instead of waiting for
+/// the next frame event (#14).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_latest_frame_of_a_camera_is_its_newest_processed_one() {
+    let app = spawn_app().await;
+    let site = app
+        .create_site_with(json!({"name": "paper", "width_m": 4.8, "length_m": 2.4}))
+        .await;
+    let camera = app
+        .post_ok(
+            &format!("/api/v1/sites/{site}/cameras"),
+            &camera_json(&SceneConfig::default()),
+            StatusCode::CREATED,
+        )
+        .await["id"]
+        .as_i64()
+        .unwrap();
+    let latest = format!("/api/v1/cameras/{camera}/frames/latest");
+    let detail = assert_problem(app.get(&latest).await, StatusCode::NOT_FOUND).await;
+    assert!(detail.contains("no processed frame"), "{detail}");
+    let detail = assert_problem(
+        app.get("/api/v1/cameras/999/frames/latest").await,
+        StatusCode::NOT_FOUND,
+    )
+    .await;
+    assert!(detail.contains("camera"), "{detail}");
+
+    let rgb = png(DynamicImage::ImageRgb8(RgbImage::new(640, 480)));
+    let mut results = Vec::new();
+    for _ in 0..2 {
+        let response = app
+            .client
+            .post(app.url(&format!("/api/v1/cameras/{camera}/frames?wait=true")))
+            .multipart(Form::new().part("rgb", Part::bytes(rgb.clone())))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        results.push(response.json::<Value>().await.unwrap());
+    }
+    let answer = app.get(&latest).await;
+    assert_eq!(answer.status(), StatusCode::OK);
+    assert_eq!(answer.headers()["content-type"], "application/json");
+    let answer: Value = answer.json().await.unwrap();
+    assert_eq!(answer, results[1], "the newer of the two frames, as it was answered");
+    assert_ne!(answer["frame_id"], results[0]["frame_id"]);
+
+    // A frame still queued is not the latest result: only processed frames are.
+    let queued = app
+        .client
+        .post(app.url(&format!("/api/v1/cameras/{camera}/frames")))
+        .multipart(Form::new().part("rgb", Part::bytes(rgb)))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(queued.status(), StatusCode::ACCEPTED);
+    let queued_id = queued.json::<Value>().await.unwrap()["frame_id"].clone();
+    let newest: Value = app.get_ok(&latest).await;
+    assert_eq!(newest["status"], "done", "{newest}");
+    assert!(
+        newest["frame_id"] == results[1]["frame_id"] || newest["frame_id"] == queued_id,
+        "{newest}"
+    );
+}

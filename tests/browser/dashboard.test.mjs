@@ -1,6 +1,8 @@
 // The dashboard, driven with a real server: readings posted through the API move an object's
 // RFID fix between two reference points and its marker follows over the WebSocket; the
-// connection indicator recovers when the server comes back.
+// connection indicator recovers when the server comes back; the floor plan's walls, zones and
+// landmarks are drawn; a camera card shows the latest frame at once; and the page fits a phone
+// and a dark screen without clipping.
 
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
@@ -216,5 +218,171 @@ test('the connection indicator reconnects by itself when the server returns', { 
   const point = REFERENCE_POINTS[2];
   await postReadings(site.id, point.rssi, Date.now());
   await markerAt(page, object.id, point);
+  assert.deepEqual(browser.errors, []);
+});
+
+/** A plan with a zone, a wall and landmarks on the floor's edges, where names meet the ticks. */
+const HOME_PLAN = {
+  type: 'FeatureCollection',
+  features: [
+    { type: 'Feature', properties: { name: 'living room' }, geometry: { type: 'Polygon', coordinates: [[[0, 0], [3, 0], [3, 2.4], [0, 2.4], [0, 0]]] } },
+    { type: 'Feature', properties: { name: 'kitchen' }, geometry: { type: 'Polygon', coordinates: [[[3, 0], [4.8, 0], [4.8, 2.4], [3, 2.4], [3, 0]]] } },
+    { type: 'Feature', properties: {}, geometry: { type: 'LineString', coordinates: [[3, 0], [3, 1.6]] } },
+    { type: 'Feature', properties: { name: 'front door' }, geometry: { type: 'Point', coordinates: [0, 1.2] } },
+    { type: 'Feature', properties: { name: 'sofa' }, geometry: { type: 'Point', coordinates: [1.6, 0] } },
+  ],
+};
+
+test("the floor plan's walls, zones and landmarks are drawn and described", { timeout: 30_000 }, async () => {
+  const { site } = await createLabSite(server.api, { name: 'Plan lab' });
+  await server.api.put(`/api/v1/sites/${site.id}/floorplan`, HOME_PLAN);
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  const livingRoom = page.locator('#dashboard-plan .zone[data-zone="living room"]');
+  await livingRoom.waitFor();
+  assert.equal(await page.locator('#dashboard-plan .zone').count(), 2);
+  assert.equal(await page.locator('#dashboard-plan .wall').count(), 1);
+  assert.equal(await page.locator('#dashboard-plan .landmark').count(), 2);
+  // The zone's outline is the polygon, in SVG centimetres with y flipped (floorplan.js).
+  assert.equal(await livingRoom.locator('.zone-area').getAttribute('d'), 'M0.0,240.0L300.0,240.0L300.0,0.0L0.0,0.0L0.0,240.0Z');
+  assert.equal(await page.locator('#dashboard-plan .wall').getAttribute('points'), '300.0,240.0 300.0,80.0');
+  assert.equal(await page.locator('#dashboard-plan .landmark[data-landmark="sofa"] text').textContent(), 'sofa');
+  assert.match(
+    await page.locator('#dashboard-plan svg').getAttribute('aria-label'),
+    /2 zones \(living room, kitchen\), 2 landmarks \(front door, sofa\), 3 readers, 0 reference points, 0 cameras/,
+  );
+  assert.deepEqual(browser.errors, []);
+});
+
+test('a camera card shows the latest frame as soon as the page opens', { timeout: 60_000 }, async (t) => {
+  const { site } = await createLabSite(server.api, { name: 'Fresh load lab' });
+  const camera = await createIfServed(t, 'cameras', `/api/v1/sites/${site.id}/cameras`, kinect());
+  if (!camera) return;
+  const form = new FormData();
+  form.append('rgb', new Blob([scenePng(zlib, 640, 480)], { type: 'image/png' }), 'frame.png');
+  const result = await server.api.post(`/api/v1/cameras/${camera.id}/frames?wait=true`, form);
+  // No frame follows: the stream only carries frames made after the page connected.
+  const { page } = browser;
+  await page.goto(`${server.url}/?site=${site.id}`);
+  const card = page.locator(`.camera-card[data-camera="${camera.id}"]`);
+  await eventually(async () => new RegExp(`Frame ${result.frame_id}:`).test(await card.textContent()), { what: 'the latest frame on the card' });
+  assert.equal(await card.locator('.detections li').count(), result.detections.length);
+  assert.match(await card.locator('[data-stage="total"]').textContent(), /^\d+\.\d+ ms$/);
+  assert.deepEqual(browser.errors, []);
+});
+
+/**
+ * What does not fit, measured in the page: sideways scrolling of the page or of a table,
+ * table cells and badges cut off by their table's scroll box or their own width, plan text
+ * outside the picture, and plan labels drawn over each other or over the axes' ticks.
+ */
+function layoutProblems() {
+  const problems = [];
+  const root = document.documentElement;
+  if (root.scrollWidth > root.clientWidth) problems.push(`the page scrolls sideways by ${root.scrollWidth - root.clientWidth} px`);
+  for (const wrap of document.querySelectorAll('.table-wrap')) {
+    const name = wrap.querySelector('caption')?.textContent.trim() ?? 'a table';
+    if (wrap.scrollWidth > wrap.clientWidth) problems.push(`${name} scrolls sideways by ${wrap.scrollWidth - wrap.clientWidth} px`);
+    const edge = wrap.getBoundingClientRect();
+    for (const cell of wrap.querySelectorAll('th, td, .badge, .hint')) {
+      if (cell.closest('caption')) continue;
+      const box = cell.getBoundingClientRect();
+      const text = cell.textContent.trim();
+      if (box.right > edge.right + 0.5 || box.left < edge.left - 0.5) problems.push(`"${text}" (${name}) is cut off by the table's edge`);
+      if (cell.scrollWidth > cell.clientWidth + 0.5) problems.push(`"${text}" (${name}) overflows its ${cell.tagName.toLowerCase()} by ${cell.scrollWidth - cell.clientWidth} px`);
+    }
+  }
+  for (const svg of document.querySelectorAll('svg.floorplan')) {
+    const frame = svg.getBoundingClientRect();
+    const texts = [...svg.querySelectorAll('text')].map((element) => ({ text: element.textContent, box: element.getBoundingClientRect(), axis: !!element.closest('.axis') }));
+    for (const { text, box } of texts) {
+      if (box.left < frame.left - 0.5 || box.right > frame.right + 0.5 || box.top < frame.top - 0.5 || box.bottom > frame.bottom + 0.5) {
+        problems.push(`plan text "${text}" is clipped by the picture's edge`);
+      }
+    }
+    const overlap = (a, b) => Math.min(a.right, b.right) - Math.max(a.left, b.left) > 1 && Math.min(a.bottom, b.bottom) - Math.max(a.top, b.top) > 1;
+    for (let i = 0; i < texts.length; i += 1) {
+      for (let j = i + 1; j < texts.length; j += 1) {
+        if (texts[i].axis && texts[j].axis) continue;
+        if (overlap(texts[i].box, texts[j].box)) problems.push(`plan labels "${texts[i].text}" and "${texts[j].text}" overlap`);
+      }
+    }
+  }
+  return problems;
+}
+
+/** A site with everything the dashboard shows: plan, readers, points, a located guitar, a camera with a frame, a failing device. */
+async function setUpFullSite(t, name) {
+  const { site, object } = await setUpSite(name);
+  await server.api.put(`/api/v1/sites/${site.id}/floorplan`, HOME_PLAN);
+  const camera = await createIfServed(t, 'cameras', `/api/v1/sites/${site.id}/cameras`, kinect());
+  if (!camera) return null;
+  // Nothing listens on port 1, so the device reports why it cannot connect.
+  await server.api.post(`/api/v1/sites/${site.id}/devices`, { name: 'hall reader', kind: 'llrp', host: '127.0.0.1', port: 1, antennas: { 1: 'A', 2: 'B' } });
+  await postReadings(site.id, REFERENCE_POINTS[2].rssi, Date.now() - 2000);
+  const form = new FormData();
+  form.append('rgb', new Blob([scenePng(zlib, 640, 480)], { type: 'image/png' }), 'frame.png');
+  await server.api.post(`/api/v1/cameras/${camera.id}/frames?wait=true`, form);
+  return { site, object, camera };
+}
+
+/** Opens the dashboard and waits for the guitar's row, the camera's frame and the device's row. */
+async function openFull(page, { site, object, camera }) {
+  await page.goto(`${server.url}/?site=${site.id}`);
+  await page.locator(`#dashboard-plan .object[data-object="${object.id}"]`).waitFor();
+  await page.locator(`#object-rows tr[data-object="${object.id}"] .badge`).waitFor();
+  await eventually(async () => /Frame \d+:/.test(await page.locator(`.camera-card[data-camera="${camera.id}"]`).textContent()), { what: 'frame on the card' });
+  await page.locator('#device-rows tr[data-device]').waitFor();
+  await page.locator('#dashboard-plan .zone').first().waitFor();
+}
+
+test('the dashboard fits a phone screen: no column, name or device text is cut off', { timeout: 60_000 }, async (t) => {
+  const full = await setUpFullSite(t, 'Phone dashboard');
+  if (!full) return;
+  const page = await browser.context.newPage();
+  try {
+    await page.setViewportSize({ width: 390, height: 844 });
+    await openFull(page, full);
+    assert.deepEqual(await page.evaluate(layoutProblems), []);
+    // The Seen column is there and readable, and the name whole.
+    const row = page.locator(`#object-rows tr[data-object="${full.object.id}"]`);
+    assert.equal(await row.locator('th').textContent(), 'guitar');
+    assert.match(await row.locator('td').last().textContent(), /\d+ s ago/);
+    assert.ok(await page.getByRole('columnheader', { name: 'Seen' }).isVisible());
+    // One camera, three readers: each counted in the right number.
+    const summary = await page.locator('#site-summary').textContent();
+    assert.match(summary, /3 readers, 4 reference points, 1 camera, delta/);
+    assert.match(await page.locator('#dashboard-plan svg').getAttribute('aria-label'), /1 camera, 1 located object\./);
+    await screenshot(page, 'dashboard-phone');
+  } finally {
+    await page.close();
+  }
+  assert.deepEqual(browser.errors, []);
+});
+
+test('the dashboard in dark mode keeps the widest source label inside its table', { timeout: 60_000 }, async (t) => {
+  const full = await setUpFullSite(t, 'Dark dashboard');
+  if (!full) return;
+  const page = await browser.context.newPage();
+  try {
+    await page.emulateMedia({ colorScheme: 'dark' });
+    await page.setViewportSize({ width: 1280, height: 900 });
+    // An RGB fix needs a trained detector, a minute of training; the layout needs only its
+    // label, the widest of the sources, so the server's own answer is shown with that source.
+    await page.route(`**/api/v1/sites/${full.site.id}/objects`, async (route) => {
+      const response = await route.fetch();
+      const objects = await response.json();
+      for (const object of objects) if (object.location) object.location.source = 'rgb';
+      await route.fulfill({ response, json: objects });
+    });
+    await openFull(page, full);
+    assert.equal(await page.evaluate(() => matchMedia('(prefers-color-scheme: dark)').matches), true);
+    assert.equal(await page.evaluate(() => getComputedStyle(document.body).backgroundColor), 'rgb(0, 0, 0)');
+    assert.equal(await page.locator(`#object-rows tr[data-object="${full.object.id}"] .badge`).textContent(), 'camera (RGB)');
+    assert.deepEqual(await page.evaluate(layoutProblems), []);
+    await screenshot(page, 'dashboard-dark');
+  } finally {
+    await page.close();
+  }
   assert.deepEqual(browser.errors, []);
 });
