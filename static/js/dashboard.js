@@ -249,22 +249,22 @@ async function loadDevices(generation) {
     $('device-rows').replaceChildren(
       ...(devices.length === 0
         ? [html('tr', {}, html('td', { colspan: 5, class: 'empty' }, 'No devices: readings arrive through the API.'))]
-        : devices.map((device) =>
+        : devices.flatMap((device) => [
             html(
               'tr',
               { 'data-device': device.id },
               html('th', { scope: 'row' }, device.name, html('span', { class: 'hint' }, device.kind)),
-              html(
-                'td',
-                {},
-                html('span', { class: `badge status-${device.status}` }, device.status),
-                device.last_error ? html('span', { class: 'hint' }, device.last_error) : null,
-              ),
+              html('td', {}, html('span', { class: `badge status-${device.status}` }, device.status)),
               html('td', { class: 'num' }, Number.isFinite(device.reads_per_s) ? device.reads_per_s.toFixed(1) : '—'),
               html('td', { class: 'num' }, device.reads_total ?? '—'),
               html('td', {}, ago(device.last_report_at, now)),
             ),
-          )),
+            // The error is a sentence: a row of its own gives it the table's width, where a
+            // column would squeeze it and push the last columns off a phone's screen.
+            device.last_error
+              ? html('tr', { class: 'device-error', 'data-device-error': device.id }, html('td', { colspan: 5, class: 'hint' }, `${device.name}: ${device.last_error}`))
+              : null,
+          ].filter(Boolean))),
     );
     $('devices-message').textContent = '';
   } catch (error) {

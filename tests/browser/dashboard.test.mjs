@@ -343,6 +343,7 @@ test('the dashboard fits a phone screen: no column, name or device text is cut o
   try {
     await page.setViewportSize({ width: 390, height: 844 });
     await openFull(page, full);
+    await screenshot(page, 'dashboard-phone');
     assert.deepEqual(await page.evaluate(layoutProblems), []);
     // The Seen column is there and readable, and the name whole.
     const row = page.locator(`#object-rows tr[data-object="${full.object.id}"]`);
@@ -353,7 +354,6 @@ test('the dashboard fits a phone screen: no column, name or device text is cut o
     const summary = await page.locator('#site-summary').textContent();
     assert.match(summary, /3 readers, 4 reference points, 1 camera, delta/);
     assert.match(await page.locator('#dashboard-plan svg').getAttribute('aria-label'), /1 camera, 1 located object\./);
-    await screenshot(page, 'dashboard-phone');
   } finally {
     await page.close();
   }
@@ -379,8 +379,8 @@ test('the dashboard in dark mode keeps the widest source label inside its table'
     assert.equal(await page.evaluate(() => matchMedia('(prefers-color-scheme: dark)').matches), true);
     assert.equal(await page.evaluate(() => getComputedStyle(document.body).backgroundColor), 'rgb(0, 0, 0)');
     assert.equal(await page.locator(`#object-rows tr[data-object="${full.object.id}"] .badge`).textContent(), 'camera (RGB)');
-    assert.deepEqual(await page.evaluate(layoutProblems), []);
     await screenshot(page, 'dashboard-dark');
+    assert.deepEqual(await page.evaluate(layoutProblems), []);
   } finally {
     await page.close();
   }
