@@ -265,3 +265,60 @@ test('the page opens on a survey that exists, draws the worst lines only, and tu
   }
   assert.deepEqual(browser.errors, []);
 });
+
+test('a GeoJSON floor plan is imported from a file and drawn under the survey; a bad one says why', { timeout: 30_000 }, async () => {
+  const { site } = await createLabSite(server.api, { name: 'Plan import lab' });
+  const page = await browser.context.newPage();
+  try {
+    await page.goto(`${server.url}/survey?site=${site.id}`);
+    await page.locator('.survey-point').first().waitFor();
+    assert.equal(await page.locator('#floorplan-count').textContent(), 'none');
+    await page.locator('#floorplan-box > summary').click();
+    const file = (name, plan) => ({ name, mimeType: 'application/geo+json', buffer: Buffer.from(typeof plan === 'string' ? plan : JSON.stringify(plan)) });
+    const plan = {
+      type: 'FeatureCollection',
+      features: [
+        { type: 'Feature', properties: { name: 'studio' }, geometry: { type: 'Polygon', coordinates: [[[0, 0], [2.4, 0], [2.4, 2.4], [0, 2.4], [0, 0]]] } },
+        { type: 'Feature', properties: {}, geometry: { type: 'LineString', coordinates: [[2.4, 0], [2.4, 1.8]] } },
+        { type: 'Feature', properties: { name: 'desk' }, geometry: { type: 'Point', coordinates: [1.2, 2.0] } },
+      ],
+    };
+    await page.getByLabel('GeoJSON file').setInputFiles(file('home.geojson', plan));
+    await page.getByRole('button', { name: 'Import the plan' }).click();
+    const message = page.locator('#floorplan-message');
+    await eventually(async () => /Imported the plan from home\.geojson: 1 zone, 1 landmark, 1 wall/.test(await message.textContent()), { what: 'import message' });
+    assert.equal(await page.locator('#survey-plan .zone[data-zone="studio"]').count(), 1);
+    assert.equal(await page.locator('#survey-plan .wall').count(), 1);
+    assert.equal(await page.locator('#survey-plan .landmark[data-landmark="desk"]').count(), 1);
+    // The grid stays on top of the plan and usable.
+    assert.equal(await page.locator('.survey-point[tabindex="0"]').count(), 1);
+    assert.deepEqual(await server.api.get(`/api/v1/sites/${site.id}/floorplan`), plan);
+
+    // A ring that is not closed: the server's 422 detail is shown, and the stored plan stays.
+    const open = structuredClone(plan);
+    open.features[0].geometry.coordinates[0].pop();
+    await page.getByLabel('GeoJSON file').setInputFiles(file('open.geojson', open));
+    await page.getByRole('button', { name: 'Import the plan' }).click();
+    let detail = '';
+    try {
+      await server.api.put(`/api/v1/sites/${site.id}/floorplan`, open);
+    } catch (error) {
+      assert.equal(error.status, 422);
+      detail = error.message.replace(/^.*-> 422: /, '');
+    }
+    assert.ok(detail, 'the open ring is refused');
+    await eventually(async () => (await message.textContent()) === `open.geojson was not imported: ${detail}`, { what: 'the 422 detail' });
+    assert.match(await message.getAttribute('class'), /error/);
+    assert.equal(await page.locator('#survey-plan .zone').count(), 1);
+    assert.deepEqual(await server.api.get(`/api/v1/sites/${site.id}/floorplan`), plan);
+
+    // Not JSON at all is caught before it is sent.
+    await page.getByLabel('GeoJSON file').setInputFiles(file('notes.txt', 'walls: 3'));
+    await page.getByRole('button', { name: 'Import the plan' }).click();
+    await eventually(async () => /^notes\.txt is not JSON: /.test(await message.textContent()), { what: 'the JSON error' });
+    await screenshot(page, 'survey-floorplan');
+  } finally {
+    await page.close();
+  }
+  assert.deepEqual(browser.errors, []);
+});
