@@ -155,7 +155,10 @@ pub async fn get(
     params(("camera" = i64, Path)),
     responses((status = 200, description = "The result of the camera's newest processed frame, as its frame event carried it", body = FrameResult),
               (status = 404, description = "No such camera, or no frame processed yet", body = Problem)))]
-pub async fn latest(State(state): State<AppState>, Path(camera_id): Path<i64>) -> ApiResult<Response> {
+pub async fn latest(
+    State(state): State<AppState>,
+    Path(camera_id): Path<i64>,
+) -> ApiResult<Response> {
     let json = frames::latest_result(&state, camera_id).await?;
     Ok(([(header::CONTENT_TYPE, "application/json")], json).into_response())
 }

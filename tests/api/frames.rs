@@ -566,7 +566,10 @@ async fn the_latest_frame_of_a_camera_is_its_newest_processed_one() {
     assert_eq!(answer.status(), StatusCode::OK);
     assert_eq!(answer.headers()["content-type"], "application/json");
     let answer: Value = answer.json().await.unwrap();
-    assert_eq!(answer, results[1], "the newer of the two frames, as it was answered");
+    assert_eq!(
+        answer, results[1],
+        "the newer of the two frames, as it was answered"
+    );
     assert_ne!(answer["frame_id"], results[0]["frame_id"]);
 
     // A frame still queued is not the latest result: only processed frames are.
