@@ -208,6 +208,57 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/cameras/{camera}/frames/latest:
+    get:
+      tags:
+      - frames
+      operationId: frames_latest
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The result of the camera's newest processed frame, as its frame event carried it
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FrameResult'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such camera, or no frame processed yet
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/cameras/{camera}/frames/{frame}:
     get:
       tags:
