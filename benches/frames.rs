@@ -59,7 +59,7 @@ fn frames(c: &mut Criterion) {
             },
             ..tagsight::app::Settings::default()
         };
-        tagsight::app::spawn_with(listener, &dir.path().join("bench.db"), settings)
+        tagsight::app::spawn_with(listener, &dir.path().join("bench.db").into(), settings)
             .await
             .unwrap()
     });

@@ -101,7 +101,7 @@ fn ingest(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let server = server_runtime.block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        tagsight::app::spawn(listener, &dir.path().join("bench.db"))
+        tagsight::app::spawn(listener, &dir.path().join("bench.db").into())
             .await
             .unwrap()
     });

@@ -25,7 +25,7 @@ use crate::metrics::Metrics;
 use crate::mqtt::{self, MqttTarget};
 pub use crate::state::AppState;
 use crate::state::{Guard, StreamThreads};
-use crate::store::{Store, StoreError};
+use crate::store::{Database, Store, StoreError};
 use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::llrp::LlrpDevices;
@@ -199,13 +199,13 @@ impl Default for Settings {
     }
 }
 
-/// Builds the state over the database at `database`.
-pub async fn state(database: &Path) -> Result<(AppState, watch::Sender<bool>), StoreError> {
+/// Builds the state over `database`.
+pub async fn state(database: &Database) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     state_with(database, Settings::default()).await
 }
 
 pub async fn state_with(
-    database: &Path,
+    database: &Database,
     settings: Settings,
 ) -> Result<(AppState, watch::Sender<bool>), StoreError> {
     let store = Store::open(database).await?;
@@ -317,13 +317,13 @@ pub async fn bind(addr: std::net::SocketAddr) -> std::io::Result<TcpListener> {
     })
 }
 
-pub async fn spawn(listener: TcpListener, database: &Path) -> Result<Server, StartError> {
+pub async fn spawn(listener: TcpListener, database: &Database) -> Result<Server, StartError> {
     spawn_with(listener, database, Settings::default()).await
 }
 
 pub async fn spawn_with(
     listener: TcpListener,
-    database: &Path,
+    database: &Database,
     settings: Settings,
 ) -> Result<Server, StartError> {
     let addr = listener.local_addr()?;

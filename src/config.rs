@@ -12,7 +12,7 @@ use crate::events::DEFAULT_STREAM_RATE_HZ;
 use crate::ingest::network::{BadNetwork, Network, Networks};
 use crate::limits::{RateLimit, StreamCaps};
 use crate::mqtt::MqttTarget;
-use crate::store::TextEnum;
+use crate::store::{Database, TextEnum};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -37,11 +37,12 @@ pub enum Command {
     },
     /// Print the OpenAPI document (what openapi.yaml holds).
     Openapi,
-    /// Write a consistent copy of a database, even one a server is writing, to a new file.
+    /// Write a consistent copy of a SQLite database, even one a server is writing, to a new
+    /// file (for PostgreSQL, use pg_dump).
     Backup {
-        /// The database to copy.
+        /// The SQLite database to copy.
         #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
-        database: PathBuf,
+        database: Database,
         /// The copy; it must not exist yet.
         #[arg(long)]
         out: PathBuf,
@@ -86,8 +87,9 @@ pub enum Command {
 pub enum TokenCommand {
     /// Create a token; it is printed once, as the last line of stdout, and stored hashed.
     Create {
+        /// A SQLite file or sqlite:// URL, or a postgres:// URL.
         #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
-        database: PathBuf,
+        database: Database,
         /// admin, installer, device (one site), viewer or metrics (/metrics only).
         #[arg(long, value_parser = parse_role)]
         role: Role,
@@ -100,13 +102,15 @@ pub enum TokenCommand {
     },
     /// List tokens (never the tokens themselves).
     List {
+        /// A SQLite file or sqlite:// URL, or a postgres:// URL.
         #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
-        database: PathBuf,
+        database: Database,
     },
     /// Revoke a token by name; it stops working at once, also on a running server.
     Revoke {
+        /// A SQLite file or sqlite:// URL, or a postgres:// URL.
         #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
-        database: PathBuf,
+        database: Database,
         #[arg(long)]
         name: String,
     },
@@ -168,9 +172,10 @@ pub struct ServeArgs {
     /// Address to listen on.
     #[arg(long, env = "TAGSIGHT_BIND", default_value = "127.0.0.1:8080")]
     pub bind: SocketAddr,
-    /// SQLite database file, created if missing.
+    /// A SQLite file (created if missing) or sqlite:// URL, or a postgres://USER@HOST/DATABASE
+    /// URL for PostgreSQL.
     #[arg(long, env = "TAGSIGHT_DATABASE", default_value = "tagsight.db")]
-    pub database: PathBuf,
+    pub database: Database,
     /// Host names clients use to reach the server (comma-separated or repeated), beyond
     /// loopback names and the server's own addresses; other Host headers get 403.
     #[arg(long = "allowed-host", env = "TAGSIGHT_ALLOWED_HOSTS", value_parser = parse_list, action = clap::ArgAction::Append)]

@@ -313,7 +313,7 @@ async fn drive(
 pub async fn run(bind: SocketAddr, seed: u64) -> DemoResult<()> {
     let dir = tempfile::tempdir()?;
     let listener = crate::app::bind(bind).await?;
-    let server = crate::app::spawn(listener, &dir.path().join("demo.db")).await?;
+    let server = crate::app::spawn(listener, &dir.path().join("demo.db").into()).await?;
     let base = format!("http://{}", server.addr);
     println!("tagsight listening on {base}");
     let client = Client {

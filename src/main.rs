@@ -30,7 +30,7 @@ fn main() -> ExitCode {
             }
             Command::Backup { database, out } => tagsight::store::backup(&database, &out)
                 .await
-                .map(|()| println!("backed up {} to {}", database.display(), out.display()))
+                .map(|()| println!("backed up {database} to {}", out.display()))
                 .map_err(Into::into),
             Command::Demo { bind, seed } => tagsight::demo::run(bind, seed)
                 .await
@@ -158,7 +158,7 @@ async fn inspect_llrp(target: &str, seconds: u64) -> Result<(), Box<dyn std::err
     Ok(())
 }
 
-/// `tagsight token create | list | revoke`, straight on the database file.
+/// `tagsight token create | list | revoke`, straight on the database.
 async fn token(command: TokenCommand) -> Result<(), Box<dyn std::error::Error>> {
     use tagsight::service::tokens;
     use tagsight::store::Store;

@@ -3,11 +3,11 @@
 use chrono::{DateTime, Utc};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
-use sqlx::{Row, SqliteConnection};
 use utoipa::ToSchema;
 
+use super::backend::{Tx, on_pool, on_tx};
 use super::error::corrupt_json;
-use super::{Store, StoreResult};
+use super::{Store, StoreResult, time};
 use crate::geometry::{self, GeometryError, Intrinsics, Pose};
 
 /// Pinhole intrinsics in pixels with optional Brown-Conrady distortion [k1, k2, p1, p2, k3].
@@ -125,32 +125,51 @@ impl StoredCamera {
 const CAMERA_COLUMNS: &str =
     "id, site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at";
 
-fn camera_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<StoredCamera> {
-    Ok(StoredCamera {
-        id: row.try_get("id")?,
-        site_id: row.try_get("site_id")?,
-        name: row.try_get("name")?,
-        width: row.try_get::<i64, _>("width")? as u32,
-        height: row.try_get::<i64, _>("height")? as u32,
-        intrinsics: serde_json::from_str(row.try_get("intrinsics_json")?)
-            .map_err(corrupt_json("cameras", "intrinsics_json"))?,
-        world_to_camera: serde_json::from_str(row.try_get("pose_json")?)
-            .map_err(corrupt_json("cameras", "pose_json"))?,
-        depth_scale_m: row.try_get("depth_scale_m")?,
-        created_at: row.try_get("created_at")?,
-    })
+/// A camera as stored, its calibration still JSON.
+#[derive(sqlx::FromRow)]
+struct CameraRow {
+    id: i64,
+    site_id: i64,
+    name: String,
+    width: i64,
+    height: i64,
+    intrinsics_json: String,
+    pose_json: String,
+    depth_scale_m: f64,
+    created_at: DateTime<Utc>,
 }
 
-/// Inserts a camera on `conn` (the pool's, or an import's transaction).
+impl TryFrom<CameraRow> for StoredCamera {
+    type Error = super::StoreError;
+
+    fn try_from(row: CameraRow) -> StoreResult<Self> {
+        Ok(StoredCamera {
+            id: row.id,
+            site_id: row.site_id,
+            name: row.name,
+            width: row.width as u32,
+            height: row.height as u32,
+            intrinsics: serde_json::from_str(&row.intrinsics_json)
+                .map_err(corrupt_json("cameras", "intrinsics_json"))?,
+            world_to_camera: serde_json::from_str(&row.pose_json)
+                .map_err(corrupt_json("cameras", "pose_json"))?,
+            depth_scale_m: row.depth_scale_m,
+            created_at: row.created_at,
+        })
+    }
+}
+
+/// Inserts a camera in `tx` (its own, or an import's).
 pub(super) async fn insert_camera(
-    conn: &mut SqliteConnection,
+    tx: &mut Tx,
     site_id: i64,
     camera: &NewCamera,
 ) -> StoreResult<StoredCamera> {
-    let row = sqlx::query(&format!(
-            "INSERT INTO cameras (site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {CAMERA_COLUMNS}"
-        ))
+    let sql = format!(
+        "INSERT INTO cameras (site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {CAMERA_COLUMNS}"
+    );
+    let row = on_tx!(tx, conn => sqlx::query_as::<_, CameraRow>(&sql)
         .bind(site_id)
         .bind(&camera.name)
         .bind(i64::from(camera.width))
@@ -158,10 +177,10 @@ pub(super) async fn insert_camera(
         .bind(serde_json::to_string(&camera.intrinsics).expect("numbers serialise"))
         .bind(serde_json::to_string(&camera.world_to_camera).expect("numbers serialise"))
         .bind(camera.depth_scale_m)
-        .bind(Utc::now())
+        .bind(time::now())
         .fetch_one(conn)
-        .await?;
-    camera_from_row(&row)
+        .await?);
+    row.try_into()
 }
 
 impl Store {
@@ -170,34 +189,39 @@ impl Store {
         site_id: i64,
         camera: &NewCamera,
     ) -> StoreResult<StoredCamera> {
-        insert_camera(&mut *self.pool.acquire().await?, site_id, camera).await
+        let mut tx = self.pool.begin().await?;
+        let camera = insert_camera(&mut tx, site_id, camera).await?;
+        tx.commit().await?;
+        Ok(camera)
     }
 
     pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<StoredCamera>> {
-        let rows = sqlx::query(&format!(
-            "SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id"
-        ))
-        .bind(site_id)
-        .fetch_all(&self.pool)
-        .await?;
-        rows.iter().map(camera_from_row).collect()
+        let sql = format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id");
+        on_pool!(self, pool => sqlx::query_as::<_, CameraRow>(&sql)
+            .bind(site_id)
+            .fetch_all(pool)
+            .await?)
+        .into_iter()
+        .map(StoredCamera::try_from)
+        .collect()
     }
 
     pub async fn camera(&self, id: i64) -> StoreResult<Option<StoredCamera>> {
-        let row = sqlx::query(&format!(
-            "SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1"
-        ))
-        .bind(id)
-        .fetch_optional(&self.pool)
-        .await?;
-        row.as_ref().map(camera_from_row).transpose()
+        let sql = format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1");
+        on_pool!(self, pool => sqlx::query_as::<_, CameraRow>(&sql)
+            .bind(id)
+            .fetch_optional(pool)
+            .await?)
+        .map(StoredCamera::try_from)
+        .transpose()
     }
 
     pub async fn delete_camera(&self, id: i64) -> StoreResult<bool> {
-        let result = sqlx::query("DELETE FROM cameras WHERE id = $1")
+        let deleted = on_pool!(self, pool => sqlx::query("DELETE FROM cameras WHERE id = $1")
             .bind(id)
-            .execute(&self.pool)
-            .await?;
-        Ok(result.rows_affected() > 0)
+            .execute(pool)
+            .await?
+            .rows_affected());
+        Ok(deleted > 0)
     }
 }

@@ -4,8 +4,9 @@ use chrono::{DateTime, Utc};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use super::backend::on_pool;
 use super::text::decode_text;
-use super::{Store, StoreResult};
+use super::{Store, StoreResult, time};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -96,10 +97,11 @@ const CAPTURE_COLUMNS: &str = "id, site_id, epc, x, y, z, survey, duration_ms, s
 
 impl Store {
     pub async fn create_capture(&self, site_id: i64, capture: &NewCapture) -> StoreResult<Capture> {
-        let row = sqlx::query_as::<_, CaptureRow>(&format!(
+        let sql = format!(
             "INSERT INTO captures (site_id, epc, x, y, z, survey, duration_ms, status, started_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING {CAPTURE_COLUMNS}"
-        ))
+        );
+        let row = on_pool!(self, pool => sqlx::query_as::<_, CaptureRow>(&sql)
         .bind(site_id)
         .bind(&capture.epc)
         .bind(capture.x)
@@ -108,20 +110,19 @@ impl Store {
         .bind(&capture.survey)
         .bind(capture.duration_ms)
         .bind(CaptureStatus::Recording)
-        .bind(Utc::now())
-        .fetch_one(&self.pool)
-        .await?;
+        .bind(time::now())
+        .fetch_one(pool)
+        .await?);
         row.try_into()
     }
 
     pub async fn capture(&self, site_id: i64, id: i64) -> StoreResult<Option<Capture>> {
-        sqlx::query_as::<_, CaptureRow>(&format!(
-            "SELECT {CAPTURE_COLUMNS} FROM captures WHERE site_id = $1 AND id = $2"
-        ))
-        .bind(site_id)
-        .bind(id)
-        .fetch_optional(&self.pool)
-        .await?
+        let sql = format!("SELECT {CAPTURE_COLUMNS} FROM captures WHERE site_id = $1 AND id = $2");
+        on_pool!(self, pool => sqlx::query_as::<_, CaptureRow>(&sql)
+            .bind(site_id)
+            .bind(id)
+            .fetch_optional(pool)
+            .await?)
         .map(Capture::try_from)
         .transpose()
     }
@@ -135,27 +136,29 @@ impl Store {
         fingerprint_id: Option<i64>,
         error: Option<&str>,
     ) -> StoreResult<()> {
-        sqlx::query("UPDATE captures SET status = $2, reads = $3, fingerprint_id = $4, error = $5 WHERE id = $1")
-            .bind(id)
-            .bind(status)
-            .bind(reads)
-            .bind(fingerprint_id)
-            .bind(error)
-            .execute(&self.pool)
-            .await?;
+        on_pool!(self, pool => sqlx::query(
+            "UPDATE captures SET status = $2, reads = $3, fingerprint_id = $4, error = $5 WHERE id = $1",
+        )
+        .bind(id)
+        .bind(status)
+        .bind(reads)
+        .bind(fingerprint_id)
+        .bind(error)
+        .execute(pool)
+        .await?);
         Ok(())
     }
 
     /// Captures left recording by a previous run can never finish: mark them failed at start.
     pub async fn fail_interrupted_captures(&self) -> StoreResult<u64> {
-        let result = sqlx::query(
+        Ok(on_pool!(self, pool => sqlx::query(
             "UPDATE captures SET status = $1, error = 'the server restarted during the capture'
              WHERE status = $2",
         )
         .bind(CaptureStatus::Failed)
         .bind(CaptureStatus::Recording)
-        .execute(&self.pool)
-        .await?;
-        Ok(result.rows_affected())
+        .execute(pool)
+        .await?
+        .rows_affected()))
     }
 }

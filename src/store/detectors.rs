@@ -1,12 +1,11 @@
 //! Detector training samples and trained models, versioned per object.
 
-use chrono::Utc;
 use serde::{Deserialize, Serialize};
-use sqlx::{Row, SqliteConnection};
 use utoipa::ToSchema;
 
+use super::backend::{Tx, on_pool, on_tx};
 use super::text::decode_text;
-use super::{Store, StoreResult};
+use super::{Store, StoreResult, time};
 
 /// What a training image shows: the object from the front or the side, or not the object.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -44,22 +43,22 @@ pub struct SampleCounts {
 
 /// A trained detector version as stored: the model and its summary are JSON documents of the
 /// detector service.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, sqlx::FromRow)]
 pub struct StoredDetector {
     pub version: i64,
     pub model_json: String,
     pub summary_json: String,
 }
 
-/// Inserts the object's next detector version on `conn` (the pool's, or an import's
-/// transaction) and returns its version number.
+/// Inserts the object's next detector version in `tx` (its own, or an import's) and returns
+/// its version number.
 pub(super) async fn insert_detector(
-    conn: &mut SqliteConnection,
+    tx: &mut Tx,
     object_id: i64,
     model_json: &str,
     summary_json: &str,
 ) -> StoreResult<i64> {
-    Ok(sqlx::query_scalar(
+    Ok(on_tx!(tx, conn => sqlx::query_scalar(
         "INSERT INTO detectors (object_id, version, model_json, summary_json, created_at)
          VALUES ($1, (SELECT COALESCE(MAX(version), 0) + 1 FROM detectors WHERE object_id = $1), $2, $3, $4)
          RETURNING version",
@@ -67,9 +66,9 @@ pub(super) async fn insert_detector(
     .bind(object_id)
     .bind(model_json)
     .bind(summary_json)
-    .bind(Utc::now())
+    .bind(time::now())
     .fetch_one(conn)
-    .await?)
+    .await?))
 }
 
 impl Store {
@@ -80,9 +79,9 @@ impl Store {
         samples: &[(SampleLabel, u32, u32, Vec<u8>)],
     ) -> StoreResult<()> {
         let mut tx = self.pool.begin().await?;
-        let now = Utc::now();
+        let now = time::now();
         for (label, width, height, image) in samples {
-            sqlx::query(
+            on_tx!(&mut tx, conn => sqlx::query(
                 "INSERT INTO detector_samples (object_id, label, width, height, image, created_at)
                  VALUES ($1, $2, $3, $4, $5, $6)",
             )
@@ -92,24 +91,23 @@ impl Store {
             .bind(i64::from(*height))
             .bind(image)
             .bind(now)
-            .execute(&mut *tx)
-            .await?;
+            .execute(conn)
+            .await?);
         }
         tx.commit().await?;
         Ok(())
     }
 
     pub async fn sample_counts(&self, object_id: i64) -> StoreResult<SampleCounts> {
-        let rows = sqlx::query(
+        let rows: Vec<(String, i64)> = on_pool!(self, pool => sqlx::query_as(
             "SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label",
         )
         .bind(object_id)
-        .fetch_all(&self.pool)
-        .await?;
+        .fetch_all(pool)
+        .await?);
         let mut counts = SampleCounts::default();
-        for row in rows {
-            let n: i64 = row.try_get("n")?;
-            match decode_text("detector_samples", "label", row.try_get("label")?)? {
+        for (label, n) in rows {
+            match decode_text("detector_samples", "label", label)? {
                 SampleLabel::Frontal => counts.frontal = n,
                 SampleLabel::Side => counts.side = n,
                 SampleLabel::Negative => counts.negative = n,
@@ -119,17 +117,17 @@ impl Store {
     }
 
     pub async fn samples(&self, object_id: i64) -> StoreResult<Vec<Sample>> {
-        let rows = sqlx::query(
+        let rows: Vec<(String, Vec<u8>)> = on_pool!(self, pool => sqlx::query_as(
             "SELECT label, image FROM detector_samples WHERE object_id = $1 ORDER BY id",
         )
         .bind(object_id)
-        .fetch_all(&self.pool)
-        .await?;
-        rows.iter()
-            .map(|row| {
+        .fetch_all(pool)
+        .await?);
+        rows.into_iter()
+            .map(|(label, image)| {
                 Ok(Sample {
-                    label: decode_text("detector_samples", "label", row.try_get("label")?)?,
-                    image: row.try_get("image")?,
+                    label: decode_text("detector_samples", "label", label)?,
+                    image,
                 })
             })
             .collect()
@@ -142,30 +140,95 @@ impl Store {
         model_json: &str,
         summary_json: &str,
     ) -> StoreResult<i64> {
-        insert_detector(
-            &mut *self.pool.acquire().await?,
-            object_id,
-            model_json,
-            summary_json,
-        )
-        .await
+        let mut tx = self.pool.begin().await?;
+        let version = insert_detector(&mut tx, object_id, model_json, summary_json).await?;
+        tx.commit().await?;
+        Ok(version)
     }
+
     /// The newest detector of the object.
     pub async fn latest_detector(&self, object_id: i64) -> StoreResult<Option<StoredDetector>> {
-        let row = sqlx::query(
+        Ok(on_pool!(self, pool => sqlx::query_as::<_, StoredDetector>(
             "SELECT version, model_json, summary_json FROM detectors
              WHERE object_id = $1 ORDER BY version DESC LIMIT 1",
         )
         .bind(object_id)
-        .fetch_optional(&self.pool)
-        .await?;
-        row.map(|row| {
-            Ok(StoredDetector {
-                version: row.try_get("version")?,
-                model_json: row.try_get("model_json")?,
-                summary_json: row.try_get("summary_json")?,
-            })
-        })
-        .transpose()
+        .fetch_optional(pool)
+        .await?))
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_backends::{backend_tests, new_site};
+    use super::super::{NewObject, Window};
+    use super::*;
+
+    async fn an_object(store: &Store) -> i64 {
+        let site = store.create_site(&new_site("home")).await.unwrap().id;
+        let object = NewObject {
+            name: "guitar".into(),
+            tags: vec![],
+            width_m: 0.4,
+            height_m: 1.0,
+            window: Window {
+                width: 32,
+                height: 80,
+            },
+        };
+        store.create_object(site, &object).await.unwrap().id
+    }
+
+    /// Every byte value, a NUL among them, and an empty image come back as sent.
+    async fn sample_images_keep_every_byte(store: &Store) {
+        let object = an_object(store).await;
+        let every_byte: Vec<u8> = (0..=255).chain((0..=255).rev()).collect();
+        store
+            .add_samples(
+                object,
+                &[
+                    (SampleLabel::Frontal, 32, 80, every_byte.clone()),
+                    (SampleLabel::Negative, 1, 1, Vec::new()),
+                    (SampleLabel::Side, 32, 80, vec![0; 3]),
+                ],
+            )
+            .await
+            .unwrap();
+        let samples = store.samples(object).await.unwrap();
+        let got: Vec<(SampleLabel, Vec<u8>)> =
+            samples.into_iter().map(|s| (s.label, s.image)).collect();
+        assert_eq!(
+            got,
+            [
+                (SampleLabel::Frontal, every_byte),
+                (SampleLabel::Negative, Vec::new()),
+                (SampleLabel::Side, vec![0; 3]),
+            ]
+        );
+        assert_eq!(
+            store.sample_counts(object).await.unwrap(),
+            SampleCounts {
+                frontal: 1,
+                side: 1,
+                negative: 1
+            }
+        );
+    }
+
+    async fn detector_versions_count_up_and_the_newest_is_used(store: &Store) {
+        let object = an_object(store).await;
+        assert!(store.latest_detector(object).await.unwrap().is_none());
+        assert_eq!(store.save_detector(object, "{\"a\":1}", "{}").await.unwrap(), 1);
+        assert_eq!(store.save_detector(object, "{\"a\":2}", "{\"s\":2}").await.unwrap(), 2);
+        let latest = store.latest_detector(object).await.unwrap().unwrap();
+        assert_eq!(
+            (latest.version, &*latest.model_json, &*latest.summary_json),
+            (2, "{\"a\":2}", "{\"s\":2}")
+        );
+    }
+
+    backend_tests!(
+        sample_images_keep_every_byte,
+        detector_versions_count_up_and_the_newest_is_used
+    );
 }

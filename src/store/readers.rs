@@ -1,9 +1,9 @@
 //! Readers: the antennas whose RSSI make up a fingerprint's dimensions.
 
 use serde::Serialize;
-use sqlx::SqliteConnection;
 use utoipa::ToSchema;
 
+use super::backend::{Tx, on_pool, on_tx};
 use super::{Store, StoreResult};
 
 /// A fixed antenna at world position (x, y, z) metres.
@@ -25,13 +25,13 @@ pub struct NewReader {
     pub z: f64,
 }
 
-/// Inserts a reader on `conn` (the pool's, or an import's transaction).
+/// Inserts a reader in `tx` (its own, or an import's).
 pub(super) async fn insert_reader(
-    conn: &mut SqliteConnection,
+    tx: &mut Tx,
     site_id: i64,
     reader: &NewReader,
 ) -> StoreResult<Reader> {
-    Ok(sqlx::query_as::<_, Reader>(
+    Ok(on_tx!(tx, conn => sqlx::query_as::<_, Reader>(
         "INSERT INTO readers (site_id, name, x, y, z) VALUES ($1, $2, $3, $4, $5)
              RETURNING id, site_id, name, x, y, z",
     )
@@ -41,30 +41,64 @@ pub(super) async fn insert_reader(
     .bind(reader.y)
     .bind(reader.z)
     .fetch_one(conn)
-    .await?)
+    .await?))
 }
 
 impl Store {
     pub async fn create_reader(&self, site_id: i64, reader: &NewReader) -> StoreResult<Reader> {
-        insert_reader(&mut *self.pool.acquire().await?, site_id, reader).await
+        let mut tx = self.pool.begin().await?;
+        let reader = insert_reader(&mut tx, site_id, reader).await?;
+        tx.commit().await?;
+        Ok(reader)
     }
 
     /// The site's readers in creation order, which is the order of fingerprint dimensions.
     pub async fn list_readers(&self, site_id: i64) -> StoreResult<Vec<Reader>> {
-        Ok(sqlx::query_as::<_, Reader>(
+        Ok(on_pool!(self, pool => sqlx::query_as::<_, Reader>(
             "SELECT id, site_id, name, x, y, z FROM readers WHERE site_id = $1 ORDER BY id",
         )
         .bind(site_id)
-        .fetch_all(&self.pool)
-        .await?)
+        .fetch_all(pool)
+        .await?))
     }
 
     pub async fn delete_reader(&self, site_id: i64, reader_id: i64) -> StoreResult<bool> {
-        let result = sqlx::query("DELETE FROM readers WHERE site_id = $1 AND id = $2")
-            .bind(site_id)
-            .bind(reader_id)
-            .execute(&self.pool)
-            .await?;
-        Ok(result.rows_affected() > 0)
+        let deleted = on_pool!(self, pool => sqlx::query(
+            "DELETE FROM readers WHERE site_id = $1 AND id = $2"
+        )
+        .bind(site_id)
+        .bind(reader_id)
+        .execute(pool)
+        .await?
+        .rows_affected());
+        Ok(deleted > 0)
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::StoreError;
+    use super::super::test_backends::{backend_tests, new_site};
+    use super::*;
+
+    async fn readers_keep_their_order_and_names_are_unique_per_site(store: &Store) {
+        let home = store.create_site(&new_site("home")).await.unwrap().id;
+        let shop = store.create_site(&new_site("shop")).await.unwrap().id;
+        let reader = |name: &str, x: f64| NewReader {
+            name: name.into(),
+            x,
+            y: 0.0,
+            z: 1.0,
+        };
+        let b = store.create_reader(home, &reader("b", 0.1)).await.unwrap();
+        let a = store.create_reader(home, &reader("a", 4.0)).await.unwrap();
+        store.create_reader(shop, &reader("a", 1.0)).await.unwrap();
+        assert_eq!(store.list_readers(home).await.unwrap(), [b, a]);
+        assert!(matches!(
+            store.create_reader(home, &reader("a", 2.0)).await,
+            Err(StoreError::Conflict("a reader with this name already exists in the site"))
+        ));
+    }
+
+    backend_tests!(readers_keep_their_order_and_names_are_unique_per_site);
 }

@@ -4,10 +4,9 @@ use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use sqlx::SqliteConnection;
-
+use super::backend::{Tx, on_pool, on_tx};
 use super::text::decode_text;
-use super::{Store, StoreResult};
+use super::{Store, StoreResult, time};
 use crate::rfid::{LocateMethod, Weighting};
 
 /// How a reader heard on one side of a comparison only (the query or the fingerprint) counts.
@@ -184,12 +183,13 @@ impl SitePatch {
 
 const SITE_COLUMNS: &str = "id, name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, method, change_db, fill_from_survey, created_at";
 
-/// Inserts a site on `conn` (the pool's, or an import's transaction).
-pub(super) async fn insert_site(conn: &mut SqliteConnection, site: &NewSite) -> StoreResult<Site> {
-    let row = sqlx::query_as::<_, SiteRow>(&format!(
-            "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, method, change_db, fill_from_survey, created_at)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) RETURNING {SITE_COLUMNS}"
-        ))
+/// Inserts a site in `tx` (its own, or an import's).
+pub(super) async fn insert_site(tx: &mut Tx, site: &NewSite) -> StoreResult<Site> {
+    let sql = format!(
+        "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, method, change_db, fill_from_survey, created_at)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) RETURNING {SITE_COLUMNS}"
+    );
+    let row = on_tx!(tx, conn => sqlx::query_as::<_, SiteRow>(&sql)
         .bind(&site.name)
         .bind(site.width_m)
         .bind(site.length_m)
@@ -202,43 +202,47 @@ pub(super) async fn insert_site(conn: &mut SqliteConnection, site: &NewSite) -> 
         .bind(site.method)
         .bind(site.change_db)
         .bind(site.fill_from_survey)
-        .bind(Utc::now())
+        .bind(time::now())
         .fetch_one(conn)
-        .await?;
+        .await?);
     row.try_into()
 }
 
 impl Store {
     pub async fn create_site(&self, site: &NewSite) -> StoreResult<Site> {
-        insert_site(&mut *self.pool.acquire().await?, site).await
+        let mut tx = self.pool.begin().await?;
+        let site = insert_site(&mut tx, site).await?;
+        tx.commit().await?;
+        Ok(site)
     }
 
     pub async fn list_sites(&self) -> StoreResult<Vec<Site>> {
-        sqlx::query_as::<_, SiteRow>(&format!("SELECT {SITE_COLUMNS} FROM sites ORDER BY id"))
-            .fetch_all(&self.pool)
-            .await?
+        let sql = format!("SELECT {SITE_COLUMNS} FROM sites ORDER BY id");
+        on_pool!(self, pool => sqlx::query_as::<_, SiteRow>(&sql).fetch_all(pool).await?)
             .into_iter()
             .map(Site::try_from)
             .collect()
     }
 
     pub async fn site(&self, id: i64) -> StoreResult<Option<Site>> {
-        sqlx::query_as::<_, SiteRow>(&format!("SELECT {SITE_COLUMNS} FROM sites WHERE id = $1"))
+        let sql = format!("SELECT {SITE_COLUMNS} FROM sites WHERE id = $1");
+        on_pool!(self, pool => sqlx::query_as::<_, SiteRow>(&sql)
             .bind(id)
-            .fetch_optional(&self.pool)
-            .await?
-            .map(Site::try_from)
-            .transpose()
+            .fetch_optional(pool)
+            .await?)
+        .map(Site::try_from)
+        .transpose()
     }
 
     /// Writes every field of `site` (the caller has applied and validated a patch).
     pub async fn update_site(&self, site: &Site) -> StoreResult<Site> {
-        let row = sqlx::query_as::<_, SiteRow>(&format!(
+        let sql = format!(
             "UPDATE sites SET name = $2, width_m = $3, length_m = $4, default_rssi_dbm = $5, k = $6,
                  weighting = $7, missing = $8, window_ms = $9, delta_m = $10, method = $11,
                  change_db = $12, fill_from_survey = $13
              WHERE id = $1 RETURNING {SITE_COLUMNS}"
-        ))
+        );
+        let row = on_pool!(self, pool => sqlx::query_as::<_, SiteRow>(&sql)
         .bind(site.id)
         .bind(&site.name)
         .bind(site.width_m)
@@ -252,17 +256,79 @@ impl Store {
         .bind(site.method)
         .bind(site.change_db)
         .bind(site.fill_from_survey)
-        .fetch_one(&self.pool)
-        .await?;
+        .fetch_one(pool)
+        .await?);
         row.try_into()
     }
 
     /// Deletes the site and, by cascade, everything in it. Returns whether it existed.
     pub async fn delete_site(&self, id: i64) -> StoreResult<bool> {
-        let result = sqlx::query("DELETE FROM sites WHERE id = $1")
+        let deleted = on_pool!(self, pool => sqlx::query("DELETE FROM sites WHERE id = $1")
             .bind(id)
-            .execute(&self.pool)
-            .await?;
-        Ok(result.rows_affected() > 0)
+            .execute(pool)
+            .await?
+            .rows_affected());
+        Ok(deleted > 0)
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::StoreError;
+    use super::super::test_backends::{backend_tests, new_site};
+    use super::*;
+
+    /// Floats that decimal text would round, and both flags.
+    async fn a_site_reads_back_as_written(store: &Store) {
+        let mut new = new_site("hall");
+        new.width_m = 0.1 + 0.2;
+        new.length_m = 1.0 / 3.0;
+        new.default_rssi_dbm = -87.123_456_789_012_34;
+        new.delta_m = Some(f64::MIN_POSITIVE);
+        new.change_db = Some(1e300);
+        new.weighting = Weighting::Paper;
+        new.missing = MissingMode::Fill;
+        new.method = LocateMethod::Field;
+        new.fill_from_survey = false;
+        let created = store.create_site(&new).await.unwrap();
+        assert_eq!(created.width_m.to_bits(), (0.1f64 + 0.2).to_bits());
+        assert_eq!(created.length_m.to_bits(), (1.0f64 / 3.0).to_bits());
+        assert_eq!(created.delta_m, Some(f64::MIN_POSITIVE));
+        assert_eq!(created.change_db, Some(1e300));
+        assert!(!created.fill_from_survey);
+        assert_eq!(created.created_at.timestamp_subsec_nanos() % 1000, 0);
+        assert_eq!(store.site(created.id).await.unwrap(), Some(created.clone()));
+        assert_eq!(store.list_sites().await.unwrap(), [created.clone()]);
+
+        let mut changed = created.clone();
+        changed.fill_from_survey = true;
+        changed.delta_m = None;
+        changed.k = i64::MAX;
+        changed.window_ms = i64::MIN;
+        let updated = store.update_site(&changed).await.unwrap();
+        assert_eq!(updated, changed);
+        assert_eq!(store.site(created.id).await.unwrap(), Some(changed));
+    }
+
+    async fn a_second_site_of_the_same_name_is_a_conflict(store: &Store) {
+        store.create_site(&new_site("hall")).await.unwrap();
+        let refused = store.create_site(&new_site("hall")).await.unwrap_err();
+        assert!(
+            matches!(refused, StoreError::Conflict("a site with this name already exists")),
+            "{refused:?}"
+        );
+        // Names are compared as stored: another case is another name, on both backends.
+        store.create_site(&new_site("Hall")).await.unwrap();
+        let mut renamed = store.create_site(&new_site("kitchen")).await.unwrap();
+        renamed.name = "hall".into();
+        assert!(matches!(
+            store.update_site(&renamed).await,
+            Err(StoreError::Conflict(_))
+        ));
+    }
+
+    backend_tests!(
+        a_site_reads_back_as_written,
+        a_second_site_of_the_same_name_is_a_conflict
+    );
 }

@@ -6,8 +6,9 @@
 
 use std::borrow::Cow;
 
-use sqlx::Sqlite;
+use sqlx::postgres::{PgArgumentBuffer, PgTypeInfo};
 use sqlx::sqlite::{SqliteArgumentValue, SqliteTypeInfo};
+use sqlx::{Postgres, Sqlite};
 
 use super::{StoreError, StoreResult};
 use crate::fusion::FixSource;
@@ -62,8 +63,8 @@ pub(super) fn decode_text<T: TextEnum>(
     })
 }
 
-/// Implements [`TextEnum`] over the type's own `as_str`, binding as TEXT in SQLite
-/// (`sqlx::Type` and `sqlx::Encode`) and an OpenAPI string schema listing every value.
+/// Implements [`TextEnum`] over the type's own `as_str`, binding as TEXT in SQLite and in
+/// PostgreSQL (`sqlx::Type` and `sqlx::Encode`) and an OpenAPI string schema listing every value.
 /// Reading goes through [`decode_text`], so that a bad value names where it was found.
 macro_rules! text_enum {
     ($ty:ty, $schema:literal, [$($value:expr),+ $(,)?]) => {
@@ -88,6 +89,21 @@ macro_rules! text_enum {
             ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
                 args.push(SqliteArgumentValue::Text(Cow::Borrowed(self.as_text())));
                 Ok(sqlx::encode::IsNull::No)
+            }
+        }
+
+        impl sqlx::Type<Postgres> for $ty {
+            fn type_info() -> PgTypeInfo {
+                <str as sqlx::Type<Postgres>>::type_info()
+            }
+        }
+
+        impl sqlx::Encode<'_, Postgres> for $ty {
+            fn encode_by_ref(
+                &self,
+                buf: &mut PgArgumentBuffer,
+            ) -> Result<sqlx::encode::IsNull, sqlx::error::BoxDynError> {
+                <&str as sqlx::Encode<Postgres>>::encode(self.as_text(), buf)
             }
         }
 

@@ -644,7 +644,7 @@ mod tests {
 
     async fn fixture() -> Fixture {
         let dir = tempfile::tempdir().unwrap();
-        let store = Store::open(&dir.path().join("t.db")).await.unwrap();
+        let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
         let site = store
             .create_site(&NewSite {
                 name: "hall".into(),

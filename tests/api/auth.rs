@@ -327,7 +327,7 @@ async fn configured_hosts_and_cors_origins_are_allowed() {
 #[tokio::test]
 async fn a_non_loopback_bind_without_tokens_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("tagsight.db");
+    let db = tagsight::store::Database::from(dir.path().join("tagsight.db"));
     let listener = tokio::net::TcpListener::bind("0.0.0.0:0").await.unwrap();
     match app::spawn(listener, &db).await {
         Err(StartError::NoTokens { .. }) => {}
@@ -356,7 +356,7 @@ async fn a_non_loopback_bind_without_tokens_is_refused() {
 async fn the_token_cli_creates_lists_and_revokes() {
     let app = spawn_app().await;
     let site = app.create_site("home").await;
-    let db = app.db_path().to_owned();
+    let db = app.database().to_cli_arg();
     let cli = |args: &[&str]| {
         let output = std::process::Command::new(env!("CARGO_BIN_EXE_tagsight"))
             .args(args)

@@ -1,19 +1,36 @@
 //! `spawn_app()`: tagsight on 127.0.0.1:0 over a fresh database, with a typed client.
-
-use std::path::PathBuf;
+//!
+//! The database is a SQLite file in a temporary directory, or, when
+//! `TAGSIGHT_TEST_POSTGRES_URL` names a PostgreSQL server, a schema of its own on that server,
+//! dropped when the test ends.
 
 use reqwest::{Response, StatusCode};
 use serde_json::{Value, json};
 use tagsight::app::{self, Server};
+use tagsight::store::{Database, ScratchSchema};
 use tempfile::TempDir;
+
+/// The PostgreSQL server the tests may use, e.g. `postgres://postgres@127.0.0.1:5432/test`.
+pub const POSTGRES_URL_VARIABLE: &str = "TAGSIGHT_TEST_POSTGRES_URL";
 
 pub struct TestApp {
     pub base: String,
     pub client: reqwest::Client,
     server: Option<Server>,
     settings: app::Settings,
-    db_path: PathBuf,
+    database: Database,
     _dir: TempDir,
+    /// Dropped after the server: the schema goes once nothing uses it.
+    _schema: Option<ScratchSchema>,
+}
+
+/// Which backend a test's server runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// PostgreSQL when the variable names a server, else SQLite.
+    Chosen,
+    /// SQLite always, for what only a SQLite file offers (`tagsight backup`).
+    Sqlite,
 }
 
 pub async fn spawn_app() -> TestApp {
@@ -21,24 +38,40 @@ pub async fn spawn_app() -> TestApp {
 }
 
 pub async fn spawn_app_with(settings: app::Settings) -> TestApp {
+    spawn_app_on(Backend::Chosen, settings).await
+}
+
+pub async fn spawn_app_on(backend: Backend, settings: app::Settings) -> TestApp {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let db_path = dir.path().join("tagsight.db");
-    let server = start(&db_path, settings.clone()).await;
+    let postgres = std::env::var(POSTGRES_URL_VARIABLE)
+        .ok()
+        .filter(|url| !url.is_empty() && backend == Backend::Chosen);
+    let (database, schema) = match postgres {
+        Some(server) => {
+            let schema = ScratchSchema::create(&server)
+                .await
+                .expect("a scratch schema on the test PostgreSQL server");
+            (schema.database(), Some(schema))
+        }
+        None => (Database::from(dir.path().join("tagsight.db")), None),
+    };
+    let server = start(&database, settings.clone()).await;
     TestApp {
         base: format!("http://{}", server.addr),
         client: reqwest::Client::new(),
         server: Some(server),
         settings,
-        db_path,
+        database,
         _dir: dir,
+        _schema: schema,
     }
 }
 
-async fn start(db_path: &std::path::Path, settings: app::Settings) -> Server {
+async fn start(database: &Database, settings: app::Settings) -> Server {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
         .await
         .expect("a free port");
-    app::spawn_with(listener, db_path, settings)
+    app::spawn_with(listener, database, settings)
         .await
         .expect("the server starts")
 }
@@ -69,16 +102,16 @@ impl TestApp {
         format!("{}{path}", self.base.replacen("http://", "ws://", 1))
     }
 
-    /// The database file the server runs on.
-    pub fn db_path(&self) -> &std::path::Path {
-        &self.db_path
+    /// The database the server runs on.
+    pub fn database(&self) -> &Database {
+        &self.database
     }
 
     pub fn state(&self) -> &app::AppState {
         &self.server.as_ref().expect("running").state
     }
 
-    /// Stops the server and starts a new one on the same database file (a new port).
+    /// Stops the server and starts a new one on the same database (a new port).
     pub async fn restart(&mut self) {
         self.server
             .take()
@@ -86,7 +119,7 @@ impl TestApp {
             .stop()
             .await
             .expect("a clean stop");
-        let server = start(&self.db_path, self.settings.clone()).await;
+        let server = start(&self.database, self.settings.clone()).await;
         self.base = format!("http://{}", server.addr);
         self.server = Some(server);
     }

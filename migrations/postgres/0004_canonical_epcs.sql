@@ -1,0 +1,3 @@
+-- PostgreSQL twin of migrations/0004, which rewrote EPCs stored before they had one spelling.
+-- A PostgreSQL database was never written by a version that stored other spellings, so there
+-- is nothing to rewrite; the version exists so that both histories keep the same numbers.

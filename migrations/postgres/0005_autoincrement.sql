@@ -1,0 +1,4 @@
+-- PostgreSQL twin of migrations/0005, which rebuilt SQLite's tables so that ids are never
+-- reused. PostgreSQL's ids are identities from 0001 on, and a sequence never hands a value out
+-- twice, so there is nothing to rebuild; the version exists so that both histories keep the
+-- same numbers.
