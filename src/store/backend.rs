@@ -38,9 +38,10 @@ pub(super) enum Tx {
     Postgres(Transaction<'static, Postgres>),
 }
 
-/// Runs `$body` with `$pool` bound to the store's pool of whichever backend it has.
+/// `on_pool!(store, |pool| body)` runs `body` with `pool` bound to the store's pool of
+/// whichever backend it has (closure syntax, so that rustfmt formats the body).
 macro_rules! on_pool {
-    ($store:expr, $pool:ident => $body:expr) => {
+    ($store:expr, |$pool:ident| $body:expr) => {
         match &$store.pool {
             $crate::store::backend::Pool::Sqlite($pool) => $body,
             $crate::store::backend::Pool::Postgres($pool) => $body,
@@ -48,10 +49,10 @@ macro_rules! on_pool {
     };
 }
 
-/// Runs `$body` with `$conn` bound to the transaction's connection (`&mut` the backend's own
-/// connection type).
+/// `on_tx!(tx, |conn| body)` runs `body` with `conn` bound to the transaction's connection
+/// (`&mut` the backend's own connection type).
 macro_rules! on_tx {
-    ($tx:expr, $conn:ident => $body:expr) => {
+    ($tx:expr, |$conn:ident| $body:expr) => {
         match $tx {
             $crate::store::backend::Tx::Sqlite(tx) => {
                 let $conn = &mut **tx;

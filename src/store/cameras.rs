@@ -169,7 +169,7 @@ pub(super) async fn insert_camera(
         "INSERT INTO cameras (site_id, name, width, height, intrinsics_json, pose_json, depth_scale_m, created_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {CAMERA_COLUMNS}"
     );
-    let row = on_tx!(tx, conn => sqlx::query_as::<_, CameraRow>(&sql)
+    let row = on_tx!(tx, |conn| sqlx::query_as::<_, CameraRow>(&sql)
         .bind(site_id)
         .bind(&camera.name)
         .bind(i64::from(camera.width))
@@ -197,7 +197,7 @@ impl Store {
 
     pub async fn list_cameras(&self, site_id: i64) -> StoreResult<Vec<StoredCamera>> {
         let sql = format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE site_id = $1 ORDER BY id");
-        on_pool!(self, pool => sqlx::query_as::<_, CameraRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, CameraRow>(&sql)
             .bind(site_id)
             .fetch_all(pool)
             .await?)
@@ -208,7 +208,7 @@ impl Store {
 
     pub async fn camera(&self, id: i64) -> StoreResult<Option<StoredCamera>> {
         let sql = format!("SELECT {CAMERA_COLUMNS} FROM cameras WHERE id = $1");
-        on_pool!(self, pool => sqlx::query_as::<_, CameraRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, CameraRow>(&sql)
             .bind(id)
             .fetch_optional(pool)
             .await?)
@@ -217,11 +217,13 @@ impl Store {
     }
 
     pub async fn delete_camera(&self, id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query("DELETE FROM cameras WHERE id = $1")
-            .bind(id)
-            .execute(pool)
-            .await?
-            .rows_affected());
+        let deleted = on_pool!(self, |pool| sqlx::query(
+            "DELETE FROM cameras WHERE id = $1"
+        )
+        .bind(id)
+        .execute(pool)
+        .await?
+        .rows_affected());
         Ok(deleted > 0)
     }
 }

@@ -101,24 +101,24 @@ impl Store {
             "INSERT INTO captures (site_id, epc, x, y, z, survey, duration_ms, status, started_at)
              VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9) RETURNING {CAPTURE_COLUMNS}"
         );
-        let row = on_pool!(self, pool => sqlx::query_as::<_, CaptureRow>(&sql)
-        .bind(site_id)
-        .bind(&capture.epc)
-        .bind(capture.x)
-        .bind(capture.y)
-        .bind(capture.z)
-        .bind(&capture.survey)
-        .bind(capture.duration_ms)
-        .bind(CaptureStatus::Recording)
-        .bind(time::now())
-        .fetch_one(pool)
-        .await?);
+        let row = on_pool!(self, |pool| sqlx::query_as::<_, CaptureRow>(&sql)
+            .bind(site_id)
+            .bind(&capture.epc)
+            .bind(capture.x)
+            .bind(capture.y)
+            .bind(capture.z)
+            .bind(&capture.survey)
+            .bind(capture.duration_ms)
+            .bind(CaptureStatus::Recording)
+            .bind(time::now())
+            .fetch_one(pool)
+            .await?);
         row.try_into()
     }
 
     pub async fn capture(&self, site_id: i64, id: i64) -> StoreResult<Option<Capture>> {
         let sql = format!("SELECT {CAPTURE_COLUMNS} FROM captures WHERE site_id = $1 AND id = $2");
-        on_pool!(self, pool => sqlx::query_as::<_, CaptureRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, CaptureRow>(&sql)
             .bind(site_id)
             .bind(id)
             .fetch_optional(pool)
@@ -136,22 +136,24 @@ impl Store {
         fingerprint_id: Option<i64>,
         error: Option<&str>,
     ) -> StoreResult<()> {
-        on_pool!(self, pool => sqlx::query(
-            "UPDATE captures SET status = $2, reads = $3, fingerprint_id = $4, error = $5 WHERE id = $1",
-        )
-        .bind(id)
-        .bind(status)
-        .bind(reads)
-        .bind(fingerprint_id)
-        .bind(error)
-        .execute(pool)
-        .await?);
+        on_pool!(self, |pool| {
+            sqlx::query(
+                "UPDATE captures SET status = $2, reads = $3, fingerprint_id = $4, error = $5 WHERE id = $1",
+            )
+            .bind(id)
+            .bind(status)
+            .bind(reads)
+            .bind(fingerprint_id)
+            .bind(error)
+            .execute(pool)
+            .await?;
+        });
         Ok(())
     }
 
     /// Captures left recording by a previous run can never finish: mark them failed at start.
     pub async fn fail_interrupted_captures(&self) -> StoreResult<u64> {
-        Ok(on_pool!(self, pool => sqlx::query(
+        Ok(on_pool!(self, |pool| sqlx::query(
             "UPDATE captures SET status = $1, error = 'the server restarted during the capture'
              WHERE status = $2",
         )

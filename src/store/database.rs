@@ -128,7 +128,10 @@ mod tests {
 
     #[test]
     fn the_cli_argument_parses_back_to_the_same_database() {
-        for text in ["t.db", "postgres://tag:s3cret@db:5432/x?options[search_path]=s"] {
+        for text in [
+            "t.db",
+            "postgres://tag:s3cret@db:5432/x?options[search_path]=s",
+        ] {
             let db: Database = text.parse().unwrap();
             let arg = db.to_cli_arg().into_string().unwrap();
             assert_eq!(arg.parse::<Database>().unwrap(), db);

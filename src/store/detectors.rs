@@ -5,7 +5,10 @@ use utoipa::ToSchema;
 
 use super::backend::{Tx, on_pool, on_tx};
 use super::text::decode_text;
-use super::{Store, StoreResult, time};
+use super::{Store, StoreError, StoreResult, time};
+
+/// How often saving a detector takes the next version after losing a race for one.
+const MAX_VERSION_RETRIES: u32 = 8;
 
 /// What a training image shows: the object from the front or the side, or not the object.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -58,17 +61,19 @@ pub(super) async fn insert_detector(
     model_json: &str,
     summary_json: &str,
 ) -> StoreResult<i64> {
-    Ok(on_tx!(tx, conn => sqlx::query_scalar(
-        "INSERT INTO detectors (object_id, version, model_json, summary_json, created_at)
-         VALUES ($1, (SELECT COALESCE(MAX(version), 0) + 1 FROM detectors WHERE object_id = $1), $2, $3, $4)
-         RETURNING version",
-    )
-    .bind(object_id)
-    .bind(model_json)
-    .bind(summary_json)
-    .bind(time::now())
-    .fetch_one(conn)
-    .await?))
+    Ok(on_tx!(tx, |conn| {
+        sqlx::query_scalar(
+            "INSERT INTO detectors (object_id, version, model_json, summary_json, created_at)
+             VALUES ($1, (SELECT COALESCE(MAX(version), 0) + 1 FROM detectors WHERE object_id = $1), $2, $3, $4)
+             RETURNING version",
+        )
+        .bind(object_id)
+        .bind(model_json)
+        .bind(summary_json)
+        .bind(time::now())
+        .fetch_one(conn)
+        .await?
+    }))
 }
 
 impl Store {
@@ -81,30 +86,34 @@ impl Store {
         let mut tx = self.pool.begin().await?;
         let now = time::now();
         for (label, width, height, image) in samples {
-            on_tx!(&mut tx, conn => sqlx::query(
-                "INSERT INTO detector_samples (object_id, label, width, height, image, created_at)
-                 VALUES ($1, $2, $3, $4, $5, $6)",
-            )
-            .bind(object_id)
-            .bind(*label)
-            .bind(i64::from(*width))
-            .bind(i64::from(*height))
-            .bind(image)
-            .bind(now)
-            .execute(conn)
-            .await?);
+            on_tx!(&mut tx, |conn| {
+                sqlx::query(
+                    "INSERT INTO detector_samples (object_id, label, width, height, image, created_at)
+                     VALUES ($1, $2, $3, $4, $5, $6)",
+                )
+                .bind(object_id)
+                .bind(*label)
+                .bind(i64::from(*width))
+                .bind(i64::from(*height))
+                .bind(image)
+                .bind(now)
+                .execute(conn)
+                .await?;
+            });
         }
         tx.commit().await?;
         Ok(())
     }
 
     pub async fn sample_counts(&self, object_id: i64) -> StoreResult<SampleCounts> {
-        let rows: Vec<(String, i64)> = on_pool!(self, pool => sqlx::query_as(
-            "SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label",
-        )
-        .bind(object_id)
-        .fetch_all(pool)
-        .await?);
+        let rows: Vec<(String, i64)> = on_pool!(self, |pool| {
+            sqlx::query_as(
+                    "SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label",
+                )
+                    .bind(object_id)
+                    .fetch_all(pool)
+                    .await?
+        });
         let mut counts = SampleCounts::default();
         for (label, n) in rows {
             match decode_text("detector_samples", "label", label)? {
@@ -117,7 +126,7 @@ impl Store {
     }
 
     pub async fn samples(&self, object_id: i64) -> StoreResult<Vec<Sample>> {
-        let rows: Vec<(String, Vec<u8>)> = on_pool!(self, pool => sqlx::query_as(
+        let rows: Vec<(String, Vec<u8>)> = on_pool!(self, |pool| sqlx::query_as(
             "SELECT label, image FROM detector_samples WHERE object_id = $1 ORDER BY id",
         )
         .bind(object_id)
@@ -140,15 +149,30 @@ impl Store {
         model_json: &str,
         summary_json: &str,
     ) -> StoreResult<i64> {
-        let mut tx = self.pool.begin().await?;
-        let version = insert_detector(&mut tx, object_id, model_json, summary_json).await?;
-        tx.commit().await?;
-        Ok(version)
+        let mut retries = 0;
+        loop {
+            let mut tx = self.pool.begin().await?;
+            match insert_detector(&mut tx, object_id, model_json, summary_json).await {
+                Ok(version) => {
+                    tx.commit().await?;
+                    return Ok(version);
+                }
+                // Two trainings of one object can read the same newest version at once on
+                // PostgreSQL (SQLite lets one writer in at a time): the second insert then
+                // breaks the version's uniqueness, and takes the next version instead.
+                Err(StoreError::Database(sqlx::Error::Database(db)))
+                    if db.is_unique_violation() && retries < MAX_VERSION_RETRIES =>
+                {
+                    retries += 1;
+                }
+                Err(other) => return Err(other),
+            }
+        }
     }
 
     /// The newest detector of the object.
     pub async fn latest_detector(&self, object_id: i64) -> StoreResult<Option<StoredDetector>> {
-        Ok(on_pool!(self, pool => sqlx::query_as::<_, StoredDetector>(
+        Ok(on_pool!(self, |pool| sqlx::query_as::<_, StoredDetector>(
             "SELECT version, model_json, summary_json FROM detectors
              WHERE object_id = $1 ORDER BY version DESC LIMIT 1",
         )
@@ -218,8 +242,20 @@ mod tests {
     async fn detector_versions_count_up_and_the_newest_is_used(store: &Store) {
         let object = an_object(store).await;
         assert!(store.latest_detector(object).await.unwrap().is_none());
-        assert_eq!(store.save_detector(object, "{\"a\":1}", "{}").await.unwrap(), 1);
-        assert_eq!(store.save_detector(object, "{\"a\":2}", "{\"s\":2}").await.unwrap(), 2);
+        assert_eq!(
+            store
+                .save_detector(object, "{\"a\":1}", "{}")
+                .await
+                .unwrap(),
+            1
+        );
+        assert_eq!(
+            store
+                .save_detector(object, "{\"a\":2}", "{\"s\":2}")
+                .await
+                .unwrap(),
+            2
+        );
         let latest = store.latest_detector(object).await.unwrap().unwrap();
         assert_eq!(
             (latest.version, &*latest.model_json, &*latest.summary_json),
@@ -227,8 +263,24 @@ mod tests {
         );
     }
 
+    /// Trainings of one object that finish together each get a version of their own.
+    async fn detectors_saved_at_once_get_versions_of_their_own(store: &Store) {
+        let object = an_object(store).await;
+        let saves = (0..6).map(|i| {
+            let store = store.clone();
+            tokio::spawn(async move { store.save_detector(object, &format!("{i}"), "{}").await })
+        });
+        let mut versions = Vec::new();
+        for save in saves.collect::<Vec<_>>() {
+            versions.push(save.await.unwrap().unwrap());
+        }
+        versions.sort_unstable();
+        assert_eq!(versions, [1, 2, 3, 4, 5, 6]);
+    }
+
     backend_tests!(
         sample_images_keep_every_byte,
-        detector_versions_count_up_and_the_newest_is_used
+        detector_versions_count_up_and_the_newest_is_used,
+        detectors_saved_at_once_get_versions_of_their_own
     );
 }

@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use chrono::{DateTime, Utc};
+
 use super::backend::{Tx, on_pool, on_tx};
 use super::error::corrupt_json;
 use super::{Store, StoreResult, time};
@@ -78,17 +79,19 @@ pub(super) async fn insert_device(
         "INSERT INTO devices (site_id, name, kind, host, port, antennas_json, enabled, created_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8) RETURNING {DEVICE_COLUMNS}"
     );
-    let row = on_tx!(tx, conn => sqlx::query_as::<_, DeviceRow>(&sql)
-    .bind(site_id)
-    .bind(&device.name)
-    .bind(&device.kind)
-    .bind(&device.host)
-    .bind(i64::from(device.port))
-    .bind(serde_json::to_string(&device.antennas).expect("a map of numbers to names serialises"))
-    .bind(device.enabled)
-    .bind(time::now())
-    .fetch_one(conn)
-    .await?);
+    let row = on_tx!(tx, |conn| sqlx::query_as::<_, DeviceRow>(&sql)
+        .bind(site_id)
+        .bind(&device.name)
+        .bind(&device.kind)
+        .bind(&device.host)
+        .bind(i64::from(device.port))
+        .bind(
+            serde_json::to_string(&device.antennas).expect("a map of numbers to names serialises")
+        )
+        .bind(device.enabled)
+        .bind(time::now())
+        .fetch_one(conn)
+        .await?);
     row.try_into()
 }
 
@@ -105,7 +108,7 @@ impl Store {
         let sql = format!(
             "SELECT {DEVICE_COLUMNS} FROM devices WHERE ($1 IS NULL OR site_id = $1) ORDER BY id"
         );
-        on_pool!(self, pool => sqlx::query_as::<_, DeviceRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, DeviceRow>(&sql)
             .bind(site_id)
             .fetch_all(pool)
             .await?)
@@ -116,7 +119,7 @@ impl Store {
 
     pub async fn device(&self, id: i64) -> StoreResult<Option<Device>> {
         let sql = format!("SELECT {DEVICE_COLUMNS} FROM devices WHERE id = $1");
-        on_pool!(self, pool => sqlx::query_as::<_, DeviceRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, DeviceRow>(&sql)
             .bind(id)
             .fetch_optional(pool)
             .await?)
@@ -125,11 +128,13 @@ impl Store {
     }
 
     pub async fn delete_device(&self, id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query("DELETE FROM devices WHERE id = $1")
-            .bind(id)
-            .execute(pool)
-            .await?
-            .rows_affected());
+        let deleted = on_pool!(self, |pool| sqlx::query(
+            "DELETE FROM devices WHERE id = $1"
+        )
+        .bind(id)
+        .execute(pool)
+        .await?
+        .rows_affected());
         Ok(deleted > 0)
     }
 }
@@ -166,13 +171,18 @@ mod tests {
         assert_eq!(off.host, None);
         assert_eq!(on.port, u16::MAX);
         assert_eq!(store.device(on.id).await.unwrap(), Some(on.clone()));
-        assert_eq!(store.list_devices(None).await.unwrap(), [on.clone(), off.clone()]);
+        assert_eq!(
+            store.list_devices(None).await.unwrap(),
+            [on.clone(), off.clone()]
+        );
         assert_eq!(store.list_devices(Some(shop)).await.unwrap(), [off]);
         assert!(matches!(
             store
                 .create_device(home, &new_device("dock", true, None))
                 .await,
-            Err(StoreError::Conflict("a device with this name already exists in the site"))
+            Err(StoreError::Conflict(
+                "a device with this name already exists in the site"
+            ))
         ));
     }
 

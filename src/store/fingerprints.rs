@@ -74,8 +74,7 @@ impl TryFrom<FingerprintRow> for Fingerprint {
 
     fn try_from(row: FingerprintRow) -> StoreResult<Self> {
         let parse = |column: &'static str, text: &str| {
-            serde_json::from_str::<RssiByReader>(text)
-                .map_err(corrupt_json("fingerprints", column))
+            serde_json::from_str::<RssiByReader>(text).map_err(corrupt_json("fingerprints", column))
         };
         Ok(Fingerprint {
             id: row.id,
@@ -105,7 +104,7 @@ pub(super) async fn insert_all(
     let created_at = time::now();
     let mut stored = Vec::with_capacity(fingerprints.len());
     for fp in fingerprints {
-        let id: i64 = on_tx!(&mut *tx, conn => sqlx::query_scalar(INSERT_FINGERPRINT)
+        let id: i64 = on_tx!(&mut *tx, |conn| sqlx::query_scalar(INSERT_FINGERPRINT)
             .bind(site_id)
             .bind(fp.x)
             .bind(fp.y)
@@ -156,7 +155,7 @@ impl Store {
             "SELECT {FINGERPRINT_COLUMNS} FROM fingerprints
              WHERE site_id = $1 AND ($2 IS NULL OR survey = $2) ORDER BY id"
         );
-        on_pool!(self, pool => sqlx::query_as::<_, FingerprintRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, FingerprintRow>(&sql)
             .bind(site_id)
             .bind(survey)
             .fetch_all(pool)
@@ -167,9 +166,10 @@ impl Store {
     }
 
     pub async fn fingerprint(&self, site_id: i64, id: i64) -> StoreResult<Option<Fingerprint>> {
-        let sql =
-            format!("SELECT {FINGERPRINT_COLUMNS} FROM fingerprints WHERE site_id = $1 AND id = $2");
-        on_pool!(self, pool => sqlx::query_as::<_, FingerprintRow>(&sql)
+        let sql = format!(
+            "SELECT {FINGERPRINT_COLUMNS} FROM fingerprints WHERE site_id = $1 AND id = $2"
+        );
+        on_pool!(self, |pool| sqlx::query_as::<_, FingerprintRow>(&sql)
             .bind(site_id)
             .bind(id)
             .fetch_optional(pool)
@@ -179,7 +179,7 @@ impl Store {
     }
 
     pub async fn delete_fingerprint(&self, site_id: i64, id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query(
+        let deleted = on_pool!(self, |pool| sqlx::query(
             "DELETE FROM fingerprints WHERE site_id = $1 AND id = $2"
         )
         .bind(site_id)
@@ -203,7 +203,10 @@ mod tests {
             z: 0.0,
             survey: survey.into(),
             rssi: rssi.iter().map(|(r, v)| ((*r).to_owned(), *v)).collect(),
-            rssi_std: Some(BTreeMap::from([("r1".to_owned(), Some(0.123_456_789_012_345))])),
+            rssi_std: Some(BTreeMap::from([(
+                "r1".to_owned(),
+                Some(0.123_456_789_012_345),
+            )])),
             samples: Some(40),
         }
     }
@@ -226,13 +229,25 @@ mod tests {
             store.list_fingerprints(site, Some("north")).await.unwrap(),
             [stored[0].clone()]
         );
-        assert!(store.list_fingerprints(site, Some("south")).await.unwrap().is_empty());
+        assert!(
+            store
+                .list_fingerprints(site, Some("south"))
+                .await
+                .unwrap()
+                .is_empty()
+        );
         assert_eq!(stored[0].rssi["r2"], None);
         assert_eq!(
             store.fingerprint(site, stored[1].id).await.unwrap(),
             Some(stored[1].clone())
         );
-        assert!(store.fingerprint(site + 1, stored[1].id).await.unwrap().is_none());
+        assert!(
+            store
+                .fingerprint(site + 1, stored[1].id)
+                .await
+                .unwrap()
+                .is_none()
+        );
     }
 
     backend_tests!(fingerprints_read_back_by_survey);

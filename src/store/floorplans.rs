@@ -9,22 +9,24 @@ use super::{Store, StoreResult, time};
 impl Store {
     /// Replaces the site's floor plan.
     pub async fn save_floorplan(&self, site_id: i64, geojson: &Value) -> StoreResult<()> {
-        on_pool!(self, pool => sqlx::query(
-            "INSERT INTO floorplans (site_id, geojson, updated_at) VALUES ($1, $2, $3)
+        on_pool!(self, |pool| {
+            sqlx::query(
+                "INSERT INTO floorplans (site_id, geojson, updated_at) VALUES ($1, $2, $3)
              ON CONFLICT (site_id) DO UPDATE SET geojson = excluded.geojson,
                  updated_at = excluded.updated_at",
-        )
-        .bind(site_id)
-        .bind(geojson.to_string())
-        .bind(time::now())
-        .execute(pool)
-        .await?);
+            )
+            .bind(site_id)
+            .bind(geojson.to_string())
+            .bind(time::now())
+            .execute(pool)
+            .await?;
+        });
         Ok(())
     }
 
     /// The site's floor plan, `None` until one is sent.
     pub async fn floorplan(&self, site_id: i64) -> StoreResult<Option<Value>> {
-        let text: Option<String> = on_pool!(self, pool => sqlx::query_scalar(
+        let text: Option<String> = on_pool!(self, |pool| sqlx::query_scalar(
             "SELECT geojson FROM floorplans WHERE site_id = $1"
         )
         .bind(site_id)

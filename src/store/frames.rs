@@ -2,6 +2,7 @@
 
 use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
+
 use super::backend::on_pool;
 use super::text::decode_text;
 use super::{Store, StoreResult, time};
@@ -48,21 +49,25 @@ impl Store {
         mode: Mode,
         captured_at: DateTime<Utc>,
     ) -> StoreResult<i64> {
-        let id: i64 = on_pool!(self, pool => sqlx::query_scalar(
-            "INSERT INTO frames (camera_id, mode, status, captured_at) VALUES ($1, $2, $3, $4) RETURNING id",
-        )
-        .bind(camera_id)
-        .bind(mode)
-        .bind(FrameStatus::Queued)
-        .bind(time::stored(captured_at))
-        .fetch_one(pool)
-        .await?);
+        let id: i64 = on_pool!(self, |pool| {
+            sqlx::query_scalar(
+                "INSERT INTO frames (camera_id, mode, status, captured_at) VALUES ($1, $2, $3, $4) RETURNING id",
+            )
+            .bind(camera_id)
+            .bind(mode)
+            .bind(FrameStatus::Queued)
+            .bind(time::stored(captured_at))
+            .fetch_one(pool)
+            .await?
+        });
         if id % PRUNE_EVERY_FRAMES == 0 {
-            on_pool!(self, pool => sqlx::query("DELETE FROM frames WHERE camera_id = $1 AND id <= $2")
-                .bind(camera_id)
-                .bind(id - FRAMES_KEPT_PER_CAMERA)
-                .execute(pool)
-                .await?);
+            on_pool!(self, |pool| {
+                sqlx::query("DELETE FROM frames WHERE camera_id = $1 AND id <= $2")
+                    .bind(camera_id)
+                    .bind(id - FRAMES_KEPT_PER_CAMERA)
+                    .execute(pool)
+                    .await?;
+            });
         }
         Ok(id)
     }
@@ -73,23 +78,27 @@ impl Store {
         status: FrameStatus,
         result_json: &str,
     ) -> StoreResult<()> {
-        on_pool!(self, pool => sqlx::query("UPDATE frames SET status = $2, result_json = $3 WHERE id = $1")
-            .bind(id)
-            .bind(status)
-            .bind(result_json)
-            .execute(pool)
-            .await?);
+        on_pool!(self, |pool| {
+            sqlx::query("UPDATE frames SET status = $2, result_json = $3 WHERE id = $1")
+                .bind(id)
+                .bind(status)
+                .bind(result_json)
+                .execute(pool)
+                .await?;
+        });
         Ok(())
     }
 
     pub async fn frame(&self, camera_id: i64, id: i64) -> StoreResult<Option<StoredFrame>> {
-        let row: Option<(String, String, DateTime<Utc>, Option<String>)> = on_pool!(self, pool => sqlx::query_as(
-            "SELECT mode, status, captured_at, result_json FROM frames WHERE camera_id = $1 AND id = $2",
-        )
-        .bind(camera_id)
-        .bind(id)
-        .fetch_optional(pool)
-        .await?);
+        let row: Option<(String, String, DateTime<Utc>, Option<String>)> = on_pool!(self, |pool| {
+            sqlx::query_as(
+                "SELECT mode, status, captured_at, result_json FROM frames WHERE camera_id = $1 AND id = $2",
+            )
+            .bind(camera_id)
+            .bind(id)
+            .fetch_optional(pool)
+            .await?
+        });
         row.map(|(mode, status, captured_at, result_json)| {
             Ok(StoredFrame {
                 mode: decode_text("frames", "mode", mode)?,
@@ -131,7 +140,9 @@ mod tests {
     }
 
     fn at(text: &str) -> DateTime<Utc> {
-        DateTime::parse_from_rfc3339(text).unwrap().with_timezone(&Utc)
+        DateTime::parse_from_rfc3339(text)
+            .unwrap()
+            .with_timezone(&Utc)
     }
 
     /// A capture time reads back to the microsecond on both backends, whatever the
@@ -139,12 +150,18 @@ mod tests {
     async fn capture_times_read_back_to_the_microsecond(store: &Store) {
         let camera = a_camera(store).await;
         for (sent, read) in [
-            ("2026-03-04T05:06:07.123456789Z", "2026-03-04T05:06:07.123456Z"),
+            (
+                "2026-03-04T05:06:07.123456789Z",
+                "2026-03-04T05:06:07.123456Z",
+            ),
             ("2026-03-04T05:06:07+02:00", "2026-03-04T03:06:07Z"),
             ("1969-07-20T20:17:40.000000999Z", "1969-07-20T20:17:40Z"),
             ("2199-12-31T23:59:59.999999Z", "2199-12-31T23:59:59.999999Z"),
         ] {
-            let id = store.create_frame(camera, Mode::Rgb, at(sent)).await.unwrap();
+            let id = store
+                .create_frame(camera, Mode::Rgb, at(sent))
+                .await
+                .unwrap();
             let frame = store.frame(camera, id).await.unwrap().unwrap();
             assert_eq!(frame.captured_at, at(read), "{sent}");
             assert_eq!(frame.status, FrameStatus::Queued);
@@ -155,9 +172,15 @@ mod tests {
 
     async fn a_finished_frame_keeps_its_result(store: &Store) {
         let camera = a_camera(store).await;
-        let id = store.create_frame(camera, Mode::Fused, Utc::now()).await.unwrap();
+        let id = store
+            .create_frame(camera, Mode::Fused, Utc::now())
+            .await
+            .unwrap();
         let result = r#"{"detections": [], "timings_ms": {"hog": 1.25}, "note": "ünïcode ✓"}"#;
-        store.finish_frame(id, FrameStatus::Done, result).await.unwrap();
+        store
+            .finish_frame(id, FrameStatus::Done, result)
+            .await
+            .unwrap();
         let frame = store.frame(camera, id).await.unwrap().unwrap();
         assert_eq!(frame.status, FrameStatus::Done);
         assert_eq!(frame.result_json.as_deref(), Some(result));

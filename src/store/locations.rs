@@ -58,24 +58,26 @@ const LOCATION_COLUMNS: &str =
 
 impl Store {
     pub async fn save_location(&self, location: &StoredLocation) -> StoreResult<()> {
-        on_pool!(self, pool => sqlx::query(
-            "INSERT INTO object_locations (object_id, x, y, z, error_m, source, timestamp, frame_id, camera_id)
-             VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9)
-             ON CONFLICT (object_id) DO UPDATE SET x = excluded.x, y = excluded.y, z = excluded.z,
-                 error_m = excluded.error_m, source = excluded.source, timestamp = excluded.timestamp,
-                 frame_id = excluded.frame_id, camera_id = excluded.camera_id",
-        )
-        .bind(location.object_id)
-        .bind(location.x)
-        .bind(location.y)
-        .bind(location.z)
-        .bind(location.error_m)
-        .bind(location.source)
-        .bind(time::stored(location.timestamp))
-        .bind(location.frame_id)
-        .bind(location.camera_id)
-        .execute(pool)
-        .await?);
+        on_pool!(self, |pool| {
+            sqlx::query(
+                "INSERT INTO object_locations (object_id, x, y, z, error_m, source, timestamp, frame_id, camera_id)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9)
+         ON CONFLICT (object_id) DO UPDATE SET x = excluded.x, y = excluded.y, z = excluded.z,
+             error_m = excluded.error_m, source = excluded.source, timestamp = excluded.timestamp,
+             frame_id = excluded.frame_id, camera_id = excluded.camera_id",
+            )
+            .bind(location.object_id)
+            .bind(location.x)
+            .bind(location.y)
+            .bind(location.z)
+            .bind(location.error_m)
+            .bind(location.source)
+            .bind(time::stored(location.timestamp))
+            .bind(location.frame_id)
+            .bind(location.camera_id)
+            .execute(pool)
+            .await?;
+        });
         Ok(())
     }
 
@@ -84,7 +86,7 @@ impl Store {
             "SELECT {LOCATION_COLUMNS} FROM object_locations
              WHERE object_id IN (SELECT id FROM objects WHERE site_id = $1)"
         );
-        on_pool!(self, pool => sqlx::query_as::<_, LocationRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, LocationRow>(&sql)
             .bind(site_id)
             .fetch_all(pool)
             .await?)

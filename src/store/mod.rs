@@ -66,7 +66,9 @@ impl Store {
 
     /// Whether the database answers a trivial query.
     pub async fn ping(&self) -> StoreResult<()> {
-        on_pool!(self, pool => sqlx::query("SELECT 1").execute(pool).await?);
+        on_pool!(self, |pool| {
+            sqlx::query("SELECT 1").execute(pool).await?;
+        });
         Ok(())
     }
 
@@ -290,14 +292,25 @@ mod backend_tests {
             .await
             .unwrap();
         store.save_detector(object, "{}", "{}").await.unwrap();
-        let camera = store.create_camera(site, &new_camera("cam")).await.unwrap().id;
+        let camera = store
+            .create_camera(site, &new_camera("cam"))
+            .await
+            .unwrap()
+            .id;
         let frame = store
             .create_frame(camera, Mode::Fused, Utc::now())
             .await
             .unwrap();
-        let device = store.create_device(site, &new_device("dock")).await.unwrap().id;
+        let device = store
+            .create_device(site, &new_device("dock"))
+            .await
+            .unwrap()
+            .id;
         store
-            .save_floorplan(site, &serde_json::json!({"type": "FeatureCollection", "features": []}))
+            .save_floorplan(
+                site,
+                &serde_json::json!({"type": "FeatureCollection", "features": []}),
+            )
             .await
             .unwrap();
         let capture = store
@@ -332,7 +345,11 @@ mod backend_tests {
         [
             store.site(p.site).await.unwrap().is_some(),
             store.list_readers(p.site).await.unwrap().len() == 1,
-            store.fingerprint(p.site, p.fingerprint).await.unwrap().is_some(),
+            store
+                .fingerprint(p.site, p.fingerprint)
+                .await
+                .unwrap()
+                .is_some(),
             store.object(p.object).await.unwrap().is_some(),
             store.site_locations(p.site).await.unwrap().len() == 1,
             store.reference_tag(p.object).await.unwrap().is_some(),
@@ -385,7 +402,12 @@ mod backend_tests {
         let capture = store.capture(p.site, p.capture).await.unwrap().unwrap();
         assert_eq!(capture.fingerprint_id, Some(p.fingerprint));
 
-        assert!(store.delete_fingerprint(p.site, p.fingerprint).await.unwrap());
+        assert!(
+            store
+                .delete_fingerprint(p.site, p.fingerprint)
+                .await
+                .unwrap()
+        );
         let capture = store.capture(p.site, p.capture).await.unwrap().unwrap();
         assert_eq!(capture.fingerprint_id, None);
         assert_eq!(capture.reads, 7);
@@ -412,7 +434,10 @@ mod backend_tests {
             ("capture", first.capture, second.capture),
         ];
         for (table, old, new) in pairs {
-            assert!(new > old, "a new {table} took id {new}, after {old} was deleted");
+            assert!(
+                new > old,
+                "a new {table} took id {new}, after {old} was deleted"
+            );
         }
     }
 

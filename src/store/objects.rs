@@ -81,7 +81,7 @@ pub(super) async fn insert_object(
         "INSERT INTO objects (site_id, name, width_m, height_m, window_width, window_height, created_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7) RETURNING {OBJECT_COLUMNS}"
     );
-    let row = on_tx!(tx, conn => {
+    let row = on_tx!(tx, |conn| {
         let row = sqlx::query_as::<_, ObjectRow>(&sql)
             .bind(site_id)
             .bind(&object.name)
@@ -123,7 +123,7 @@ impl Store {
     /// The site's objects, optionally only those with the given name (in any case).
     pub async fn list_objects(&self, site_id: i64, name: Option<&str>) -> StoreResult<Vec<Object>> {
         let sql = format!("SELECT {OBJECT_COLUMNS} FROM objects WHERE site_id = $1 ORDER BY id");
-        let rows = on_pool!(self, pool => sqlx::query_as::<_, ObjectRow>(&sql)
+        let rows = on_pool!(self, |pool| sqlx::query_as::<_, ObjectRow>(&sql)
             .bind(site_id)
             .fetch_all(pool)
             .await?);
@@ -141,9 +141,11 @@ impl Store {
     /// Objects of every site, optionally only those with this name (in any case): "where is my
     /// guitar" without naming a site.
     pub async fn objects_named(&self, name: Option<&str>) -> StoreResult<Vec<Object>> {
-        let sites: Vec<i64> = on_pool!(self, pool => sqlx::query_scalar("SELECT id FROM sites ORDER BY id")
-            .fetch_all(pool)
-            .await?);
+        let sites: Vec<i64> = on_pool!(self, |pool| sqlx::query_scalar(
+            "SELECT id FROM sites ORDER BY id"
+        )
+        .fetch_all(pool)
+        .await?);
         let mut objects = Vec::new();
         for site_id in sites {
             objects.extend(self.list_objects(site_id, name).await?);
@@ -153,14 +155,14 @@ impl Store {
 
     pub async fn object(&self, id: i64) -> StoreResult<Option<Object>> {
         let sql = format!("SELECT {OBJECT_COLUMNS} FROM objects WHERE id = $1");
-        let Some(row) = on_pool!(self, pool => sqlx::query_as::<_, ObjectRow>(&sql)
+        let Some(row) = on_pool!(self, |pool| sqlx::query_as::<_, ObjectRow>(&sql)
             .bind(id)
             .fetch_optional(pool)
             .await?)
         else {
             return Ok(None);
         };
-        let tags: Vec<String> = on_pool!(self, pool => sqlx::query_scalar(
+        let tags: Vec<String> = on_pool!(self, |pool| sqlx::query_scalar(
             "SELECT epc FROM object_tags WHERE object_id = $1 ORDER BY epc"
         )
         .bind(id)
@@ -170,16 +172,18 @@ impl Store {
     }
 
     pub async fn delete_object(&self, id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query("DELETE FROM objects WHERE id = $1")
-            .bind(id)
-            .execute(pool)
-            .await?
-            .rows_affected());
+        let deleted = on_pool!(self, |pool| sqlx::query(
+            "DELETE FROM objects WHERE id = $1"
+        )
+        .bind(id)
+        .execute(pool)
+        .await?
+        .rows_affected());
         Ok(deleted > 0)
     }
 
     async fn tags_by_object(&self, site_id: i64) -> StoreResult<HashMap<i64, Vec<String>>> {
-        let rows: Vec<(i64, String)> = on_pool!(self, pool => sqlx::query_as(
+        let rows: Vec<(i64, String)> = on_pool!(self, |pool| sqlx::query_as(
             "SELECT object_id, epc FROM object_tags WHERE site_id = $1 ORDER BY epc"
         )
         .bind(site_id)
@@ -223,7 +227,10 @@ mod tests {
             .create_object(shop, &new_object("gitarre ü", &["E1"]))
             .await
             .unwrap();
-        store.create_object(home, &new_object("cup", &[])).await.unwrap();
+        store
+            .create_object(home, &new_object("cup", &[]))
+            .await
+            .unwrap();
         let mut stored = store.object(guitar.id).await.unwrap().unwrap();
         assert_eq!(stored.tags, ["E1", "E2"]);
         stored.tags = guitar.tags.clone();
@@ -243,7 +250,10 @@ mod tests {
     /// A failed object leaves nothing behind: neither the object nor its first tags.
     async fn a_tag_already_taken_in_the_site_is_a_conflict_and_nothing_lands(store: &Store) {
         let home = store.create_site(&new_site("home")).await.unwrap().id;
-        store.create_object(home, &new_object("guitar", &["E1"])).await.unwrap();
+        store
+            .create_object(home, &new_object("guitar", &["E1"]))
+            .await
+            .unwrap();
         let refused = store
             .create_object(home, &new_object("cup", &["E9", "E1"]))
             .await
@@ -251,7 +261,9 @@ mod tests {
         assert!(
             matches!(
                 refused,
-                StoreError::Conflict("a tag with this EPC already belongs to an object in the site")
+                StoreError::Conflict(
+                    "a tag with this EPC already belongs to an object in the site"
+                )
             ),
             "{refused:?}"
         );
@@ -263,10 +275,15 @@ mod tests {
             .map(|o| o.name)
             .collect();
         assert_eq!(names, ["guitar"]);
-        store.create_object(home, &new_object("cup", &["E9"])).await.unwrap();
+        store
+            .create_object(home, &new_object("cup", &["E9"]))
+            .await
+            .unwrap();
         assert!(matches!(
             store.create_object(home, &new_object("cup", &[])).await,
-            Err(StoreError::Conflict("an object with this name already exists in the site"))
+            Err(StoreError::Conflict(
+                "an object with this name already exists in the site"
+            ))
         ));
     }
 

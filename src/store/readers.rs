@@ -31,7 +31,7 @@ pub(super) async fn insert_reader(
     site_id: i64,
     reader: &NewReader,
 ) -> StoreResult<Reader> {
-    Ok(on_tx!(tx, conn => sqlx::query_as::<_, Reader>(
+    Ok(on_tx!(tx, |conn| sqlx::query_as::<_, Reader>(
         "INSERT INTO readers (site_id, name, x, y, z) VALUES ($1, $2, $3, $4, $5)
              RETURNING id, site_id, name, x, y, z",
     )
@@ -54,7 +54,7 @@ impl Store {
 
     /// The site's readers in creation order, which is the order of fingerprint dimensions.
     pub async fn list_readers(&self, site_id: i64) -> StoreResult<Vec<Reader>> {
-        Ok(on_pool!(self, pool => sqlx::query_as::<_, Reader>(
+        Ok(on_pool!(self, |pool| sqlx::query_as::<_, Reader>(
             "SELECT id, site_id, name, x, y, z FROM readers WHERE site_id = $1 ORDER BY id",
         )
         .bind(site_id)
@@ -63,7 +63,7 @@ impl Store {
     }
 
     pub async fn delete_reader(&self, site_id: i64, reader_id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query(
+        let deleted = on_pool!(self, |pool| sqlx::query(
             "DELETE FROM readers WHERE site_id = $1 AND id = $2"
         )
         .bind(site_id)
@@ -96,7 +96,9 @@ mod tests {
         assert_eq!(store.list_readers(home).await.unwrap(), [b, a]);
         assert!(matches!(
             store.create_reader(home, &reader("a", 2.0)).await,
-            Err(StoreError::Conflict("a reader with this name already exists in the site"))
+            Err(StoreError::Conflict(
+                "a reader with this name already exists in the site"
+            ))
         ));
     }
 

@@ -22,7 +22,7 @@ pub(super) async fn upsert_reference_tag(
     x: f64,
     y: f64,
 ) -> StoreResult<ReferenceTag> {
-    Ok(on_tx!(tx, conn => sqlx::query_as::<_, ReferenceTag>(
+    Ok(on_tx!(tx, |conn| sqlx::query_as::<_, ReferenceTag>(
         "INSERT INTO reference_tags (object_id, x, y, created_at) VALUES ($1, $2, $3, $4)
          ON CONFLICT (object_id) DO UPDATE SET x = excluded.x, y = excluded.y
          RETURNING object_id, x, y, created_at",
@@ -50,7 +50,7 @@ impl Store {
     }
 
     pub async fn reference_tag(&self, object_id: i64) -> StoreResult<Option<ReferenceTag>> {
-        Ok(on_pool!(self, pool => sqlx::query_as::<_, ReferenceTag>(
+        Ok(on_pool!(self, |pool| sqlx::query_as::<_, ReferenceTag>(
             "SELECT object_id, x, y, created_at FROM reference_tags WHERE object_id = $1"
         )
         .bind(object_id)
@@ -60,7 +60,7 @@ impl Store {
 
     /// Whether there was a mark to remove.
     pub async fn delete_reference_tag(&self, object_id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query(
+        let deleted = on_pool!(self, |pool| sqlx::query(
             "DELETE FROM reference_tags WHERE object_id = $1"
         )
         .bind(object_id)
@@ -72,7 +72,7 @@ impl Store {
 
     /// The site's reference tags, by object id.
     pub async fn list_reference_tags(&self, site_id: i64) -> StoreResult<Vec<ReferenceTag>> {
-        Ok(on_pool!(self, pool => sqlx::query_as::<_, ReferenceTag>(
+        Ok(on_pool!(self, |pool| sqlx::query_as::<_, ReferenceTag>(
             "SELECT r.object_id, r.x, r.y, r.created_at FROM reference_tags r
              JOIN objects o ON o.id = r.object_id WHERE o.site_id = $1 ORDER BY r.object_id",
         )

@@ -189,7 +189,7 @@ pub(super) async fn insert_site(tx: &mut Tx, site: &NewSite) -> StoreResult<Site
         "INSERT INTO sites (name, width_m, length_m, default_rssi_dbm, k, weighting, missing, window_ms, delta_m, method, change_db, fill_from_survey, created_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $12, $13) RETURNING {SITE_COLUMNS}"
     );
-    let row = on_tx!(tx, conn => sqlx::query_as::<_, SiteRow>(&sql)
+    let row = on_tx!(tx, |conn| sqlx::query_as::<_, SiteRow>(&sql)
         .bind(&site.name)
         .bind(site.width_m)
         .bind(site.length_m)
@@ -218,15 +218,17 @@ impl Store {
 
     pub async fn list_sites(&self) -> StoreResult<Vec<Site>> {
         let sql = format!("SELECT {SITE_COLUMNS} FROM sites ORDER BY id");
-        on_pool!(self, pool => sqlx::query_as::<_, SiteRow>(&sql).fetch_all(pool).await?)
-            .into_iter()
-            .map(Site::try_from)
-            .collect()
+        on_pool!(self, |pool| sqlx::query_as::<_, SiteRow>(&sql)
+            .fetch_all(pool)
+            .await?)
+        .into_iter()
+        .map(Site::try_from)
+        .collect()
     }
 
     pub async fn site(&self, id: i64) -> StoreResult<Option<Site>> {
         let sql = format!("SELECT {SITE_COLUMNS} FROM sites WHERE id = $1");
-        on_pool!(self, pool => sqlx::query_as::<_, SiteRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, SiteRow>(&sql)
             .bind(id)
             .fetch_optional(pool)
             .await?)
@@ -242,28 +244,28 @@ impl Store {
                  change_db = $12, fill_from_survey = $13
              WHERE id = $1 RETURNING {SITE_COLUMNS}"
         );
-        let row = on_pool!(self, pool => sqlx::query_as::<_, SiteRow>(&sql)
-        .bind(site.id)
-        .bind(&site.name)
-        .bind(site.width_m)
-        .bind(site.length_m)
-        .bind(site.default_rssi_dbm)
-        .bind(site.k)
-        .bind(site.weighting)
-        .bind(site.missing)
-        .bind(site.window_ms)
-        .bind(site.delta_m)
-        .bind(site.method)
-        .bind(site.change_db)
-        .bind(site.fill_from_survey)
-        .fetch_one(pool)
-        .await?);
+        let row = on_pool!(self, |pool| sqlx::query_as::<_, SiteRow>(&sql)
+            .bind(site.id)
+            .bind(&site.name)
+            .bind(site.width_m)
+            .bind(site.length_m)
+            .bind(site.default_rssi_dbm)
+            .bind(site.k)
+            .bind(site.weighting)
+            .bind(site.missing)
+            .bind(site.window_ms)
+            .bind(site.delta_m)
+            .bind(site.method)
+            .bind(site.change_db)
+            .bind(site.fill_from_survey)
+            .fetch_one(pool)
+            .await?);
         row.try_into()
     }
 
     /// Deletes the site and, by cascade, everything in it. Returns whether it existed.
     pub async fn delete_site(&self, id: i64) -> StoreResult<bool> {
-        let deleted = on_pool!(self, pool => sqlx::query("DELETE FROM sites WHERE id = $1")
+        let deleted = on_pool!(self, |pool| sqlx::query("DELETE FROM sites WHERE id = $1")
             .bind(id)
             .execute(pool)
             .await?
@@ -314,7 +316,10 @@ mod tests {
         store.create_site(&new_site("hall")).await.unwrap();
         let refused = store.create_site(&new_site("hall")).await.unwrap_err();
         assert!(
-            matches!(refused, StoreError::Conflict("a site with this name already exists")),
+            matches!(
+                refused,
+                StoreError::Conflict("a site with this name already exists")
+            ),
             "{refused:?}"
         );
         // Names are compared as stored: another case is another name, on both backends.

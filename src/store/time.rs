@@ -23,7 +23,10 @@ mod tests {
         let time = DateTime::parse_from_rfc3339("2026-03-04T05:06:07.123456789Z")
             .unwrap()
             .with_timezone(&Utc);
-        assert_eq!(stored(time).to_rfc3339(), "2026-03-04T05:06:07.123456+00:00");
+        assert_eq!(
+            stored(time).to_rfc3339(),
+            "2026-03-04T05:06:07.123456+00:00"
+        );
         assert_eq!(now().timestamp_subsec_nanos() % 1000, 0);
     }
 
@@ -32,6 +35,9 @@ mod tests {
         let time = DateTime::parse_from_rfc3339("1969-12-31T23:59:59.999999999Z")
             .unwrap()
             .with_timezone(&Utc);
-        assert_eq!(stored(time).to_rfc3339(), "1969-12-31T23:59:59.999999+00:00");
+        assert_eq!(
+            stored(time).to_rfc3339(),
+            "1969-12-31T23:59:59.999999+00:00"
+        );
     }
 }

@@ -1,10 +1,10 @@
 //! API tokens, kept as hashes (see `auth`).
 
-use chrono::{DateTime, Utc};
 use super::backend::on_pool;
 use super::text::decode_text;
 use super::{Store, StoreResult, time};
 use crate::auth::Role;
+use chrono::{DateTime, Utc};
 
 /// A token as stored: never the token itself.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +61,7 @@ impl Store {
             "INSERT INTO tokens (name, role, site_id, hash, created_at)
              VALUES ($1, $2, $3, $4, $5) RETURNING {TOKEN_COLUMNS}"
         );
-        let row = on_pool!(self, pool => sqlx::query_as::<_, TokenRow>(&sql)
+        let row = on_pool!(self, |pool| sqlx::query_as::<_, TokenRow>(&sql)
             .bind(&token.name)
             .bind(token.role)
             .bind(token.site_id)
@@ -75,17 +75,19 @@ impl Store {
     /// Every token, revoked ones included, oldest first.
     pub async fn list_tokens(&self) -> StoreResult<Vec<StoredToken>> {
         let sql = format!("SELECT {TOKEN_COLUMNS} FROM tokens ORDER BY id");
-        on_pool!(self, pool => sqlx::query_as::<_, TokenRow>(&sql).fetch_all(pool).await?)
-            .into_iter()
-            .map(StoredToken::try_from)
-            .collect()
+        on_pool!(self, |pool| sqlx::query_as::<_, TokenRow>(&sql)
+            .fetch_all(pool)
+            .await?)
+        .into_iter()
+        .map(StoredToken::try_from)
+        .collect()
     }
 
     /// The unrevoked token with this hash.
     pub async fn active_token(&self, hash: &str) -> StoreResult<Option<StoredToken>> {
         let sql =
             format!("SELECT {TOKEN_COLUMNS} FROM tokens WHERE hash = $1 AND revoked_at IS NULL");
-        on_pool!(self, pool => sqlx::query_as::<_, TokenRow>(&sql)
+        on_pool!(self, |pool| sqlx::query_as::<_, TokenRow>(&sql)
             .bind(hash)
             .fetch_optional(pool)
             .await?)
@@ -95,7 +97,7 @@ impl Store {
 
     /// Whether any token was ever created (revoked ones count): authentication is then on.
     pub async fn has_tokens(&self) -> StoreResult<bool> {
-        Ok(on_pool!(self, pool => sqlx::query_scalar::<_, bool>(
+        Ok(on_pool!(self, |pool| sqlx::query_scalar::<_, bool>(
             "SELECT EXISTS (SELECT 1 FROM tokens)"
         )
         .fetch_one(pool)
@@ -104,7 +106,7 @@ impl Store {
 
     /// Revokes the token named `name`; false if there is no such unrevoked token.
     pub async fn revoke_token(&self, name: &str) -> StoreResult<bool> {
-        let revoked = on_pool!(self, pool => sqlx::query(
+        let revoked = on_pool!(self, |pool| sqlx::query(
             "UPDATE tokens SET revoked_at = $1 WHERE name = $2 AND revoked_at IS NULL"
         )
         .bind(time::now())
@@ -145,7 +147,10 @@ mod tests {
         assert_eq!(device.site_id, Some(7));
         assert_eq!(device.revoked_at, None);
         let hash = crate::auth::token_hash("me");
-        assert_eq!(store.active_token(&hash).await.unwrap(), Some(admin.clone()));
+        assert_eq!(
+            store.active_token(&hash).await.unwrap(),
+            Some(admin.clone())
+        );
 
         assert!(store.revoke_token("me").await.unwrap());
         assert!(!store.revoke_token("me").await.unwrap());
@@ -168,7 +173,9 @@ mod tests {
         again.hash = crate::auth::token_hash("another");
         assert!(matches!(
             store.create_token(&again).await,
-            Err(StoreError::Conflict("a token with this name already exists"))
+            Err(StoreError::Conflict(
+                "a token with this name already exists"
+            ))
         ));
     }
 

@@ -202,7 +202,15 @@ mod tests {
         let objects = store.list_objects(site, None).await.unwrap();
         assert_eq!(objects[0].tags, ["E1"]);
         let object = objects[0].id;
-        assert_eq!(store.latest_detector(object).await.unwrap().unwrap().version, 1);
+        assert_eq!(
+            store
+                .latest_detector(object)
+                .await
+                .unwrap()
+                .unwrap()
+                .version,
+            1
+        );
         assert_eq!(store.list_reference_tags(site).await.unwrap()[0].x, 1.5);
     }
 

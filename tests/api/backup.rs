@@ -77,7 +77,12 @@ async fn backup_copies_a_live_database() {
 fn backup_of_a_postgres_database_names_pg_dump() {
     let dir = tempfile::tempdir().unwrap();
     let output = Command::new(env!("CARGO_BIN_EXE_tagsight"))
-        .args(["backup", "--database", "postgres://nobody@127.0.0.1:1/none", "--out"])
+        .args([
+            "backup",
+            "--database",
+            "postgres://nobody@127.0.0.1:1/none",
+            "--out",
+        ])
         .arg(dir.path().join("copy.db"))
         .output()
         .unwrap();
