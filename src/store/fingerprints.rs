@@ -227,7 +227,7 @@ mod tests {
         assert_eq!(store.list_fingerprints(site, None).await.unwrap(), stored);
         assert_eq!(
             store.list_fingerprints(site, Some("north")).await.unwrap(),
-            [stored[0].clone()]
+            std::slice::from_ref(&stored[0])
         );
         assert!(
             store

@@ -300,7 +300,10 @@ mod tests {
         assert!(!created.fill_from_survey);
         assert_eq!(created.created_at.timestamp_subsec_nanos() % 1000, 0);
         assert_eq!(store.site(created.id).await.unwrap(), Some(created.clone()));
-        assert_eq!(store.list_sites().await.unwrap(), [created.clone()]);
+        assert_eq!(
+            store.list_sites().await.unwrap(),
+            std::slice::from_ref(&created)
+        );
 
         let mut changed = created.clone();
         changed.fill_from_survey = true;
