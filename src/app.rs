@@ -246,6 +246,7 @@ pub async fn state_with(
             guard,
             streams: Arc::new(StreamThreads::new(settings.stream_threads)),
             mqtt,
+            teaching: Arc::default(),
         },
         stopping,
     ))

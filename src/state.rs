@@ -17,6 +17,7 @@ use crate::store::{Device, Store, StoreError};
 use crate::tracking::Tracker;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::llrp::LlrpDevices;
+use crate::tracking::teaching::TeachingPace;
 use crate::tracking::vision::VisionWorkers;
 
 /// Shared by every handler; cheap to clone.
@@ -35,6 +36,8 @@ pub struct AppState {
     /// The MQTT adapter, when a broker is configured.
     pub mqtt: Option<MqttHandle>,
     pub streams: Arc<StreamThreads>,
+    /// How often live frames may teach each object.
+    pub teaching: Arc<TeachingPace>,
 }
 
 /// Where WebSocket clients run: threads of their own, so a flush to a thousand clients never

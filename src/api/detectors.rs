@@ -14,7 +14,7 @@ use super::validate;
 use crate::service::detectors::{self, DetectorSummary, Pyramid};
 use crate::service::lookup;
 use crate::state::AppState;
-use crate::store::{SampleCounts, SampleLabel, TextEnum};
+use crate::store::{SampleCounts, SampleLabel, SampleOrigin, TextEnum};
 
 /// Upload bodies of many training images; 330 positives and 600 scenes as PNG fit well.
 const SAMPLES_BODY_LIMIT: usize = 256 * 1024 * 1024;
@@ -86,7 +86,8 @@ pub async fn add_samples(
     if images.is_empty() {
         return Err(ApiError::invalid("no image part"));
     }
-    let counts = detectors::add_samples(&state, object_id, label, images).await?;
+    let counts =
+        detectors::add_samples(&state, object_id, label, SampleOrigin::Upload, images).await?;
     Ok((StatusCode::CREATED, Json(counts)))
 }
 

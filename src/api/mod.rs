@@ -22,6 +22,7 @@ pub mod rules;
 pub mod settings;
 pub mod sites;
 pub mod stream;
+pub mod teaching;
 pub mod transfer;
 pub mod validate;
 
@@ -54,6 +55,7 @@ pub fn routes() -> Router<AppState> {
         .merge(stream::router())
         .merge(frames::router())
         .merge(detectors::router())
+        .merge(teaching::router())
         .merge(transfer::router())
         .route("/api/{*rest}", axum::routing::any(no_such_route))
         // Outermost, so each route's own limit (uploads, imports, batches) overrides it.

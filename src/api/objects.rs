@@ -292,6 +292,7 @@ pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiRe
     let object = lookup::existing_object(&state, id).await?;
     state.store.delete_object(id).await?;
     state.tracker.forget_object(object.site_id, id);
+    state.teaching.forget(id);
     if let Some(mqtt) = &state.mqtt {
         mqtt.object_deleted(object.site_id, id);
     }

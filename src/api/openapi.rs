@@ -7,7 +7,7 @@ use utoipa::{Modify, OpenApi};
 use super::access::SecurityDocs;
 use super::{
     cameras, captures, detectors, devices, fingerprints, floorplans, frames, health, impinj,
-    locate, objects, readers, readings, references, sites, stream, transfer,
+    locate, objects, readers, readings, references, sites, stream, teaching, transfer,
 };
 
 /// The media type of every error body.
@@ -30,6 +30,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
         devices::create, devices::list, devices::get, devices::delete,
         frames::upload, frames::get, frames::rgb,
         detectors::add_samples, detectors::train, detectors::get,
+        teaching::sample_from_frame, teaching::list_proposals, teaching::proposal_image, teaching::accept, teaching::reject,
         objects::create, objects::list, objects::find, objects::get, objects::delete, objects::location,
         references::put, references::get, references::delete,
         stream::stream,
@@ -46,6 +47,7 @@ pub const PROBLEM_JSON: &str = "application/problem+json";
         (name = "cameras", description = "Calibrated RGB-D cameras"),
         (name = "frames", description = "RGB-D frames through the fused pipeline"),
         (name = "detectors", description = "HOG-SVM detector training"),
+        (name = "teaching", description = "Training samples from live frames: drawn boxes and RFID-assisted proposals"),
         (name = "devices", description = "Real readers: LLRP and Impinj IoT"),
         (name = "stream", description = "Live events"),
         (name = "health", description = "Liveness and metrics"),

@@ -4,6 +4,7 @@ pub mod ground;
 pub mod guidance;
 pub mod location_state;
 pub mod pipeline;
+pub mod teaching;
 pub mod tracker;
 
 pub use location_state::{FixSource, LocationFix};

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use super::ground::{Footing, GroundConstraint};
 use super::location_state::FixSource;
 use crate::geometry::{Camera, DepthView, FloorSquare, PixelRect, Position, Ros1Rule};
-use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize};
+use crate::vision::depth::{AxisDepth, DepthSegmenter, ObjectSize, Ros2};
 use crate::vision::{
     DetectOptions, DetectScratch, Detection, ImageRef, LevelRegion, VisionError,
     detect_multiscale_where,
@@ -147,10 +147,21 @@ pub struct Found {
     pub ros2: Option<PixelRect>,
 }
 
+/// Where a target was looked for around its RFID fix: RoS1, and what depth kept of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchRegion {
+    pub object_id: i64,
+    pub ros1: PixelRect,
+    pub ros2: Option<Ros2>,
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct FrameOutcome {
     pub found: Vec<Found>,
     pub timings: StageTimings,
+    /// One per target searched around an RFID fix in view, found or not.
+    #[serde(skip)]
+    pub regions: Vec<SearchRegion>,
 }
 
 fn elapsed_ms(since: Instant) -> f64 {
@@ -173,9 +184,6 @@ pub fn process_frame(
     let floor = camera.floor_in_camera();
     let whole = frame.rgb.bounds();
     for target in targets {
-        let Some(detector) = target.detector else {
-            continue;
-        };
         let started = Instant::now();
         let (ros1, square) = match (mode, target.rfid) {
             (Mode::Rgb, _) => (whole, None),
@@ -210,6 +218,18 @@ pub fn process_frame(
         };
         let ros2 = segmented.map(|r| r.rect);
         outcome.timings.depth += elapsed_ms(started);
+        if square.is_some() {
+            outcome.regions.push(SearchRegion {
+                object_id: target.object_id,
+                ros1,
+                ros2: segmented,
+            });
+        }
+        // Objects without a detector are segmented too: their regions are what teaching
+        // proposes their first samples from.
+        let Some(detector) = target.detector else {
+            continue;
+        };
         // One object in RoS2 has its foot at the bottom of its depth pixels' box.
         let ros2_feet = segmented.filter(|r| r.groups == 1).map(|r| {
             let slack = (FOOT_ROW_TOLERANCE * f64::from(r.tight.h)).ceil() as i32;

@@ -10,13 +10,13 @@ use utoipa::ToSchema;
 use super::{ServiceError, ServiceResult, TrainingError};
 use crate::fusion::pipeline::ObjectDetector;
 use crate::state::AppState;
-use crate::store::{Object, SampleCounts, SampleLabel, TextEnum};
+use crate::store::{Object, SampleCounts, SampleLabel, SampleOrigin, TextEnum};
 use crate::vision::codec;
 use crate::vision::recipe::{self, HeldOut, RecipeOptions};
 use crate::vision::{HogParams, ImageRef, PyramidMode, TrainedDetector};
 
 /// Thinner samples carry no shape to learn from, whatever they are resized to.
-const MIN_SAMPLE_SIDE_PX: u32 = 4;
+pub const MIN_SAMPLE_SIDE_PX: u32 = 4;
 /// Seconds to wait before retrying a training the full worker queue refused: a training takes
 /// seconds, so a frame's one-second retry would only be refused again.
 pub const TRAINING_RETRY_AFTER_S: u32 = 5;
@@ -134,11 +134,13 @@ pub async fn detector(
 }
 
 /// Checks every image (a PNG or JPEG at least `MIN_SAMPLE_SIDE_PX` a side that decodes), then
-/// stores them all under `label`; returns the object's sample counts.
+/// stores them all under `label`, saying where they came from; returns the object's sample
+/// counts. Uploads and samples cut from live frames alike come through here.
 pub async fn add_samples(
     state: &AppState,
     object_id: i64,
     label: SampleLabel,
+    origin: SampleOrigin,
     images: Vec<Bytes>,
 ) -> ServiceResult<SampleCounts> {
     let checked = tokio::task::spawn_blocking(move || {
@@ -160,7 +162,7 @@ pub async fn add_samples(
             .collect::<ServiceResult<Vec<_>>>()
     })
     .await??;
-    state.store.add_samples(object_id, &checked).await?;
+    state.store.add_samples(object_id, origin, &checked).await?;
     Ok(state.store.sample_counts(object_id).await?)
 }
 

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use tokio::sync::oneshot;
 use utoipa::ToSchema;
 
+use super::teaching::{self, TeachingTarget};
 use super::{ServiceError, ServiceResult, detectors, image_end, lookup, sites};
 use crate::events::EventKey;
 use crate::fusion::pipeline::{Mode, RfidPrior};
@@ -192,6 +193,9 @@ pub struct PendingFrame {
     mode: Mode,
     captured_at: DateTime<Utc>,
     done: oneshot::Receiver<Result<FrameComputed, FrameJobError>>,
+    /// The uploaded image, for what the frame teaches once processed.
+    rgb: Bytes,
+    teaching: Vec<TeachingTarget>,
 }
 
 /// What is stored of a frame.
@@ -211,26 +215,39 @@ async fn record(state: &AppState, result: &FrameResult) -> ServiceResult<()> {
         .await?)
 }
 
-/// Every object of the site with what the pipeline needs to look for it.
-async fn targets(state: &AppState, runtime: &Arc<SiteRuntime>) -> ServiceResult<Vec<OwnedTarget>> {
+/// Every object of the site with what the pipeline needs to look for it, and what teaching
+/// needs to know of it once the frame is processed.
+async fn targets(
+    state: &AppState,
+    runtime: &Arc<SiteRuntime>,
+) -> ServiceResult<(Vec<OwnedTarget>, Vec<TeachingTarget>)> {
     let delta_m = sites::effective_delta_m(runtime).await?;
     let mut targets = Vec::with_capacity(runtime.objects.len());
+    let mut teaching = Vec::with_capacity(runtime.objects.len());
     for (&object_id, object) in &runtime.objects {
+        let fix = state.tracker.latest_rfid_fix(object_id);
+        let rfid = fix.map(|f| RfidPrior::new(f.x, f.y, f.error_m));
+        let detector = detectors::detector(state, object_id).await?;
+        teaching.push(TeachingTarget {
+            object_id,
+            rfid,
+            heard_ms: fix.map(|f| f.timestamp_ms),
+            delta_m,
+            height_m: object.height_m,
+            window: detector.as_ref().map(|d| d.params.window),
+        });
         targets.push(OwnedTarget {
             object_id,
             size: ObjectSize {
                 width_m: object.width_m,
                 height_m: object.height_m,
             },
-            rfid: state
-                .tracker
-                .latest_rfid_fix(object_id)
-                .map(|f| RfidPrior::new(f.x, f.y, f.error_m)),
+            rfid,
             delta_m,
-            detector: detectors::detector(state, object_id).await?,
+            detector,
         });
     }
-    Ok(targets)
+    Ok((targets, teaching))
 }
 
 /// Refuses bytes after the end of an image: they would be kept and served back with it. An
@@ -270,17 +287,18 @@ pub async fn submit(
         codec::check_depth(depth, size)?;
     }
     let runtime = lookup::site_runtime(state, camera.site_id).await?;
+    let (targets, teaching) = if mode == Mode::Rfid {
+        (Vec::new(), Vec::new())
+    } else {
+        targets(state, &runtime).await?
+    };
     let job = FrameJob {
         camera: camera.model().map_err(ServiceError::internal)?,
         depth_scale_m: camera.depth_scale_m,
         rgb: upload.rgb.clone(),
         depth: upload.depth,
         mode,
-        targets: if mode == Mode::Rfid {
-            Vec::new()
-        } else {
-            targets(state, &runtime).await?
-        },
+        targets,
     };
     let queued = state.metrics.job_queued();
     let FrameTicket { decoded, done } =
@@ -303,7 +321,7 @@ pub async fn submit(
         record(state, &failed).await?;
         return Err(error.into());
     }
-    state.vision.keep_image(camera.id, frame_id, upload.rgb);
+    state.vision.keep_image(camera.id, frame_id, upload.rgb.clone());
     Ok(PendingFrame {
         state: state.clone(),
         camera,
@@ -312,6 +330,8 @@ pub async fn submit(
         mode,
         captured_at: upload.captured_at,
         done,
+        rgb: upload.rgb,
+        teaching,
     })
 }
 
@@ -325,13 +345,15 @@ impl PendingFrame {
     pub async fn finish(self) -> ServiceResult<FrameResult> {
         let computed = self.done.await.unwrap_or(Err(FrameJobError::WorkerGone));
         let (state, camera, frame_id) = (&self.state, &self.camera, self.frame_id);
-        let result = match computed {
-            Ok(computed) => {
-                FrameResult::done(frame_id, camera.id, self.mode, self.captured_at, &computed)
-            }
-            Err(error) => {
-                FrameResult::failed(frame_id, camera.id, self.mode, self.captured_at, error)
-            }
+        let (result, regions) = match computed {
+            Ok(computed) => (
+                FrameResult::done(frame_id, camera.id, self.mode, self.captured_at, &computed),
+                computed.outcome.regions,
+            ),
+            Err(error) => (
+                FrameResult::failed(frame_id, camera.id, self.mode, self.captured_at, error),
+                Vec::new(),
+            ),
         };
         record(state, &result).await?;
         observe(state, &result);
@@ -372,6 +394,16 @@ impl PendingFrame {
             Vec::new(),
             &event,
         );
+        teaching::learn_from_frame(
+            state,
+            camera,
+            frame_id,
+            self.captured_at,
+            &self.rgb,
+            &self.teaching,
+            &regions,
+        )
+        .await;
         Ok(result)
     }
 

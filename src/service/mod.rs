@@ -12,6 +12,7 @@ pub mod frames;
 mod image_end;
 pub mod lookup;
 pub mod sites;
+pub mod teaching;
 pub mod tokens;
 pub mod transfer;
 pub mod tuning;

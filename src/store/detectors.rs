@@ -27,6 +27,28 @@ impl SampleLabel {
     }
 }
 
+/// Where a training image came from: uploaded, or cut from a live frame (drawn by an operator,
+/// an accepted proposal, or a whole frame in which the object's tag was heard out of view).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SampleOrigin {
+    Upload,
+    Drawn,
+    Proposal,
+    HeardElsewhere,
+}
+
+impl SampleOrigin {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Upload => "upload",
+            Self::Drawn => "drawn",
+            Self::Proposal => "proposal",
+            Self::HeardElsewhere => "heard_elsewhere",
+        }
+    }
+}
+
 /// One uploaded training image.
 #[derive(Debug, Clone)]
 pub struct Sample {
@@ -34,12 +56,24 @@ pub struct Sample {
     pub image: Vec<u8>,
 }
 
-/// Sample counts of an object per label.
+/// Sample counts of an object per label, and how many of them came from live frames.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, ToSchema)]
 pub struct SampleCounts {
     pub frontal: i64,
     pub side: i64,
     pub negative: i64,
+    pub from_frames: FrameSampleCounts,
+}
+
+/// Samples cut from live frames, by how (each is also counted under its label).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, ToSchema)]
+pub struct FrameSampleCounts {
+    /// Boxes an operator drew on a frame.
+    pub drawn: i64,
+    /// RFID-assisted proposals an operator accepted.
+    pub proposal: i64,
+    /// Whole frames taken as negatives while the object's tag was heard out of the camera's view.
+    pub heard_elsewhere: i64,
 }
 
 /// A trained detector version as stored: the model and its summary are JSON documents of the
@@ -73,18 +107,20 @@ pub(super) async fn insert_detector(
 }
 
 impl Store {
-    /// Stores the samples in one transaction; `(label, width, height, encoded image)`.
+    /// Stores the samples, all of one origin, in one transaction; `(label, width, height,
+    /// encoded image)`.
     pub async fn add_samples(
         &self,
         object_id: i64,
+        origin: SampleOrigin,
         samples: &[(SampleLabel, u32, u32, Vec<u8>)],
     ) -> StoreResult<()> {
         let mut tx = self.pool.begin().await?;
         let now = Utc::now();
         for (label, width, height, image) in samples {
             sqlx::query(
-                "INSERT INTO detector_samples (object_id, label, width, height, image, created_at)
-                 VALUES ($1, $2, $3, $4, $5, $6)",
+                "INSERT INTO detector_samples (object_id, label, width, height, image, created_at, origin)
+                 VALUES ($1, $2, $3, $4, $5, $6, $7)",
             )
             .bind(object_id)
             .bind(*label)
@@ -92,6 +128,7 @@ impl Store {
             .bind(i64::from(*height))
             .bind(image)
             .bind(now)
+            .bind(origin)
             .execute(&mut *tx)
             .await?;
         }
@@ -101,7 +138,8 @@ impl Store {
 
     pub async fn sample_counts(&self, object_id: i64) -> StoreResult<SampleCounts> {
         let rows = sqlx::query(
-            "SELECT label, COUNT(*) AS n FROM detector_samples WHERE object_id = $1 GROUP BY label",
+            "SELECT label, origin, COUNT(*) AS n FROM detector_samples WHERE object_id = $1
+             GROUP BY label, origin",
         )
         .bind(object_id)
         .fetch_all(&self.pool)
@@ -110,9 +148,16 @@ impl Store {
         for row in rows {
             let n: i64 = row.try_get("n")?;
             match decode_text("detector_samples", "label", row.try_get("label")?)? {
-                SampleLabel::Frontal => counts.frontal = n,
-                SampleLabel::Side => counts.side = n,
-                SampleLabel::Negative => counts.negative = n,
+                SampleLabel::Frontal => counts.frontal += n,
+                SampleLabel::Side => counts.side += n,
+                SampleLabel::Negative => counts.negative += n,
+            }
+            let from_frames = &mut counts.from_frames;
+            match decode_text("detector_samples", "origin", row.try_get("origin")?)? {
+                SampleOrigin::Upload => {}
+                SampleOrigin::Drawn => from_frames.drawn += n,
+                SampleOrigin::Proposal => from_frames.proposal += n,
+                SampleOrigin::HeardElsewhere => from_frames.heard_elsewhere += n,
             }
         }
         Ok(counts)

@@ -13,6 +13,7 @@ mod floorplans;
 mod frames;
 mod locations;
 mod objects;
+mod proposals;
 mod readers;
 mod references;
 mod sites;
@@ -29,13 +30,16 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 
 pub use cameras::{CameraIntrinsics, NewCamera, StoredCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
-pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
+pub use detectors::{
+    FrameSampleCounts, Sample, SampleCounts, SampleLabel, SampleOrigin, StoredDetector,
+};
 pub use devices::{Device, NewDevice};
 pub use error::StoreError;
 pub use fingerprints::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
 pub use frames::{FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
+pub use proposals::{NewProposal, PROPOSALS_KEPT_PER_OBJECT, StoredProposal};
 pub use readers::{NewReader, Reader};
 pub use references::ReferenceTag;
 pub use sites::{MissingMode, NewSite, Site, SitePatch};

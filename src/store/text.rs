@@ -165,6 +165,24 @@ text_enum!(
         super::SampleLabel::Negative
     ]
 );
+text_enum!(
+    super::SampleOrigin,
+    "SampleOrigin",
+    [
+        super::SampleOrigin::Upload,
+        super::SampleOrigin::Drawn,
+        super::SampleOrigin::Proposal,
+        super::SampleOrigin::HeardElsewhere
+    ]
+);
+text_enum!(
+    crate::fusion::teaching::ProposedView,
+    "ProposedView",
+    [
+        crate::fusion::teaching::ProposedView::Frontal,
+        crate::fusion::teaching::ProposedView::Side
+    ]
+);
 
 text_enum!(
     crate::auth::Role,

@@ -9,6 +9,7 @@ pub mod devices;
 pub mod llrp;
 pub mod pool;
 mod runtime;
+pub mod teaching;
 mod tracks;
 pub mod vision;
 

@@ -18,12 +18,12 @@ use tokio_tungstenite::tungstenite::Message;
 
 use crate::helpers::{TestApp, assert_problem, spawn_app, spawn_app_with};
 
-const EPC: &str = "E2801190A5021F80055817CA";
+pub const EPC: &str = "E2801190A5021F80055817CA";
 
 /// Encoded PNG images.
 type Encoded = Vec<Vec<u8>>;
 
-fn png(image: DynamicImage) -> Vec<u8> {
+pub fn png(image: DynamicImage) -> Vec<u8> {
     let mut bytes = Vec::new();
     image
         .write_to(&mut Cursor::new(&mut bytes), ImageFormat::Png)
@@ -43,7 +43,7 @@ fn crop(rgb: &RgbImage, rect: PixelRect) -> Vec<u8> {
     png(DynamicImage::ImageRgb8(view))
 }
 
-fn frame_form(frame: &Frame) -> Form {
+pub fn frame_form(frame: &Frame) -> Form {
     Form::new()
         .part(
             "rgb",
@@ -55,12 +55,12 @@ fn frame_form(frame: &Frame) -> Form {
         )
 }
 
-fn camera_json(config: &SceneConfig) -> Value {
+pub fn camera_json(config: &SceneConfig) -> Value {
     tagsight::demo::camera_resource(config)
 }
 
 /// The paper's site through the API: readers and the four surveys of the simulated room.
-async fn paper_site(app: &TestApp, sim: &SimSite) -> i64 {
+pub async fn paper_site(app: &TestApp, sim: &SimSite) -> i64 {
     let site = app
         .create_site_with(json!({"name": "paper", "width_m": 4.8, "length_m": 2.4}))
         .await;

@@ -22,5 +22,6 @@ mod references;
 mod restart;
 mod sites;
 mod stream;
+mod teaching;
 mod tracking;
 mod transfer;

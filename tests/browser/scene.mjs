@@ -76,3 +76,57 @@ export function scenePng(zlib, width, height) {
     chunk('IEND', Buffer.alloc(0)),
   ]);
 }
+
+/** A PNG of `chunks` in order: [type, data] pairs after the signature. */
+function pngOf(chunks) {
+  const chunk = (type, data) => {
+    const length = Buffer.alloc(4);
+    length.writeUInt32BE(data.length);
+    const body = Buffer.concat([Buffer.from(type, 'ascii'), data]);
+    const crc = Buffer.alloc(4);
+    crc.writeUInt32BE(crc32(body));
+    return Buffer.concat([length, body, crc]);
+  };
+  return Buffer.concat([Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]), ...chunks.map(([t, d]) => chunk(t, d))]);
+}
+
+/**
+ * The 16-bit depth PNG (millimetres along the optical axis, 0 = no measurement) that `camera`
+ * (from lookAtCamera) sees of the floor and of upright boxes `{min: [x, y, z], max: [x, y, z]}`
+ * standing on it; nothing else is in the room.
+ */
+export function depthPng(zlib, camera, boxes) {
+  const { width, height, intrinsics: { fx, fy, cx, cy }, world_to_camera: { rotation: [right, down, forward], translation } } = camera;
+  // eye = -R^T t
+  const eye = [0, 1, 2].map((i) => -(right[i] * translation[0] + down[i] * translation[1] + forward[i] * translation[2]));
+  const rows = Buffer.alloc((width * 2 + 1) * height);
+  for (let v = 0; v < height; v += 1) {
+    const offset = v * (width * 2 + 1);
+    rows[offset] = 0;
+    for (let u = 0; u < width; u += 1) {
+      const [a, b] = [(u - cx) / fx, (v - cy) / fy];
+      // The ray's world direction for a camera z of 1, so the hit's t is its depth.
+      const dir = [0, 1, 2].map((i) => right[i] * a + down[i] * b + forward[i]);
+      let depth = dir[2] < 0 ? -eye[2] / dir[2] : Infinity;
+      for (const box of boxes) {
+        let near = -Infinity;
+        let far = Infinity;
+        for (let i = 0; i < 3; i += 1) {
+          const t0 = (box.min[i] - eye[i]) / dir[i];
+          const t1 = (box.max[i] - eye[i]) / dir[i];
+          near = Math.max(near, Math.min(t0, t1));
+          far = Math.min(far, Math.max(t0, t1));
+        }
+        if (near <= far && near > 0) depth = Math.min(depth, near);
+      }
+      const mm = Number.isFinite(depth) && depth < 8 ? Math.round(depth * 1000) : 0;
+      rows.writeUInt16BE(Math.min(65535, mm), offset + 1 + u * 2);
+    }
+  }
+  const header = Buffer.alloc(13);
+  header.writeUInt32BE(width, 0);
+  header.writeUInt32BE(height, 4);
+  header[8] = 16; // bit depth
+  header[9] = 0; // colour type: grey
+  return pngOf([['IHDR', header], ['IDAT', zlib.deflateSync(rows)], ['IEND', Buffer.alloc(0)]]);
+}
