@@ -320,6 +320,87 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/cameras/{camera}/frames/{frame}/samples:
+    post:
+      tags:
+      - teaching
+      operationId: teaching_sample_from_frame
+      parameters:
+      - name: camera
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: frame
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/FrameSampleRequest'
+        required: true
+      responses:
+        '201':
+          description: The box's crop is stored as the object's sample; its sample counts
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SampleCounts'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such camera, frame or object
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: A box outside the frame or too small, an object of another site, or a frame whose images are no longer kept
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/devices/{device}:
     get:
       tags:
@@ -857,6 +938,250 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '422':
           description: Only one of from_x, from_y given, or not finite
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/objects/{object}/proposals:
+    get:
+      tags:
+      - teaching
+      operationId: teaching_list_proposals
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: Pending proposals, newest first
+          content:
+            application/json:
+              schema:
+                type: array
+                items:
+                  $ref: '#/components/schemas/ProposalView'
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/objects/{object}/proposals/{proposal}:
+    delete:
+      tags:
+      - teaching
+      operationId: teaching_reject_proposal
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: proposal
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '204':
+          description: Rejected and removed
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object or proposal
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/objects/{object}/proposals/{proposal}/accept:
+    post:
+      tags:
+      - teaching
+      operationId: teaching_accept_proposal
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: proposal
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      requestBody:
+        description: Optional; without a body the suggested view is used
+        content:
+          application/json:
+            schema:
+              oneOf:
+              - type: 'null'
+              - $ref: '#/components/schemas/AcceptRequest'
+      responses:
+        '201':
+          description: Stored as the object's positive sample and removed from the proposals; its sample counts
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SampleCounts'
+        '400':
+          description: A path parameter does not parse; Malformed JSON
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object or proposal
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not application/json
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: The JSON is not of the schema's shape, or a field is invalid
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many requests from this address or token; retry after Retry-After seconds
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/objects/{object}/proposals/{proposal}/image:
+    get:
+      tags:
+      - teaching
+      operationId: teaching_proposal_image
+      parameters:
+      - name: object
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: proposal
+        in: path
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The proposed crop
+          content:
+            image/png: {}
+        '400':
+          description: A path parameter does not parse
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '401':
+          description: No token, or an unknown or revoked one (once any token exists)
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The token's role may not do this, a device token for another site, or a foreign Origin or Host
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such object or proposal
           content:
             application/problem+json:
               schema:
@@ -3087,6 +3412,15 @@ paths:
       - bearer: []
 components:
   schemas:
+    AcceptRequest:
+      type: object
+      properties:
+        label:
+          oneOf:
+          - type: 'null'
+          - $ref: '#/components/schemas/ProposedView'
+            description: The view to store the crop as; absent = the one the proposal suggests.
+      additionalProperties: false
     AppliedSettings:
       type: object
       description: The settings `tune` applied.
@@ -3114,6 +3448,30 @@ components:
           $ref: '#/components/schemas/MissingMode'
         weighting:
           $ref: '#/components/schemas/Weighting'
+    BoxInput:
+      type: object
+      description: A box on the frame's RGB image, pixels from its top-left corner.
+      required:
+      - x
+      - y
+      - width
+      - height
+      properties:
+        height:
+          type: integer
+          format: int64
+          minimum: 4
+        width:
+          type: integer
+          format: int64
+          minimum: 4
+        x:
+          type: integer
+          format: int64
+        y:
+          type: integer
+          format: int64
+      additionalProperties: false
     Camera:
       type: object
       description: A calibrated RGB-D camera of a site.
@@ -4144,6 +4502,43 @@ components:
           $ref: '#/components/schemas/FrameStatus'
         timings_ms:
           $ref: '#/components/schemas/TimingsMs'
+    FrameSampleCounts:
+      type: object
+      description: Samples cut from live frames, by how (each is also counted under its label).
+      required:
+      - drawn
+      - proposal
+      - heard_elsewhere
+      properties:
+        drawn:
+          type: integer
+          format: int64
+          description: Boxes an operator drew on a frame.
+        heard_elsewhere:
+          type: integer
+          format: int64
+          description: Whole frames taken as negatives while the object's tag was heard out of the camera's view.
+        proposal:
+          type: integer
+          format: int64
+          description: RFID-assisted proposals an operator accepted.
+    FrameSampleRequest:
+      type: object
+      required:
+      - object
+      - label
+      - box
+      properties:
+        box:
+          $ref: '#/components/schemas/BoxInput'
+          description: Must lie inside the frame's image.
+        label:
+          $ref: '#/components/schemas/SampleLabel'
+        object:
+          type: integer
+          format: int64
+          description: The object the box shows (or, with `negative`, does not show).
+      additionalProperties: false
     FrameStatus:
       type: string
       enum:
@@ -4598,6 +4993,51 @@ components:
           type: string
         type:
           type: string
+    ProposalView:
+      type: object
+      description: A pending proposal as listed.
+      required:
+      - id
+      - object_id
+      - camera_id
+      - frame_id
+      - view
+      - box
+      - image_url
+      - captured_at
+      - created_at
+      properties:
+        box:
+          $ref: '#/components/schemas/SampleBox'
+        camera_id:
+          type: integer
+          format: int64
+        captured_at:
+          type: string
+          format: date-time
+        created_at:
+          type: string
+          format: date-time
+        frame_id:
+          type: integer
+          format: int64
+        id:
+          type: integer
+          format: int64
+        image_url:
+          type: string
+          description: Where the crop is served (PNG).
+        object_id:
+          type: integer
+          format: int64
+        view:
+          $ref: '#/components/schemas/ProposedView'
+          description: The view the crop's shape suggests; accepting stores it under this label unless told.
+    ProposedView:
+      type: string
+      enum:
+      - frontal
+      - side
     PutReference:
       type: object
       required:
@@ -4829,14 +5269,38 @@ components:
         y:
           type: number
           format: double
+    SampleBox:
+      type: object
+      description: A pixel box on a frame's RGB image, as requested (not yet checked against the frame).
+      required:
+      - x
+      - y
+      - width
+      - height
+      properties:
+        height:
+          type: integer
+          format: int64
+        width:
+          type: integer
+          format: int64
+        x:
+          type: integer
+          format: int64
+        y:
+          type: integer
+          format: int64
     SampleCounts:
       type: object
-      description: Sample counts of an object per label.
+      description: Sample counts of an object per label, and how many of them came from live frames.
       required:
       - frontal
       - side
       - negative
+      - from_frames
       properties:
+        from_frames:
+          $ref: '#/components/schemas/FrameSampleCounts'
         frontal:
           type: integer
           format: int64
@@ -4846,6 +5310,12 @@ components:
         side:
           type: integer
           format: int64
+    SampleLabel:
+      type: string
+      enum:
+      - frontal
+      - side
+      - negative
     ScoreView:
       type: object
       description: One setting's score on the site's surveys.
@@ -5346,6 +5816,8 @@ tags:
   description: RGB-D frames through the fused pipeline
 - name: detectors
   description: HOG-SVM detector training
+- name: teaching
+  description: 'Training samples from live frames: drawn boxes and RFID-assisted proposals'
 - name: devices
   description: 'Real readers: LLRP and Impinj IoT'
 - name: stream
