@@ -146,11 +146,27 @@ pub const ROUTES: &[Rule] = &[
     rule("POST", "/api/v1/objects/{object}/samples", SETUP),
     rule("POST", "/api/v1/objects/{object}/detector/train", SETUP),
     rule("GET", "/api/v1/objects/{object}/detector", READ),
-    rule("POST", "/api/v1/cameras/{camera}/frames/{frame}/samples", SETUP),
+    rule(
+        "POST",
+        "/api/v1/cameras/{camera}/frames/{frame}/samples",
+        SETUP,
+    ),
     rule("GET", "/api/v1/objects/{object}/proposals", SETUP),
-    rule("DELETE", "/api/v1/objects/{object}/proposals/{proposal}", SETUP),
-    rule("GET", "/api/v1/objects/{object}/proposals/{proposal}/image", SETUP),
-    rule("POST", "/api/v1/objects/{object}/proposals/{proposal}/accept", SETUP),
+    rule(
+        "DELETE",
+        "/api/v1/objects/{object}/proposals/{proposal}",
+        SETUP,
+    ),
+    rule(
+        "GET",
+        "/api/v1/objects/{object}/proposals/{proposal}/image",
+        SETUP,
+    ),
+    rule(
+        "POST",
+        "/api/v1/objects/{object}/proposals/{proposal}/accept",
+        SETUP,
+    ),
     with_query_token(rule("GET", "/api/v1/sites/{site}/stream", READ)),
     // Unknown API paths answer 404, but only to a caller with a token: no route map for free.
     rule("*", "/api/{*rest}", Who::AnyToken),

@@ -321,7 +321,9 @@ pub async fn submit(
         record(state, &failed).await?;
         return Err(error.into());
     }
-    state.vision.keep_image(camera.id, frame_id, upload.rgb.clone());
+    state
+        .vision
+        .keep_image(camera.id, frame_id, upload.rgb.clone());
     Ok(PendingFrame {
         state: state.clone(),
         camera,

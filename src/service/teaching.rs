@@ -277,17 +277,24 @@ pub async fn learn_from_frame(
             else {
                 continue;
             };
-            if !state.teaching.try_take(
-                object_id,
-                Lesson::Proposal,
-                at_ms,
-                PROPOSAL_INTERVAL_MS,
-            ) {
+            if !state
+                .teaching
+                .try_take(object_id, Lesson::Proposal, at_ms, PROPOSAL_INTERVAL_MS)
+            {
                 continue;
             }
             (
                 Lesson::Proposal,
-                propose(state, camera, frame_id, captured_at, rgb, object_id, proposal).await,
+                propose(
+                    state,
+                    camera,
+                    frame_id,
+                    captured_at,
+                    rgb,
+                    object_id,
+                    proposal,
+                )
+                .await,
             )
         } else if teaching::out_of_view(&model, &prior, target.delta_m, target.height_m) {
             if !state

@@ -59,9 +59,18 @@ mod tests {
         let pace = TeachingPace::default();
         assert!(pace.try_take(1, Lesson::Negative, 0, 60_000));
         assert!(!pace.try_take(1, Lesson::Negative, 59_999, 60_000));
-        assert!(!pace.try_take(1, Lesson::Negative, -59_999, 60_000), "a replay");
-        assert!(pace.try_take(1, Lesson::Proposal, 1, 60_000), "another kind");
-        assert!(pace.try_take(2, Lesson::Negative, 1, 60_000), "another object");
+        assert!(
+            !pace.try_take(1, Lesson::Negative, -59_999, 60_000),
+            "a replay"
+        );
+        assert!(
+            pace.try_take(1, Lesson::Proposal, 1, 60_000),
+            "another kind"
+        );
+        assert!(
+            pace.try_take(2, Lesson::Negative, 1, 60_000),
+            "another object"
+        );
         assert!(pace.try_take(1, Lesson::Negative, 60_000, 60_000));
         pace.give_back(1, Lesson::Negative, 60_000);
         assert!(pace.try_take(1, Lesson::Negative, 60_001, 60_000));

@@ -241,12 +241,18 @@ async fn a_confident_fix_with_one_object_in_depth_proposes_its_crop() {
         b["width"].as_i64().unwrap() as i32,
         b["height"].as_i64().unwrap() as i32,
     );
-    assert!(rect.iou(&truth) >= 0.5, "{rect:?} vs the guitar's {truth:?}");
+    assert!(
+        rect.iou(&truth) >= 0.5,
+        "{rect:?} vs the guitar's {truth:?}"
+    );
     let image = app.get(proposal["image_url"].as_str().unwrap()).await;
     assert_eq!(image.status(), StatusCode::OK);
     assert_eq!(image.headers()["content-type"], "image/png");
     let crop = image::load_from_memory(&image.bytes().await.unwrap()).unwrap();
-    assert_eq!((crop.width() as i32, crop.height() as i32), (rect.w, rect.h));
+    assert_eq!(
+        (crop.width() as i32, crop.height() as i32),
+        (rect.w, rect.h)
+    );
 
     // The same still scene a second later proposes nothing new; six seconds later it does.
     post_frame(
@@ -292,7 +298,10 @@ async fn a_confident_fix_with_one_object_in_depth_proposes_its_crop() {
             StatusCode::CREATED,
         )
         .await;
-    assert_eq!((counts["side"].as_i64(), counts["frontal"].as_i64()), (Some(1), Some(0)));
+    assert_eq!(
+        (counts["side"].as_i64(), counts["frontal"].as_i64()),
+        (Some(1), Some(0))
+    );
     assert_eq!(counts["from_frames"]["proposal"], 1, "{counts}");
     // Without a body, the suggested view.
     let response = app
