@@ -75,6 +75,7 @@ class TeachTool {
       height: camera.height,
       tabindex: 0,
       role: 'img',
+      'aria-label': `Frame of ${camera.name} for teaching`,
       hidden: true,
       'data-teach-overlay': camera.id,
       'aria-describedby': `${id}-help`,
@@ -114,10 +115,13 @@ class TeachTool {
     this.fillObjects();
   }
 
-  /** Puts the overlay over the card's frame and the tools under it (again, if re-rendered). */
+  /**
+   * Puts the tools under the card's frame (again, if re-rendered), and the overlay over the
+   * frame only while a frame is held: the card's own canvas stays its only picture otherwise.
+   */
   attach() {
     const view = this.card.querySelector('.frame-view');
-    if (view && this.overlay.parentElement !== view) view.append(this.overlay);
+    if (view && this.frameId !== null && this.overlay.parentElement !== view) view.append(this.overlay);
     if (!this.element.isConnected) {
       const after = view ?? this.card.lastElementChild;
       after.after(this.element, this.help, this.status);
@@ -160,6 +164,7 @@ class TeachTool {
     }
     this.frameId = frameId;
     if (!keepBox) this.box = null;
+    this.attach();
     this.overlay.hidden = false;
     this.help.hidden = false;
     this.overlay.dataset.frame = String(frameId);
@@ -176,6 +181,7 @@ class TeachTool {
     this.box = null;
     this.dragFrom = null;
     this.overlay.hidden = true;
+    this.overlay.remove();
     this.help.hidden = true;
     this.retry.hidden = true;
     this.toggle.textContent = 'Draw a box';
