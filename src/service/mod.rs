@@ -13,6 +13,7 @@ mod image_end;
 pub mod impinj;
 pub mod lookup;
 pub mod sites;
+pub mod teaching;
 pub mod tokens;
 pub mod transfer;
 pub mod tuning;

@@ -17,6 +17,7 @@ mod floorplans;
 mod frames;
 mod locations;
 mod objects;
+mod proposals;
 mod readers;
 mod references;
 mod scratch;
@@ -33,13 +34,16 @@ use backend::{Pool, on_pool};
 pub use cameras::{CameraIntrinsics, NewCamera, StoredCamera, WorldToCamera};
 pub use captures::{Capture, CaptureStatus, NewCapture};
 pub use database::{Database, UnsupportedDatabase};
-pub use detectors::{Sample, SampleCounts, SampleLabel, StoredDetector};
+pub use detectors::{
+    FrameSampleCounts, Sample, SampleCounts, SampleLabel, SampleOrigin, StoredDetector,
+};
 pub use devices::{Device, NewDevice};
 pub use error::StoreError;
 pub use fingerprints::{DEFAULT_SURVEY, Fingerprint, NewFingerprint};
 pub use frames::{FrameStatus, StoredFrame};
 pub use locations::StoredLocation;
 pub use objects::{NewObject, Object, Window};
+pub use proposals::{NewProposal, PROPOSALS_KEPT_PER_OBJECT, StoredProposal};
 pub use readers::{NewReader, Reader};
 pub use references::ReferenceTag;
 pub use scratch::ScratchSchema;
@@ -289,7 +293,11 @@ mod backend_tests {
             .unwrap();
         store.put_reference_tag(object, 1.0, 2.0).await.unwrap();
         store
-            .add_samples(object, &[(SampleLabel::Frontal, 1, 1, vec![1, 2, 3])])
+            .add_samples(
+                object,
+                SampleOrigin::Upload,
+                &[(SampleLabel::Frontal, 1, 1, vec![1, 2, 3])],
+            )
             .await
             .unwrap();
         store.save_detector(object, "{}", "{}").await.unwrap();
