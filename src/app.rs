@@ -228,16 +228,14 @@ pub async fn state_with(
         StreamSlots::new(settings.streams),
     ));
     let (stopping, shutdown) = watch::channel(false);
-    let mqtt = settings
-        .mqtt
-        .map(|target| {
-            let shared = mqtt::Shared {
-                tracker: tracker.clone(),
-                devices: devices.clone(),
-                metrics: metrics.clone(),
-            };
-            mqtt::start(target, shared, shutdown.clone())
-        });
+    let mqtt = settings.mqtt.map(|target| {
+        let shared = mqtt::Shared {
+            tracker: tracker.clone(),
+            devices: devices.clone(),
+            metrics: metrics.clone(),
+        };
+        mqtt::start(target, shared, shutdown.clone())
+    });
     Ok((
         AppState {
             store,

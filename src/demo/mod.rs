@@ -132,7 +132,14 @@ pub async fn seed_trained_site(
         base: base.to_owned(),
     };
     let (site, camera, object) = seed_site(&client, sim, config, seed).await?;
-    train(&client, config, object, seed, &mut Progress::new(TRAINING_STEPS)).await?;
+    train(
+        &client,
+        config,
+        object,
+        seed,
+        &mut Progress::new(TRAINING_STEPS),
+    )
+    .await?;
     Ok((site, camera, object))
 }
 

@@ -9,8 +9,8 @@
 //! fits a 0.4 m RFID grid and a 2 m WiFi walk alike.
 
 use super::distance::Query;
-use super::nearest::KNearest;
 use super::locate::{GRID_QUANTISATION_RMS_PER_CELL, weights};
+use super::nearest::KNearest;
 use super::survey::check_rssi;
 use super::{Evaluation, Fix, LocateError, LocateParams, PointError, ReferencePoint, Survey};
 
@@ -182,13 +182,15 @@ impl FieldModel {
             }
         }
         // A field whose every cell heard nothing offered no candidate: no reader is shared.
-        let scored = nearest.into_sorted(query.needed_shared()).map_err(|error| match error {
-            LocateError::EmptySurvey => LocateError::TooFewSharedReaders {
-                shared: 0,
-                needed: query.needed_shared(),
-            },
-            other => other,
-        })?;
+        let scored = nearest
+            .into_sorted(query.needed_shared())
+            .map_err(|error| match error {
+                LocateError::EmptySurvey => LocateError::TooFewSharedReaders {
+                    shared: 0,
+                    needed: query.needed_shared(),
+                },
+                other => other,
+            })?;
         let distances: Vec<f64> = scored.iter().map(|c| c.distance).collect();
         let weights = weights(&distances, params.weighting);
         let cells = self.cells.points();

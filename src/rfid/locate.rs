@@ -81,7 +81,9 @@ fn nearest(
     excluded: impl Fn(usize) -> bool,
 ) -> Result<Vec<Candidate>, LocateError> {
     let mut nearest = KNearest::new(k.min(survey.len()));
-    query.scan(survey, excluded, |index, distance| nearest.offer(index, distance));
+    query.scan(survey, excluded, |index, distance| {
+        nearest.offer(index, distance)
+    });
     nearest.into_sorted(query.needed_shared())
 }
 

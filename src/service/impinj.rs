@@ -136,7 +136,10 @@ mod tests {
         let now = 1_700_000_000_000;
         let got = reading(0, &tag("e2801190a5021f80055817ca", -65.5, now), 2, now).unwrap();
         assert_eq!(got.epc, "E2801190A5021F80055817CA");
-        assert_eq!((got.reader, got.rssi_dbm, got.timestamp_ms), (2, -65.5, now));
+        assert_eq!(
+            (got.reader, got.rssi_dbm, got.timestamp_ms),
+            (2, -65.5, now)
+        );
         assert_eq!(got.phase_rad, Some(1.0));
     }
 
@@ -147,7 +150,10 @@ mod tests {
         assert!(message(tag("not hex", -60.0, now)).starts_with("[3].epcHex:"));
         assert!(message(tag("E280", 5.0, now)).starts_with("[3].peakRssiCdbm must be"));
         let future = message(tag("E280", -60.0, now + 3_600_000));
-        assert!(future.starts_with("[3].timestamp is 3600 s ahead"), "{future}");
+        assert!(
+            future.starts_with("[3].timestamp is 3600 s ahead"),
+            "{future}"
+        );
         // Within the allowed drift the reading stands.
         assert!(reading(3, &tag("E280", -60.0, now + 1_000), 0, now).is_ok());
     }

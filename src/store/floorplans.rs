@@ -7,7 +7,11 @@ use super::error::corrupt_json;
 use super::{Store, StoreResult, time};
 
 /// Sets the site's floor plan in `tx` (its own, or an import's).
-pub(super) async fn upsert_floorplan(tx: &mut Tx, site_id: i64, geojson: &Value) -> StoreResult<()> {
+pub(super) async fn upsert_floorplan(
+    tx: &mut Tx,
+    site_id: i64,
+    geojson: &Value,
+) -> StoreResult<()> {
     on_tx!(tx, |conn| {
         sqlx::query(
             "INSERT INTO floorplans (site_id, geojson, updated_at) VALUES ($1, $2, $3)

@@ -9,8 +9,7 @@ use sqlx::{ConnectOptions, Connection};
 use super::{
     Database, Device, NewCamera, NewDevice, NewFingerprint, NewObject, NewReader, NewSite, Site,
     Store, StoreError, StoreResult, cameras, detectors, devices, fingerprints, floorplans, objects,
-    readers,
-    references, sites,
+    readers, references, sites,
 };
 
 /// A trained detector to import, for the object at `object` in `SiteImport::objects`.

@@ -248,7 +248,9 @@ async fn an_impinj_reader_in_mqtt_mode_locates_objects_through_the_broker() {
     };
     let app = spawn_app_with(settings).await;
     let site = app.surveyed_site("home").await;
-    let object = app.create_object(site, "keys", &["E2801190A5021F80055817CA"]).await;
+    let object = app
+        .create_object(site, "keys", &["E2801190A5021F80055817CA"])
+        .await;
     let topic = "impinj/r700/events";
     let device = app
         .post_ok(
@@ -280,32 +282,51 @@ async fn an_impinj_reader_in_mqtt_mode_locates_objects_through_the_broker() {
         if response.status() == StatusCode::OK {
             break response.json::<Value>().await.unwrap();
         }
-        assert!(Instant::now() < deadline, "the MQTT events never located the object");
+        assert!(
+            Instant::now() < deadline,
+            "the MQTT events never located the object"
+        );
         tokio::time::sleep(Duration::from_millis(200)).await;
     };
     assert_eq!(location["source"], "rfid");
-    assert!(location["x"].as_f64().unwrap() < 1.0, "nearest r1: {location}");
+    assert!(
+        location["x"].as_f64().unwrap() < 1.0,
+        "nearest r1: {location}"
+    );
     let status = app.get_ok(&format!("/api/v1/devices/{device}")).await;
     assert_eq!(status["status"], "receiving", "{status}");
     assert!(status["reads_total"].as_u64().unwrap() >= 2, "{status}");
 
     // A message dated an hour ahead is refused whole, as the webhook refuses it: the object
     // is not pinned to a future fix.
-    let before = app.get_ok(&format!("/api/v1/objects/{object}/location")).await;
-    publish(port, topic, events(chrono::Utc::now() + chrono::Duration::hours(1))).await;
+    let before = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
+    publish(
+        port,
+        topic,
+        events(chrono::Utc::now() + chrono::Duration::hours(1)),
+    )
+    .await;
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let after = app.get_ok(&format!("/api/v1/objects/{object}/location")).await;
+    let after = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
     assert_eq!(before["timestamp"], after["timestamp"]);
 
     // A deleted device's topic is read no more.
     assert_eq!(
-        app.delete(&format!("/api/v1/devices/{device}")).await.status(),
+        app.delete(&format!("/api/v1/devices/{device}"))
+            .await
+            .status(),
         StatusCode::NO_CONTENT
     );
     tokio::time::sleep(Duration::from_millis(300)).await;
     publish(port, topic, events(chrono::Utc::now())).await;
     tokio::time::sleep(Duration::from_millis(300)).await;
-    let last = app.get_ok(&format!("/api/v1/objects/{object}/location")).await;
+    let last = app
+        .get_ok(&format!("/api/v1/objects/{object}/location"))
+        .await;
     assert_eq!(last["timestamp"], after["timestamp"]);
     app.stop().await;
 }

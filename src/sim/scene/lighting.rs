@@ -65,7 +65,12 @@ impl Lighting {
         }
     }
 
-    pub(super) fn radiance(&self, albedo: &Albedo, point: &Point3<f64>, normal: &Vector3<f64>) -> [f64; 3] {
+    pub(super) fn radiance(
+        &self,
+        albedo: &Albedo,
+        point: &Point3<f64>,
+        normal: &Vector3<f64>,
+    ) -> [f64; 3] {
         let sun = self.sun * normal.dot(&self.sun_direction).max(0.0);
         let to_lamp = self.lamp_position - point;
         let distance2 = to_lamp.norm_squared();

@@ -19,8 +19,8 @@ use rayon::prelude::*;
 pub use config::{PAPER_CAMERA_HEIGHT_M, PAPER_SEED, PAPER_SITE_M, SceneConfig};
 pub use distractor::Distractor;
 pub use lighting::Lighting;
-pub use style::{LightStyle, RoomStyle};
 use style::FURNITURE_GUITAR_CLEARANCE_M;
+pub use style::{LightStyle, RoomStyle};
 
 use super::raycast::{GUITAR_HEIGHT_M, GUITAR_WIDTH_M, Hit, Room, Solid};
 use super::texture::{GuitarFinish, Material};

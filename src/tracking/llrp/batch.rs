@@ -49,7 +49,10 @@ pub(super) struct Skipped {
 }
 
 /// The batch's reads of mapped antennas with a plausible RSSI, timestamped by the reader.
-pub(super) fn to_readings(batch: &[DeviceRead], index: &BTreeMap<u16, usize>) -> (Vec<LiveReading>, Skipped) {
+pub(super) fn to_readings(
+    batch: &[DeviceRead],
+    index: &BTreeMap<u16, usize>,
+) -> (Vec<LiveReading>, Skipped) {
     let mut skipped = Skipped::default();
     let readings = batch
         .iter()
