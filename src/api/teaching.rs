@@ -149,9 +149,10 @@ pub async fn proposal_image(
 pub async fn accept(
     State(state): State<AppState>,
     Path((object_id, proposal_id)): Path<(i64, i64)>,
-    body: Result<Option<axum::Json<AcceptRequest>>, JsonRejection>,
+    body: Result<Option<axum::Json<Option<AcceptRequest>>>, JsonRejection>,
 ) -> ApiResult<(StatusCode, Json<SampleCounts>)> {
-    let request = body?.map(|json| json.0).unwrap_or_default();
+    // No body, `null` (which the schema allows) and `{}` all mean the suggested view.
+    let request = body?.and_then(|json| json.0).unwrap_or_default();
     let counts = teaching::accept(&state, object_id, proposal_id, request.label).await?;
     Ok((StatusCode::CREATED, Json(counts)))
 }

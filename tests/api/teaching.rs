@@ -348,6 +348,13 @@ async fn a_confident_fix_with_one_object_in_depth_proposes_its_crop() {
         StatusCode::NOT_FOUND,
     )
     .await;
+    // A `null` body is the schema's "no body": the missing proposal is what answers.
+    assert_problem(
+        app.post("/api/v1/objects/999/proposals/1/accept", &Value::Null)
+            .await,
+        StatusCode::NOT_FOUND,
+    )
+    .await;
     assert_problem(
         app.delete("/api/v1/objects/999/proposals/1").await,
         StatusCode::NOT_FOUND,
