@@ -176,7 +176,7 @@ fn options(target: &MqttTarget) -> MqttOptions {
     }
     if target.tls {
         options.set_transport(Transport::tls_with_config(TlsConfiguration::Rustls(
-            Arc::new(tls_config()),
+            Arc::new(tls_config(target.ca_file.as_deref())),
         )));
     }
     options
@@ -185,8 +185,19 @@ fn options(target: &MqttTarget) -> MqttOptions {
 /// TLS with the system's roots and ring's primitives: aws-lc (rustls' default, with post-quantum
 /// key exchange) needs a C toolchain and minutes to build, for a broker that is usually on the LAN.
 #[allow(deprecated)]
-fn tls_config() -> rustls::ClientConfig {
+fn tls_config(ca_file: Option<&std::path::Path>) -> rustls::ClientConfig {
     let mut roots = rustls::RootCertStore::empty();
+    // Checked when the URL was parsed; read again at each connection, so a renewed CA is used.
+    match ca_file.map(target::load_ca_file) {
+        Some(Ok(certs)) => {
+            let (added, ignored) = roots.add_parsable_certificates(certs);
+            if ignored > 0 || added == 0 {
+                tracing::warn!(added, ignored, "some of the MQTT ca_file's certificates were not usable");
+            }
+        }
+        Some(Err(error)) => tracing::error!(%error, "the MQTT ca_file could not be read"),
+        None => {}
+    }
     let found = rustls_native_certs::load_native_certs();
     for error in &found.errors {
         tracing::warn!(%error, "a system CA certificate could not be loaded");

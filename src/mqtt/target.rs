@@ -1,6 +1,12 @@
-//! Where the broker is: `mqtt://[user[:password]@]host[:port]` or `mqtts://…`.
+//! Where the broker is: `mqtt://[user[:password]@]host[:port]` or `mqtts://…`, and for a broker
+//! whose certificate a private CA signed (a home broker's usually is),
+//! `mqtts://host?ca_file=/path/ca.pem`.
 
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
+
+use rustls::pki_types::CertificateDer;
+use rustls::pki_types::pem::PemObject;
 
 /// The broker's address and credentials, from `--mqtt-url`.
 #[derive(Clone, PartialEq, Eq)]
@@ -10,6 +16,8 @@ pub struct MqttTarget {
     pub port: u16,
     pub username: Option<String>,
     pub password: Option<String>,
+    /// PEM certificates trusted besides the system's roots.
+    pub ca_file: Option<PathBuf>,
 }
 
 /// Never prints the password, so the settings can be logged.
@@ -21,6 +29,7 @@ impl std::fmt::Debug for MqttTarget {
             .field("port", &self.port)
             .field("username", &self.username)
             .field("password", &self.password.as_ref().map(|_| "REDACTED"))
+            .field("ca_file", &self.ca_file)
             .finish()
     }
 }
@@ -30,6 +39,44 @@ impl std::fmt::Display for MqttTarget {
         let scheme = if self.tls { "mqtts" } else { "mqtt" };
         write!(f, "{scheme}://{}:{}", self.host, self.port)
     }
+}
+
+/// The certificates of a PEM file, at least one.
+pub fn load_ca_file(path: &Path) -> Result<Vec<CertificateDer<'static>>, String> {
+    let certs: Vec<CertificateDer<'static>> = CertificateDer::pem_file_iter(path)
+        .and_then(|certs| certs.collect())
+        .map_err(|e| format!("ca_file {}: {e}", path.display()))?;
+    if certs.is_empty() {
+        return Err(format!(
+            "ca_file {} holds no PEM certificate",
+            path.display()
+        ));
+    }
+    Ok(certs)
+}
+
+/// The query of a broker URL: `ca_file=PATH` is the only key.
+fn ca_file_of(url: &str, query: Option<&str>, tls: bool) -> Result<Option<PathBuf>, String> {
+    let mut ca_file = None;
+    for pair in query.into_iter().flat_map(|q| q.split('&')).filter(|p| !p.is_empty()) {
+        match pair.split_once('=') {
+            Some(("ca_file", path)) if !path.is_empty() => {
+                ca_file = Some(PathBuf::from(percent_decode(path)?));
+            }
+            _ => {
+                return Err(format!(
+                    "{url:?}: {pair:?} is not a broker option (the one there is: ca_file=PATH)"
+                ));
+            }
+        }
+    }
+    if let Some(path) = &ca_file {
+        if !tls {
+            return Err(format!("{url:?}: ca_file needs mqtts://"));
+        }
+        load_ca_file(path)?;
+    }
+    Ok(ca_file)
 }
 
 /// MQTT's registered ports.
@@ -74,6 +121,7 @@ impl FromStr for MqttTarget {
             }
         };
         let authority = rest.split(['/', '?']).next().unwrap_or("");
+        let ca_file = ca_file_of(url, rest.split_once('?').map(|(_, q)| q), tls)?;
         let (userinfo, hostport) = match authority.rsplit_once('@') {
             Some((userinfo, hostport)) => (Some(userinfo), hostport),
             None => (None, authority),
@@ -120,6 +168,7 @@ impl FromStr for MqttTarget {
             port,
             username,
             password,
+            ca_file,
         })
     }
 }
@@ -160,5 +209,25 @@ mod tests {
         ] {
             assert!(bad.parse::<MqttTarget>().is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_private_ca_is_read_when_the_url_is_parsed() {
+        let dir = tempfile::tempdir().unwrap();
+        let empty = dir.path().join("empty.pem");
+        std::fs::write(&empty, "not a certificate\n").unwrap();
+        let missing = dir.path().join("missing.pem");
+        let cases = [
+            (format!("mqtts://b?ca_file={}", empty.display()), "holds no PEM certificate"),
+            (format!("mqtts://b?ca_file={}", missing.display()), "missing.pem"),
+            (format!("mqtt://b?ca_file={}", empty.display()), "needs mqtts://"),
+            ("mqtts://b?cafile=x".to_owned(), "not a broker option"),
+        ];
+        for (url, why) in cases {
+            let error = url.parse::<MqttTarget>().unwrap_err();
+            assert!(error.contains(why), "{url}: {error}");
+        }
+        let plain: MqttTarget = "mqtts://b".parse().unwrap();
+        assert_eq!(plain.ca_file, None);
     }
 }

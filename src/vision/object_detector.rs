@@ -26,6 +26,13 @@ impl ObjectDetector {
             .unwrap_or_else(|| PlattScaling::uncalibrated(self.options.hit_threshold))
             .probability(score)
     }
+
+    /// The score of a window with this `probability` of holding the object, in (0, 1).
+    pub fn score_at_probability(&self, probability: f64) -> f32 {
+        self.calibration
+            .unwrap_or_else(|| PlattScaling::uncalibrated(self.options.hit_threshold))
+            .score_at(probability)
+    }
 }
 
 /// Platt scaling (Platt 1999): P(object | score) = 1 / (1 + exp(a * score + b)), with a < 0
@@ -37,6 +44,13 @@ pub struct PlattScaling {
 }
 
 impl PlattScaling {
+    /// The score whose probability is `probability`, in (0, 1): the inverse of
+    /// [`PlattScaling::probability`].
+    pub fn score_at(&self, probability: f64) -> f32 {
+        let z = (1.0 / probability - 1.0).ln();
+        ((z - self.b) / self.a) as f32
+    }
+
     pub fn probability(&self, score: f32) -> f64 {
         let z = self.a * f64::from(score) + self.b;
         if z >= 0.0 {
@@ -159,6 +173,16 @@ mod tests {
         assert!(platt.probability(-800.0) >= 0.0 && platt.probability(800.0) <= 1.0);
         let fitted = PlattScaling { a: -4.0, b: 1.0 };
         assert!((fitted.probability(0.25) - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn score_at_inverts_the_probability() {
+        let platt = PlattScaling { a: -4.0, b: 1.0 };
+        // ln(1 / 0.2 - 1) = ln 4, and (ln 4 - 1) / -4 = -0.09657 (by hand).
+        assert!((platt.score_at(0.2) + 0.096_57).abs() < 1e-4);
+        for p in [0.05, 0.2, 0.5, 0.9] {
+            assert!((platt.probability(platt.score_at(p)) - p).abs() < 1e-6, "{p}");
+        }
     }
 
     #[test]

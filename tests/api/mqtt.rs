@@ -330,3 +330,84 @@ async fn an_impinj_reader_in_mqtt_mode_locates_objects_through_the_broker() {
     assert_eq!(last["timestamp"], after["timestamp"]);
     app.stop().await;
 }
+
+/// A CA of the test's own and a broker certificate it signed for `localhost`, made with the
+/// openssl command line as a home user would; returns the CA, certificate and key paths.
+fn private_ca(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+    let path = |name: &str| dir.join(name);
+    let openssl = |args: &[&str]| {
+        let status = Command::new("openssl")
+            .args(args)
+            .current_dir(dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .expect("openssl runs (Debian's openssl package)");
+        assert!(status.success(), "openssl {args:?}");
+    };
+    openssl(&[
+        "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2", "-subj", "/CN=test home CA",
+        "-keyout", "ca.key", "-out", "ca.pem",
+    ]);
+    openssl(&[
+        "req", "-newkey", "rsa:2048", "-nodes", "-subj", "/CN=localhost", "-keyout", "broker.key",
+        "-out", "broker.csr",
+    ]);
+    std::fs::write(path("san.ext"), "subjectAltName=DNS:localhost,IP:127.0.0.1\n").unwrap();
+    openssl(&[
+        "x509", "-req", "-in", "broker.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
+        "-CAcreateserial", "-days", "2", "-extfile", "san.ext", "-out", "broker.pem",
+    ]);
+    (path("ca.pem"), path("broker.pem"), path("broker.key"))
+}
+
+#[tokio::test]
+async fn mqtts_reaches_a_broker_whose_certificate_a_private_ca_signed() {
+    let dir = tempfile::tempdir().unwrap();
+    let (ca, cert, key) = private_ca(dir.path());
+    let (tls_port, plain_port) = (free_port(), free_port());
+    let conf = dir.path().join("mosquitto.conf");
+    std::fs::write(
+        &conf,
+        format!(
+            "per_listener_settings false\nallow_anonymous true\n\
+             listener {tls_port} 127.0.0.1\ncafile {}\ncertfile {}\nkeyfile {}\n\
+             listener {plain_port} 127.0.0.1\n",
+            ca.display(),
+            cert.display(),
+            key.display()
+        ),
+    )
+    .unwrap();
+    let child = Command::new(mosquitto_binary())
+        .args(["-c", conf.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("mosquitto starts");
+    let _broker = Broker { child };
+    let deadline = Instant::now() + Duration::from_secs(10);
+    for port in [tls_port, plain_port] {
+        while tokio::net::TcpStream::connect(("127.0.0.1", port)).await.is_err() {
+            assert!(Instant::now() < deadline, "mosquitto did not listen on {port}");
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+
+    let url = format!("mqtts://localhost:{tls_port}?ca_file={}", ca.display());
+    let settings = app::Settings {
+        mqtt: Some(url.parse().unwrap()),
+        ..app::Settings::default()
+    };
+    let app = spawn_app_with(settings).await;
+    let site = app.surveyed_site("home").await;
+    let object = app.create_object(site, "guitar", &["E1"]).await;
+    // What tagsight sent over TLS, read on the broker's plain listener.
+    let mut messages = subscriber(plain_port, "tls");
+    let config_topic = format!("homeassistant/device_tracker/tagsight_{site}_{object}/config");
+    wait_for(&mut messages, &config_topic, Duration::from_secs(10), |p| {
+        !p.is_empty()
+    })
+    .await;
+    app.stop().await;
+}

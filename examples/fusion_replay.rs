@@ -1,0 +1,188 @@
+//! Replays Table II's fused pipeline over many seeds with each seed's detector trained once and
+//! cached, so that a change to fusion (not to training) is judged on the held-out seeds in
+//! seconds rather than the full eval's half hour. Prints a row per seed, the aggregate, and every
+//! frame the fused pipeline got wrong or missed.
+//!
+//! `cargo run --release --example fusion_replay -- 11-30 [CACHE_DIR]`
+//!
+//! The cache (default `target/fusion-replay`) holds `seed-N.json`, the detector
+//! `eval::run` would train for seed N; delete it after changing the training recipe or the
+//! simulator.
+
+use std::path::PathBuf;
+
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use rayon::prelude::*;
+
+use tagsight::eval::localization::{self, Table2Setup};
+use tagsight::eval::metrics::FrameVerdict;
+use tagsight::eval::seeds::parse_seed_list;
+use tagsight::eval::{EvalOptions, FrameRecord, STREAM_SAMPLES, STREAM_SURVEY, rfid_cases};
+use tagsight::fusion::pipeline::ObjectDetector;
+use tagsight::rfid;
+use tagsight::sim::SimSite;
+use tagsight::sim::samples;
+use tagsight::stats::rmse;
+use tagsight::vision::HogParams;
+use tagsight::vision::recipe;
+
+fn detector_for(options: &EvalOptions, cache: &std::path::Path) -> ObjectDetector {
+    let path = cache.join(format!("seed-{}.json", options.seed));
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        return serde_json::from_str(&text).expect("cached detector");
+    }
+    let sets = samples::generate(
+        &options.scene,
+        &options.samples,
+        tagsight::eval::stream_seed(options.seed, STREAM_SAMPLES, 0),
+    )
+    .expect("samples");
+    let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
+    let trained = recipe::train_object_detector(
+        &recipe::image_refs(&sets.frontal),
+        &recipe::image_refs(&sets.side),
+        &recipe::image_refs(&sets.negatives),
+        &params,
+        &options.training,
+    )
+    .expect("training");
+    std::fs::write(&path, serde_json::to_string(&trained.detector).unwrap()).unwrap();
+    trained.detector
+}
+
+fn records_for(seed: u64, cache: &std::path::Path) -> Vec<FrameRecord> {
+    let options = EvalOptions::paper(seed);
+    let detector = detector_for(&options, cache);
+    let site = SimSite::paper(seed);
+    let mut survey_rng = Pcg64Mcg::seed_from_u64(tagsight::eval::stream_seed(
+        seed,
+        STREAM_SURVEY,
+        0,
+    ));
+    let survey = rfid_cases::orientation_surveys(&site, &mut survey_rng);
+    let floor = *site.floor();
+    let loo = rfid::leave_one_out(&survey, &options.locate);
+    let delta_m = rfid::derive_delta_m(&loo, &survey, floor.width_m, floor.length_m);
+    let placements = localization::placements(
+        &options.table2_positions,
+        &options.table2_orientations_deg,
+        seed,
+    );
+    let today = site.on_day(rfid_cases::QUERY_DAY);
+    let queries = localization::rfid_queries(&today, &placements, seed);
+    let setup = Table2Setup {
+        scene: &options.scene,
+        site: &today,
+        survey: &survey,
+        locate: &options.locate,
+        delta_m,
+        detector: &detector,
+        window_aspect: options.samples.window_aspect(),
+    };
+    localization::run_frames(&setup, &placements, &queries, 8)
+        .expect("frames")
+        .0
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let seeds = parse_seed_list(&args.next().unwrap_or_else(|| "11-30".into())).unwrap();
+    let cache = PathBuf::from(args.next().unwrap_or_else(|| "target/fusion-replay".into()));
+    std::fs::create_dir_all(&cache).unwrap();
+
+    let per_seed: Vec<(u64, Vec<FrameRecord>)> = seeds
+        .par_iter()
+        .map(|&seed| (seed, records_for(seed, &cache)))
+        .collect();
+
+    let (mut tp, mut fp, mut fn_) = (0, 0, 0);
+    let mut rmses = Vec::new();
+    let mut times = Vec::new();
+    println!("seed  rfid_rmse  fused_rmse  fallback_rmse  P%     R%     tp fp fn  misses");
+    for (seed, records) in &per_seed {
+        let rfid: Vec<f64> = records.iter().filter_map(|r| r.rfid.map(|e| e.error_m)).collect();
+        let fused: Vec<f64> = records
+            .iter()
+            .filter_map(|r| r.fused.found.map(|f| f.estimate.error_m))
+            .collect();
+        let fallback: Vec<f64> = records
+            .iter()
+            .filter_map(|r| {
+                r.fused
+                    .found
+                    .map(|f| f.estimate.error_m)
+                    .or(r.rfid.map(|e| e.error_m))
+            })
+            .collect();
+        let counts = tagsight::eval::metrics::DetectionCounts::from_verdicts(
+            records.iter().map(|r| r.fused.verdict),
+        );
+        tp += counts.true_positives;
+        fp += counts.false_positives;
+        fn_ += counts.false_negatives;
+        times.extend(records.iter().map(|r| r.fused.time_ms));
+        let fused_rmse = if fused.is_empty() { f64::NAN } else { rmse(&fused) };
+        rmses.push(fused_rmse);
+        let mut causes: Vec<String> = records
+            .iter()
+            .filter_map(|r| r.fused_miss.map(|c| format!("{c:?}")))
+            .collect();
+        causes.sort();
+        println!(
+            "{seed:>4}  {:>9.3}  {:>10.3}  {:>13.3}  {:>5.1}  {:>5.1}  {:>2} {:>2} {:>2}  {}",
+            rmse(&rfid),
+            fused_rmse,
+            rmse(&fallback),
+            counts.precision_percent().unwrap_or(f64::NAN),
+            counts.recall_percent().unwrap_or(f64::NAN),
+            counts.true_positives,
+            counts.false_positives,
+            counts.false_negatives,
+            causes.join(",")
+        );
+    }
+    let mut sorted = rmses.clone();
+    sorted.sort_by(f64::total_cmp);
+    times.sort_by(f64::total_cmp);
+    println!(
+        "mean {:.3}  median {:.3}  worst {:.3}  P {:.2}%  R {:.2}%  (tp {tp} fp {fp} fn {fn_})  median {:.2} ms/frame",
+        tagsight::stats::mean(&rmses),
+        tagsight::stats::median(&rmses),
+        sorted.last().copied().unwrap_or(f64::NAN),
+        100.0 * tp as f64 / (tp + fp).max(1) as f64,
+        100.0 * tp as f64 / (tp + fn_).max(1) as f64,
+        times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
+    );
+    println!("\nframes not right (seed index view yaw vis depth rfid_err verdict err source score cause):");
+    for (seed, records) in &per_seed {
+        for r in records {
+            let wrong = !matches!(
+                r.fused.verdict,
+                FrameVerdict::TruePositive | FrameVerdict::Nothing
+            ) || r.fused.found.is_some_and(|f| f.estimate.error_m > 0.25);
+            if !wrong {
+                continue;
+            }
+            println!(
+                "{seed:>3} {:>3} {:<5} {:>3} {:.2} {:.2} {:>5.2} {:<11} {:>5} {:<5} {:>6} {}",
+                r.index,
+                r.view,
+                r.yaw_deg,
+                r.visible_fraction,
+                r.depth_fraction,
+                r.rfid.map_or(f64::NAN, |e| e.error_m),
+                format!("{:?}", r.fused.verdict),
+                r.fused
+                    .found
+                    .map_or("-".into(), |f| format!("{:.2}", f.estimate.error_m)),
+                r.fused.found.map_or("-".into(), |f| format!("{:?}", f.source)),
+                r.fused.found.map_or("-".into(), |f| format!("{:.2}", f.score)),
+                r.fused_miss.map_or("-".into(), |c| format!("{c:?}")),
+            );
+        }
+    }
+    let out = cache.join("records.json");
+    std::fs::write(&out, serde_json::to_string(&per_seed).unwrap()).unwrap();
+    eprintln!("records: {}", out.display());
+}
