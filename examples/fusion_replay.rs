@@ -55,11 +55,8 @@ fn records_for(seed: u64, cache: &std::path::Path) -> Vec<FrameRecord> {
     let options = EvalOptions::paper(seed);
     let detector = detector_for(&options, cache);
     let site = SimSite::paper(seed);
-    let mut survey_rng = Pcg64Mcg::seed_from_u64(tagsight::eval::stream_seed(
-        seed,
-        STREAM_SURVEY,
-        0,
-    ));
+    let mut survey_rng =
+        Pcg64Mcg::seed_from_u64(tagsight::eval::stream_seed(seed, STREAM_SURVEY, 0));
     let survey = rfid_cases::orientation_surveys(&site, &mut survey_rng);
     let floor = *site.floor();
     let loo = rfid::leave_one_out(&survey, &options.locate);
@@ -101,7 +98,10 @@ fn main() {
     let mut times = Vec::new();
     println!("seed  rfid_rmse  fused_rmse  fallback_rmse  P%     R%     tp fp fn  misses");
     for (seed, records) in &per_seed {
-        let rfid: Vec<f64> = records.iter().filter_map(|r| r.rfid.map(|e| e.error_m)).collect();
+        let rfid: Vec<f64> = records
+            .iter()
+            .filter_map(|r| r.rfid.map(|e| e.error_m))
+            .collect();
         let fused: Vec<f64> = records
             .iter()
             .filter_map(|r| r.fused.found.map(|f| f.estimate.error_m))
@@ -122,7 +122,11 @@ fn main() {
         fp += counts.false_positives;
         fn_ += counts.false_negatives;
         times.extend(records.iter().map(|r| r.fused.time_ms));
-        let fused_rmse = if fused.is_empty() { f64::NAN } else { rmse(&fused) };
+        let fused_rmse = if fused.is_empty() {
+            f64::NAN
+        } else {
+            rmse(&fused)
+        };
         rmses.push(fused_rmse);
         let mut causes: Vec<String> = records
             .iter()
@@ -154,7 +158,9 @@ fn main() {
         100.0 * tp as f64 / (tp + fn_).max(1) as f64,
         times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
     );
-    println!("\nframes not right (seed index view yaw vis depth rfid_err verdict err source score cause):");
+    println!(
+        "\nframes not right (seed index view yaw vis depth rfid_err verdict err source score cause):"
+    );
     for (seed, records) in &per_seed {
         for r in records {
             let wrong = !matches!(
@@ -176,8 +182,12 @@ fn main() {
                 r.fused
                     .found
                     .map_or("-".into(), |f| format!("{:.2}", f.estimate.error_m)),
-                r.fused.found.map_or("-".into(), |f| format!("{:?}", f.source)),
-                r.fused.found.map_or("-".into(), |f| format!("{:.2}", f.score)),
+                r.fused
+                    .found
+                    .map_or("-".into(), |f| format!("{:?}", f.source)),
+                r.fused
+                    .found
+                    .map_or("-".into(), |f| format!("{:.2}", f.score)),
                 r.fused_miss.map_or("-".into(), |c| format!("{c:?}")),
             );
         }

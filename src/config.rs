@@ -207,7 +207,7 @@ pub struct ServeArgs {
     #[arg(long, env = "TAGSIGHT_RATE_PER_TOKEN", default_value_t = RATE_PER_TOKEN.per_second, value_parser = parse_request_rate)]
     pub rate_per_token: f64,
     /// An MQTT broker to publish locations to, with Home Assistant discovery:
-    /// mqtt://[user:password@]host[:port] or mqtts://….
+    /// mqtt://[user:password@]host[:port] or mqtts://…, with ?ca_file=PATH for a private CA.
     #[arg(long = "mqtt-url", env = "TAGSIGHT_MQTT_URL")]
     pub mqtt_url: Option<MqttTarget>,
 }

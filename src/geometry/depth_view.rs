@@ -172,9 +172,15 @@ mod tests {
     fn unmeasured_share_counts_holes_inside_the_clipped_rect() {
         let data = [0u16, 1500, 2000, 0, 4000, 65535];
         let view = DepthView::new(3, 2, &data, 0.001).unwrap();
-        assert_eq!(view.unmeasured_share(PixelRect::new(0, 0, 3, 2)), Some(2.0 / 6.0));
+        assert_eq!(
+            view.unmeasured_share(PixelRect::new(0, 0, 3, 2)),
+            Some(2.0 / 6.0)
+        );
         // The left column holds both holes.
-        assert_eq!(view.unmeasured_share(PixelRect::new(-5, 0, 6, 2)), Some(1.0));
+        assert_eq!(
+            view.unmeasured_share(PixelRect::new(-5, 0, 6, 2)),
+            Some(1.0)
+        );
         assert_eq!(view.unmeasured_share(PixelRect::new(1, 0, 9, 9)), Some(0.0));
         assert_eq!(view.unmeasured_share(PixelRect::new(3, 0, 2, 2)), None);
     }

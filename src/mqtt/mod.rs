@@ -192,7 +192,11 @@ fn tls_config(ca_file: Option<&std::path::Path>) -> rustls::ClientConfig {
         Some(Ok(certs)) => {
             let (added, ignored) = roots.add_parsable_certificates(certs);
             if ignored > 0 || added == 0 {
-                tracing::warn!(added, ignored, "some of the MQTT ca_file's certificates were not usable");
+                tracing::warn!(
+                    added,
+                    ignored,
+                    "some of the MQTT ca_file's certificates were not usable"
+                );
             }
         }
         Some(Err(error)) => tracing::error!(%error, "the MQTT ca_file could not be read"),

@@ -58,7 +58,11 @@ pub fn load_ca_file(path: &Path) -> Result<Vec<CertificateDer<'static>>, String>
 /// The query of a broker URL: `ca_file=PATH` is the only key.
 fn ca_file_of(url: &str, query: Option<&str>, tls: bool) -> Result<Option<PathBuf>, String> {
     let mut ca_file = None;
-    for pair in query.into_iter().flat_map(|q| q.split('&')).filter(|p| !p.is_empty()) {
+    for pair in query
+        .into_iter()
+        .flat_map(|q| q.split('&'))
+        .filter(|p| !p.is_empty())
+    {
         match pair.split_once('=') {
             Some(("ca_file", path)) if !path.is_empty() => {
                 ca_file = Some(PathBuf::from(percent_decode(path)?));
@@ -218,9 +222,18 @@ mod tests {
         std::fs::write(&empty, "not a certificate\n").unwrap();
         let missing = dir.path().join("missing.pem");
         let cases = [
-            (format!("mqtts://b?ca_file={}", empty.display()), "holds no PEM certificate"),
-            (format!("mqtts://b?ca_file={}", missing.display()), "missing.pem"),
-            (format!("mqtt://b?ca_file={}", empty.display()), "needs mqtts://"),
+            (
+                format!("mqtts://b?ca_file={}", empty.display()),
+                "holds no PEM certificate",
+            ),
+            (
+                format!("mqtts://b?ca_file={}", missing.display()),
+                "missing.pem",
+            ),
+            (
+                format!("mqtt://b?ca_file={}", empty.display()),
+                "needs mqtts://",
+            ),
             ("mqtts://b?cafile=x".to_owned(), "not a broker option"),
         ];
         for (url, why) in cases {

@@ -181,7 +181,10 @@ mod tests {
         // ln(1 / 0.2 - 1) = ln 4, and (ln 4 - 1) / -4 = -0.09657 (by hand).
         assert!((platt.score_at(0.2) + 0.096_57).abs() < 1e-4);
         for p in [0.05, 0.2, 0.5, 0.9] {
-            assert!((platt.probability(platt.score_at(p)) - p).abs() < 1e-6, "{p}");
+            assert!(
+                (platt.probability(platt.score_at(p)) - p).abs() < 1e-6,
+                "{p}"
+            );
         }
     }
 

@@ -333,7 +333,9 @@ async fn an_impinj_reader_in_mqtt_mode_locates_objects_through_the_broker() {
 
 /// A CA of the test's own and a broker certificate it signed for `localhost`, made with the
 /// openssl command line as a home user would; returns the CA, certificate and key paths.
-fn private_ca(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+fn private_ca(
+    dir: &std::path::Path,
+) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
     let path = |name: &str| dir.join(name);
     let openssl = |args: &[&str]| {
         let status = Command::new("openssl")
@@ -346,18 +348,60 @@ fn private_ca(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf,
         assert!(status.success(), "openssl {args:?}");
     };
     openssl(&[
-        "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2", "-subj", "/CN=test home CA",
-        "-keyout", "ca.key", "-out", "ca.pem",
+        "req",
+        "-x509",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-days",
+        "2",
+        "-subj",
+        "/CN=test home CA",
+        "-keyout",
+        "ca.key",
+        "-out",
+        "ca.pem",
     ]);
     openssl(&[
-        "req", "-newkey", "rsa:2048", "-nodes", "-subj", "/CN=localhost", "-keyout", "broker.key",
-        "-out", "broker.csr",
+        "req",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-subj",
+        "/CN=localhost",
+        "-keyout",
+        "broker.key",
+        "-out",
+        "broker.csr",
     ]);
-    std::fs::write(path("san.ext"), "subjectAltName=DNS:localhost,IP:127.0.0.1\n").unwrap();
+    std::fs::write(
+        path("san.ext"),
+        "subjectAltName=DNS:localhost,IP:127.0.0.1\n",
+    )
+    .unwrap();
     openssl(&[
-        "x509", "-req", "-in", "broker.csr", "-CA", "ca.pem", "-CAkey", "ca.key",
-        "-CAcreateserial", "-days", "2", "-extfile", "san.ext", "-out", "broker.pem",
+        "x509",
+        "-req",
+        "-in",
+        "broker.csr",
+        "-CA",
+        "ca.pem",
+        "-CAkey",
+        "ca.key",
+        "-CAcreateserial",
+        "-days",
+        "2",
+        "-extfile",
+        "san.ext",
+        "-out",
+        "broker.pem",
     ]);
+    // Started as root, mosquitto drops to its own user, which must read the throwaway key.
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o755)).unwrap();
+    for file in ["ca.pem", "broker.pem", "broker.key"] {
+        std::fs::set_permissions(path(file), std::fs::Permissions::from_mode(0o644)).unwrap();
+    }
     (path("ca.pem"), path("broker.pem"), path("broker.key"))
 }
 
@@ -388,8 +432,14 @@ async fn mqtts_reaches_a_broker_whose_certificate_a_private_ca_signed() {
     let _broker = Broker { child };
     let deadline = Instant::now() + Duration::from_secs(10);
     for port in [tls_port, plain_port] {
-        while tokio::net::TcpStream::connect(("127.0.0.1", port)).await.is_err() {
-            assert!(Instant::now() < deadline, "mosquitto did not listen on {port}");
+        while tokio::net::TcpStream::connect(("127.0.0.1", port))
+            .await
+            .is_err()
+        {
+            assert!(
+                Instant::now() < deadline,
+                "mosquitto did not listen on {port}"
+            );
             tokio::time::sleep(Duration::from_millis(50)).await;
         }
     }
