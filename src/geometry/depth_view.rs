@@ -4,13 +4,6 @@
 use super::error::GeometryError;
 use super::rect::PixelRect;
 
-/// A row of a hole is at least this share unmeasured (a side view's rim may cover half).
-pub const HOLE_ROW_SHARE: f64 = 0.3;
-/// Rows of ground under a hole's bottom that [`DepthView::hole_bottom`] needs.
-pub const GROUND_ROWS: usize = 2;
-/// A ground row is at most this share unmeasured (the sensor's dropout is a few percent).
-pub const GROUND_ROW_SHARE: f64 = 0.15;
-
 /// Kinect SDK depth unit: millimetres (docs/ARCHITECTURE.md).
 pub const DEFAULT_DEPTH_SCALE_M: f64 = 0.001;
 
@@ -110,33 +103,6 @@ impl<'a> DepthView<'a> {
         Some(unmeasured as f64 / rect.area() as f64)
     }
 
-    /// The bottom edge (one past the last row) of a hole standing on measured ground inside
-    /// `rect`: the lowest row with at least [`HOLE_ROW_SHARE`] of its pixels unmeasured whose
-    /// next [`GROUND_ROWS`] rows are at most [`GROUND_ROW_SHARE`] unmeasured. An object that
-    /// returns no depth is such a hole, and the floor it stands on is measured up to its foot.
-    pub fn hole_bottom(&self, rect: PixelRect) -> Option<i32> {
-        let rect = rect.clip(self.width, self.height);
-        if rect.is_empty() {
-            return None;
-        }
-        let width = self.width as usize;
-        let (x0, x1) = (rect.x as usize, rect.right() as usize);
-        let share = |v: i32| {
-            let row = &self.data[v as usize * width + x0..v as usize * width + x1];
-            row.iter().filter(|&&d| d == 0).count() as f64 / row.len() as f64
-        };
-        let shares: Vec<f64> = (rect.y..rect.bottom()).map(share).collect();
-        (0..shares.len().saturating_sub(GROUND_ROWS))
-            .rev()
-            .find(|&i| {
-                shares[i] >= HOLE_ROW_SHARE
-                    && shares[i + 1..=i + GROUND_ROWS]
-                        .iter()
-                        .all(|&s| s <= GROUND_ROW_SHARE)
-            })
-            .map(|i| rect.y + i as i32 + 1)
-    }
-
     /// Fraction of pixels that hold a measurement.
     pub fn valid_fraction(&self) -> f64 {
         let valid = self.data.iter().filter(|&&d| d != 0).count();
@@ -183,23 +149,5 @@ mod tests {
         );
         assert_eq!(view.unmeasured_share(PixelRect::new(1, 0, 9, 9)), Some(0.0));
         assert_eq!(view.unmeasured_share(PixelRect::new(3, 0, 2, 2)), None);
-    }
-
-    #[test]
-    fn a_hole_ends_where_measured_ground_begins() {
-        // 4 wide, 8 tall: a hole in rows 1-4 (columns 1-2), measured ground below, and an
-        // unmeasured row 7 at the bottom (beyond the range) that has no ground under it.
-        let mut data = vec![1000u16; 32];
-        for v in 1..=4 {
-            data[v * 4 + 1] = 0;
-            data[v * 4 + 2] = 0;
-        }
-        data[7 * 4..].fill(0);
-        let view = DepthView::new(4, 8, &data, 0.001).unwrap();
-        assert_eq!(view.hole_bottom(PixelRect::new(0, 0, 4, 8)), Some(5));
-        // Without two ground rows under it inside the rect, the hole's bottom is unknown.
-        assert_eq!(view.hole_bottom(PixelRect::new(0, 0, 4, 6)), None);
-        // No hole at all.
-        assert_eq!(view.hole_bottom(PixelRect::new(0, 5, 4, 2)), None);
     }
 }
