@@ -18,6 +18,7 @@ use tower_http::trace::TraceLayer;
 
 use crate::api;
 use crate::api::access::Peer;
+use crate::cluster::{ClusterError, ClusterHandle, NatsUrl};
 use crate::events::EventBus;
 use crate::ingest::network::{Networks, is_loopback};
 use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
@@ -126,6 +127,8 @@ pub enum StartError {
     Store(#[from] StoreError),
     #[error("cannot use the listening socket")]
     Io(#[from] std::io::Error),
+    #[error("cannot join the cluster")]
+    Cluster(#[from] ClusterError),
 }
 
 /// How the server runs, beyond where it listens and keeps its data.
@@ -151,6 +154,8 @@ pub struct Settings {
     pub stream_threads: usize,
     /// The broker locations are published to (Home Assistant discovery); none by default.
     pub mqtt: Option<MqttTarget>,
+    /// The NATS server (with JetStream) of a cluster of instances; none by default.
+    pub nats: Option<NatsUrl>,
 }
 
 /// One thread of their own for WebSocket clients: fan-out then takes at most that core's worth
@@ -195,19 +200,25 @@ impl Default for Settings {
             stream_rate_hz: crate::events::DEFAULT_STREAM_RATE_HZ,
             stream_threads: STREAM_THREADS,
             mqtt: None,
+            nats: None,
         }
     }
 }
 
 /// Builds the state over `database`.
-pub async fn state(database: &Database) -> Result<(AppState, watch::Sender<bool>), StoreError> {
+pub async fn state(database: &Database) -> Result<(AppState, watch::Sender<bool>), StartError> {
     state_with(database, Settings::default()).await
 }
 
+/// Builds the state; with `settings.nats`, joins the cluster and starts taking part in it.
 pub async fn state_with(
     database: &Database,
     settings: Settings,
-) -> Result<(AppState, watch::Sender<bool>), StoreError> {
+) -> Result<(AppState, watch::Sender<bool>), StartError> {
+    let cluster = match &settings.nats {
+        Some(url) => Some(ClusterHandle::connect(url).await?),
+        None => None,
+    };
     let store = Store::open(database).await?;
     let tracker =
         Arc::new(Tracker::new(store.clone(), EventBus::new(settings.stream_rate_hz)).await?);
@@ -236,25 +247,27 @@ pub async fn state_with(
         };
         mqtt::start(target, shared, shutdown.clone())
     });
-    Ok((
-        AppState {
-            store,
-            tracker,
-            metrics,
-            devices,
-            llrp,
-            vision: Arc::new(VisionWorkers::new(
-                settings.workers,
-                settings.queue_per_worker,
-            )),
-            shutdown,
-            guard,
-            streams: Arc::new(StreamThreads::new(settings.stream_threads)),
-            mqtt,
-            teaching: Arc::default(),
-        },
-        stopping,
-    ))
+    let state = AppState {
+        store,
+        tracker,
+        metrics,
+        devices,
+        llrp,
+        vision: Arc::new(VisionWorkers::new(
+            settings.workers,
+            settings.queue_per_worker,
+        )),
+        shutdown,
+        guard,
+        streams: Arc::new(StreamThreads::new(settings.stream_threads)),
+        mqtt,
+        teaching: Arc::default(),
+        cluster,
+    };
+    if let Some(cluster) = &state.cluster {
+        cluster.start(state.clone());
+    }
+    Ok((state, stopping))
 }
 
 /// Connects to every enabled LLRP device, then serves on an already-bound listener until
@@ -268,6 +281,7 @@ pub async fn serve(
 ) -> std::io::Result<()> {
     let store = state.store.clone();
     let llrp = state.llrp.clone();
+    let cluster = state.cluster.clone();
     match store.list_devices(None).await {
         Ok(devices) => llrp.start_all(&devices),
         Err(error) => {
@@ -283,6 +297,9 @@ pub async fn serve(
         })
         .await;
     llrp.shutdown().await;
+    if let Some(cluster) = cluster {
+        cluster.stop().await;
+    }
     store.close().await;
     result
 }

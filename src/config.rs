@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 use crate::app::{RATE_PER_ADDRESS, RATE_PER_TOKEN, STREAM_CAPS, STREAM_THREADS, Settings};
 use crate::auth::Role;
+use crate::cluster::NatsUrl;
 use crate::events::DEFAULT_STREAM_RATE_HZ;
 use crate::ingest::network::{BadNetwork, Network, Networks};
 use crate::limits::{RateLimit, StreamCaps};
@@ -210,6 +211,11 @@ pub struct ServeArgs {
     /// mqtt://[user:password@]host[:port] or mqtts://….
     #[arg(long = "mqtt-url", env = "TAGSIGHT_MQTT_URL")]
     pub mqtt_url: Option<MqttTarget>,
+    /// A NATS server with JetStream shared by a cluster of instances on one database:
+    /// nats://host[:port] or tls://host[:port]. Each site then runs on one instance at a time
+    /// and every instance answers for every site.
+    #[arg(long = "nats-url", env = "TAGSIGHT_NATS_URL")]
+    pub nats_url: Option<NatsUrl>,
 }
 
 fn parse_stream_rate(text: &str) -> Result<f64, String> {
@@ -252,6 +258,7 @@ impl ServeArgs {
             rate_per_address: request_limit(self.rate_per_address),
             rate_per_token: request_limit(self.rate_per_token),
             mqtt: self.mqtt_url.clone(),
+            nats: self.nats_url.clone(),
             ..Settings::default()
         };
         let networks = flat(&self.device_networks);

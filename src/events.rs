@@ -50,6 +50,8 @@ impl SiteEvent {
 #[derive(Debug)]
 pub struct TapEvent {
     pub site_id: i64,
+    pub key: EventKey,
+    pub object_ids: Vec<i64>,
     pub json: Arc<str>,
 }
 
@@ -232,9 +234,21 @@ impl EventBus {
             // Fails only when the last adapter left since the check: nobody to tell.
             let _ = self.inner.tap.send(Arc::new(TapEvent {
                 site_id,
+                key,
+                object_ids: object_ids.clone(),
                 json: Arc::clone(&json),
             }));
         }
+        self.put(site_id, key, object_ids, json);
+    }
+
+    /// Puts an event another instance published (already JSON) on the site's stream for this
+    /// instance's clients. Adapters do not see it: its own instance's adapters did.
+    pub fn publish_relayed(&self, site_id: i64, key: EventKey, object_ids: Vec<i64>, json: &str) {
+        self.put(site_id, key, object_ids, json.into());
+    }
+
+    fn put(&self, site_id: i64, key: EventKey, object_ids: Vec<i64>, json: Arc<str>) {
         let board = self.board(site_id);
         lock(&board.latest).put(key, Arc::new(SiteEvent { object_ids, json }));
         board.dirty.store(true, Ordering::Release);
@@ -414,6 +428,24 @@ mod tests {
         let changes = client.next(&HashSet::new()).await.expect("the bus lives");
         assert_eq!(texts(&changes), ["499"]);
         assert_eq!(changes.skipped, 499);
+    }
+
+    #[tokio::test]
+    async fn relayed_events_reach_subscribers_but_not_adapters() {
+        let bus = EventBus::new(100.0);
+        let mut tap = bus.tap();
+        let mut client = bus.subscribe(1);
+        bus.publish_relayed(1, EventKey::Object(4), vec![4], r#"{"from":"elsewhere"}"#);
+        let changes = client.next(&HashSet::new()).await.expect("the bus lives");
+        assert_eq!(texts(&changes), [r#"{"from":"elsewhere"}"#]);
+        assert!(tap.try_recv().is_err(), "an adapter saw a relayed event");
+        bus.publish(1, EventKey::Object(4), vec![4], &"here");
+        let tapped = tap.try_recv().expect("the adapter sees local events");
+        assert_eq!(
+            (tapped.site_id, tapped.key, tapped.object_ids.as_slice()),
+            (1, EventKey::Object(4), &[4][..])
+        );
+        assert_eq!(tapped.json.as_ref(), r#""here""#);
     }
 
     #[tokio::test]

@@ -7,11 +7,13 @@
 //! The core (`rfid`, `geometry`, `vision`, `fusion`, `sim`) is synchronous Rust over plain data;
 //! the shell adapts it to the outside: `api` (HTTP handlers) calls `service` (the use cases),
 //! which works on `state` (store, tracker, workers), `store` (SQLite) and `tracking` (live
-//! state); `mqtt` publishes locations to a broker; `app` wires them into a server.
+//! state); `mqtt` publishes locations to a broker; `cluster` shares sites between instances
+//! through NATS JetStream; `app` wires them into a server.
 
 pub mod api;
 pub mod app;
 pub mod auth;
+pub mod cluster;
 pub mod config;
 pub mod demo;
 pub mod eval;

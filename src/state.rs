@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use tokio::sync::watch;
 
+use crate::cluster::ClusterHandle;
 use crate::ingest::network::Networks;
 use crate::limits::{RateLimiter, StreamSlots};
 use crate::metrics::Metrics;
@@ -38,6 +39,8 @@ pub struct AppState {
     pub streams: Arc<StreamThreads>,
     /// How often live frames may teach each object.
     pub teaching: Arc<TeachingPace>,
+    /// This instance's membership of a cluster, when `--nats-url` is given.
+    pub cluster: Option<ClusterHandle>,
 }
 
 /// Where WebSocket clients run: threads of their own, so a flush to a thousand clients never

@@ -14,7 +14,7 @@ use super::extract::{Json, Path, Query};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::fusion::pipeline::Mode;
-use crate::service::frames::{self, FrameResult, FrameUpload, StoredResult};
+use crate::service::frames::{self, FrameResult, FrameUpload, StoredResult, Submitted};
 use crate::service::lookup;
 use crate::state::AppState;
 use crate::store::TextEnum;
@@ -124,7 +124,17 @@ pub async fn upload(
         None => Mode::default(),
     };
     let upload = read_upload(multipart?).await?;
-    let pending = frames::submit(&state, camera, mode, upload).await?;
+    let camera_id = camera.id;
+    let pending = match frames::submit_anywhere(&state, camera, mode, upload).await? {
+        Submitted::Here(pending) => pending,
+        Submitted::Forwarded { frame_id } if query.wait.unwrap_or(false) => {
+            let json = frames::wait_stored(&state, camera_id, frame_id).await?;
+            return Ok(([(header::CONTENT_TYPE, "application/json")], json).into_response());
+        }
+        Submitted::Forwarded { frame_id } => {
+            return Ok((StatusCode::ACCEPTED, Json(FrameAccepted { frame_id })).into_response());
+        }
+    };
     if query.wait.unwrap_or(false) {
         return Ok(Json(pending.finish().await?).into_response());
     }

@@ -6,6 +6,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+use crate::cluster::ClusterError;
 use crate::geometry::GeometryError;
 use crate::rfid::LocateError;
 use crate::service::ServiceError;
@@ -108,6 +109,26 @@ impl From<ServiceError> for ApiError {
             ServiceError::Decode(error) => error.into(),
             training @ ServiceError::Training(_) => Self::Unprocessable(training.to_string()),
             ServiceError::Internal(cause) => Self::Internal(cause),
+            ServiceError::Cluster(error) => error.into(),
+        }
+    }
+}
+
+/// What the cluster could not carry: too large for NATS is the client's to fix; the rest is
+/// the cluster being unreachable for now.
+impl From<ClusterError> for ApiError {
+    fn from(error: ClusterError) -> Self {
+        match error {
+            ClusterError::TooLarge(message) => Self::PayloadTooLarge(message),
+            ClusterError::Store(error) => error.into(),
+            ClusterError::Malformed(_) => Self::internal(error),
+            other => {
+                tracing::warn!(error = %other, "the cluster is unavailable");
+                Self::Unavailable {
+                    detail: format!("the cluster is unavailable: {other}; retry shortly"),
+                    retry_after_s: 1,
+                }
+            }
         }
     }
 }

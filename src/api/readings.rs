@@ -12,7 +12,7 @@ use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::validate;
 use crate::metrics::ReadingSource;
-use crate::service::lookup;
+use crate::service::{lookup, readings};
 use crate::state::AppState;
 use crate::tracking::{IngestSummary, LiveReading, SiteRuntime};
 
@@ -50,7 +50,8 @@ pub struct ReadingsBatch {
 
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ReadingsAccepted {
-    /// Readings of the site's objects' tags that their tracks used.
+    /// Readings of the site's objects' tags that their tracks used; in a cluster, on an
+    /// instance that passed the batch to the site's owner, every reading of an object's tag.
     pub accepted: usize,
     /// Readings of tags that belong to no object (recorded only by survey captures).
     pub unknown_epc: usize,
@@ -131,7 +132,8 @@ pub fn router() -> Router<AppState> {
               (status = 400, description = "Malformed JSON", body = Problem),
               (status = 404, description = "No such site", body = Problem),
               (status = 413, description = "Too many readings", body = Problem),
-              (status = 422, description = "Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted", body = Problem)))]
+              (status = 422, description = "Invalid EPC or RSSI, unknown reader, or a timestamp more than 5 s ahead; nothing was accepted", body = Problem),
+              (status = 503, description = "In a cluster: the readings could not be passed to the instance that runs the site; retry after the Retry-After seconds", body = Problem)))]
 pub async fn post(
     State(state): State<AppState>,
     Path(site_id): Path<i64>,
@@ -139,7 +141,7 @@ pub async fn post(
 ) -> ApiResult<(StatusCode, Json<ReadingsAccepted>)> {
     let runtime = lookup::site_runtime(&state, site_id).await?;
     let readings = check_readings(&runtime, &body.readings)?;
-    let summary = state.tracker.ingest(&runtime, &readings).await?;
+    let summary = readings::ingest(&state, &runtime, &readings).await?;
     state
         .metrics
         .readings_from(ReadingSource::Json, summary.accepted as u64);

@@ -127,11 +127,23 @@ pub async fn seed_trained_site(
     config: &SceneConfig,
     seed: u64,
 ) -> DemoResult<(i64, i64, i64)> {
+    seed_trained_site_named(base, sim, config, seed, "demo").await
+}
+
+/// [`seed_trained_site`] under another site name, for many simulated sites on one server (the
+/// cluster benchmark).
+pub async fn seed_trained_site_named(
+    base: &str,
+    sim: &SimSite,
+    config: &SceneConfig,
+    seed: u64,
+    name: &str,
+) -> DemoResult<(i64, i64, i64)> {
     let client = Client {
         http: reqwest::Client::new(),
         base: base.to_owned(),
     };
-    let (site, camera, object) = seed_site(&client, sim, config, seed).await?;
+    let (site, camera, object) = seed_site(&client, sim, config, seed, name).await?;
     train(
         &client,
         config,
@@ -167,9 +179,10 @@ async fn seed_site(
     sim: &SimSite,
     config: &SceneConfig,
     seed: u64,
+    name: &str,
 ) -> DemoResult<(i64, i64, i64)> {
     let site = client
-        .post("/api/v1/sites", &json!({"name": "demo", "width_m": config.site_width_m, "length_m": config.site_length_m}))
+        .post("/api/v1/sites", &json!({"name": name, "width_m": config.site_width_m, "length_m": config.site_length_m}))
         .await?["id"]
         .as_i64()
         .ok_or("no site id")?;
@@ -344,7 +357,7 @@ pub async fn run(bind: SocketAddr, seed: u64) -> DemoResult<()> {
     };
     let config = SceneConfig::default();
     let sim = SimSite::paper(seed);
-    let (site, camera, object) = seed_site(&client, &sim, &config, seed).await?;
+    let (site, camera, object) = seed_site(&client, &sim, &config, seed, "demo").await?;
     println!(
         "seeded site {site}: {} readers, camera {camera}, object {object} (guitar); training its detector…",
         sim.readers().len()

@@ -1,6 +1,7 @@
 //! The service layer's error: what went wrong with a use case, in terms the HTTP layer maps to a
 //! status without knowing which use case failed.
 
+use crate::cluster::ClusterError;
 use crate::store::StoreError;
 use crate::vision::VisionError;
 use crate::vision::codec::DecodeError;
@@ -28,6 +29,9 @@ pub enum ServiceError {
     /// A fault of ours (a task that panicked, stored data that does not parse).
     #[error("internal error")]
     Internal(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// The cluster could not carry the request to the instance that runs its site.
+    #[error(transparent)]
+    Cluster(#[from] ClusterError),
 }
 
 /// Why training stopped: a stored sample that no longer decodes, or a training set the SVM

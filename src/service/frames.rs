@@ -17,7 +17,7 @@ use crate::fusion::{FixSource, LocationFix};
 use crate::geometry::PixelRect;
 use crate::metrics::FrameStage;
 use crate::state::AppState;
-use crate::store::{FrameStatus, StoredCamera};
+use crate::store::{FrameStatus, StoredCamera, TextEnum};
 use crate::tracking::vision::{FrameComputed, FrameJob, FrameJobError, FrameTicket, OwnedTarget};
 use crate::tracking::{FixOrigin, SiteRuntime};
 use crate::vision::codec;
@@ -271,6 +271,11 @@ pub async fn submit(
     mode: Mode,
     upload: FrameUpload,
 ) -> ServiceResult<PendingFrame> {
+    submit_as(state, camera, mode, upload, None).await
+}
+
+/// Checks an upload's headers against its camera: a wrong upload costs no decode.
+fn check_upload(camera: &StoredCamera, upload: &FrameUpload) -> ServiceResult<()> {
     let size = (camera.width, camera.height);
     refuse_trailing_bytes("rgb", &upload.rgb)?;
     if let Some(depth) = &upload.depth {
@@ -286,6 +291,104 @@ pub async fn submit(
     if let Some(depth) = &upload.depth {
         codec::check_depth(depth, size)?;
     }
+    Ok(())
+}
+
+/// What became of an upload: queued here, or passed to the instance of the cluster that runs
+/// the camera's site.
+pub enum Submitted {
+    Here(PendingFrame),
+    Forwarded { frame_id: i64 },
+}
+
+/// Submits an upload where its site runs: here, or (in a cluster, when another instance owns
+/// the site) recorded as queued and published for the owner.
+pub async fn submit_anywhere(
+    state: &AppState,
+    camera: StoredCamera,
+    mode: Mode,
+    upload: FrameUpload,
+) -> ServiceResult<Submitted> {
+    let Some(cluster) = state.cluster.as_ref().filter(|c| !c.owns(camera.site_id)) else {
+        return Ok(Submitted::Here(submit(state, camera, mode, upload).await?));
+    };
+    check_upload(&camera, &upload)?;
+    cluster.check_frame_size(
+        upload.rgb.len(),
+        upload.depth.as_ref().map_or(0, Bytes::len),
+    )?;
+    let frame_id = state
+        .store
+        .create_frame(camera.id, mode, upload.captured_at)
+        .await?;
+    let meta = crate::cluster::wire::FrameMeta {
+        camera_id: camera.id,
+        frame_id,
+        mode: mode.as_text().to_owned(),
+        captured_ms: upload.captured_at.timestamp_millis(),
+        rgb_len: upload.rgb.len(),
+    };
+    let forwarded = cluster
+        .forward_frame(camera.site_id, &meta, &upload.rgb, upload.depth.as_deref())
+        .await;
+    if let Err(error) = forwarded {
+        let failed = FrameResult::failed(frame_id, camera.id, mode, upload.captured_at, &error);
+        record(state, &failed).await?;
+        return Err(error.into());
+    }
+    Ok(Submitted::Forwarded { frame_id })
+}
+
+/// How long a request with `wait=true` waits for a frame another instance processes.
+pub const FORWARDED_WAIT: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// The stored result of a frame processed elsewhere, once it is there.
+pub async fn wait_stored(state: &AppState, camera_id: i64, frame_id: i64) -> ServiceResult<String> {
+    let deadline = tokio::time::Instant::now() + FORWARDED_WAIT;
+    loop {
+        if let StoredResult::Finished(json) = stored_result(state, camera_id, frame_id).await? {
+            return Ok(json);
+        }
+        if tokio::time::Instant::now() >= deadline {
+            return Err(ServiceError::Busy {
+                detail: format!(
+                    "frame {frame_id} is still queued on the instance that runs its site; \
+                     GET it later"
+                ),
+                retry_after_s: FRAME_RETRY_AFTER_S,
+            });
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+}
+
+/// Records a frame that could not be processed as failed, saying why.
+pub async fn record_failure(
+    state: &AppState,
+    camera: &StoredCamera,
+    frame_id: i64,
+    mode: Mode,
+    captured_at: DateTime<Utc>,
+    error: &impl std::fmt::Display,
+) -> ServiceResult<()> {
+    state.metrics.frame(FAILED, None);
+    record(
+        state,
+        &FrameResult::failed(frame_id, camera.id, mode, captured_at, error),
+    )
+    .await
+}
+
+/// [`submit`], for a frame whose row exists already (`frame_id`: made by the instance of the
+/// cluster that received it) or is to be made (`None`).
+pub async fn submit_as(
+    state: &AppState,
+    camera: StoredCamera,
+    mode: Mode,
+    upload: FrameUpload,
+    frame_id: Option<i64>,
+) -> ServiceResult<PendingFrame> {
+    check_upload(&camera, &upload)?;
     let runtime = lookup::site_runtime(state, camera.site_id).await?;
     let (targets, teaching) = if mode == Mode::Rfid {
         (Vec::new(), Vec::new())
@@ -309,10 +412,15 @@ pub async fn submit(
                 detail: format!("{full}; retry in {FRAME_RETRY_AFTER_S} s"),
                 retry_after_s: FRAME_RETRY_AFTER_S,
             })?;
-    let frame_id = state
-        .store
-        .create_frame(camera.id, mode, upload.captured_at)
-        .await?;
+    let frame_id = match frame_id {
+        Some(id) => id,
+        None => {
+            state
+                .store
+                .create_frame(camera.id, mode, upload.captured_at)
+                .await?
+        }
+    };
     let decoded = decoded.await;
     drop(queued);
     if let Ok(Err(error)) = decoded {

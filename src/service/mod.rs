@@ -12,6 +12,7 @@ pub mod frames;
 mod image_end;
 pub mod impinj;
 pub mod lookup;
+pub mod readings;
 pub mod sites;
 pub mod teaching;
 pub mod tokens;

@@ -145,7 +145,13 @@ pub struct Tracker {
     runtimes: Mutex<HashMap<i64, Arc<SiteRuntime>>>,
     live: Mutex<HashMap<i64, LiveSite>>,
     objects: Mutex<Known>,
+    /// Sites whose runtime was invalidated by this instance.
+    invalidated: tokio::sync::broadcast::Sender<i64>,
 }
+
+/// Invalidations a listener may fall behind by; one that lags has missed some and should drop
+/// every snapshot.
+pub const INVALIDATION_CAPACITY: usize = 256;
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     // A panic while holding one of these locks leaves plain data that is still consistent
@@ -167,37 +173,8 @@ impl Tracker {
     pub async fn new(store: Store, events: EventBus) -> Result<Self, StoreError> {
         store.fail_interrupted_captures().await?;
         let mut restored = HashMap::new();
-        let now_ms = Utc::now().timestamp_millis();
         for site in store.list_sites().await? {
-            for stored in store.site_locations(site.id).await? {
-                if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
-                    // Saved before future dates were refused: it would outrank every real fix.
-                    tracing::warn!(
-                        object = stored.object_id,
-                        timestamp = %stored.timestamp,
-                        "ignoring a stored location dated in the future"
-                    );
-                    continue;
-                }
-                let fix = LocationFix {
-                    x: stored.x,
-                    y: stored.y,
-                    z: stored.z,
-                    error_m: stored.error_m,
-                    source: stored.source,
-                    timestamp_ms: stored.timestamp.timestamp_millis(),
-                };
-                let origin = FixOrigin {
-                    frame_id: stored.frame_id,
-                    camera_id: stored.camera_id,
-                };
-                let known = Restored {
-                    site_id: site.id,
-                    fix,
-                    origin,
-                };
-                restored.insert(stored.object_id, known);
-            }
+            restored.extend(Self::stored_answers(&store, site.id).await?);
         }
         Ok(Self {
             store,
@@ -209,7 +186,91 @@ impl Tracker {
                 tracks: HashMap::new(),
                 restored,
             }),
+            invalidated: tokio::sync::broadcast::channel(INVALIDATION_CAPACITY).0,
         })
+    }
+
+    /// The site's stored locations, as answers to serve until live tracks replace them.
+    async fn stored_answers(
+        store: &Store,
+        site_id: i64,
+    ) -> Result<Vec<(i64, Restored)>, StoreError> {
+        let now_ms = Utc::now().timestamp_millis();
+        let mut restored = Vec::new();
+        for stored in store.site_locations(site_id).await? {
+            if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
+                // Saved before future dates were refused: it would outrank every real fix.
+                tracing::warn!(
+                    object = stored.object_id,
+                    timestamp = %stored.timestamp,
+                    "ignoring a stored location dated in the future"
+                );
+                continue;
+            }
+            let fix = LocationFix {
+                x: stored.x,
+                y: stored.y,
+                z: stored.z,
+                error_m: stored.error_m,
+                source: stored.source,
+                timestamp_ms: stored.timestamp.timestamp_millis(),
+            };
+            let origin = FixOrigin {
+                frame_id: stored.frame_id,
+                camera_id: stored.camera_id,
+            };
+            restored.push((
+                stored.object_id,
+                Restored {
+                    site_id,
+                    fix,
+                    origin,
+                },
+            ));
+        }
+        Ok(restored)
+    }
+
+    /// Starts the site over from the store: its live tracks are dropped and its stored
+    /// locations served until new ones come. For an instance of a cluster that takes a site
+    /// over (its tracks, if any, are from an earlier ownership) or hands it on.
+    pub async fn reload_site(&self, site_id: i64) -> Result<(), StoreError> {
+        let stored = Self::stored_answers(&self.store, site_id).await?;
+        self.invalidate_here(site_id);
+        let mut objects = lock(&self.objects);
+        objects.tracks.retain(|_, track| track.site_id != site_id);
+        objects.restored.retain(|_, known| known.site_id != site_id);
+        objects.restored.extend(stored);
+        Ok(())
+    }
+
+    /// Serves a location another instance of the cluster found (the site's owner), in place
+    /// of anything this instance knew of the object.
+    pub fn adopt_remote(
+        &self,
+        site_id: i64,
+        object_id: i64,
+        fix: LocationFix,
+        frame_id: Option<i64>,
+    ) {
+        let mut objects = lock(&self.objects);
+        objects.tracks.remove(&object_id);
+        objects.restored.insert(
+            object_id,
+            Restored {
+                site_id,
+                fix,
+                origin: FixOrigin {
+                    frame_id,
+                    camera_id: None,
+                },
+            },
+        );
+    }
+
+    /// Sites whose snapshot was dropped here from now on, for a cluster to tell the others.
+    pub fn invalidations(&self) -> tokio::sync::broadcast::Receiver<i64> {
+        self.invalidated.subscribe()
     }
 
     pub fn store(&self) -> &Store {
@@ -239,9 +300,22 @@ impl Tracker {
         Ok(Some(runtime))
     }
 
-    /// Drops the cached runtime after the site, its readers, fingerprints or objects changed.
+    /// Drops the cached runtime after the site, its readers, fingerprints or objects changed,
+    /// and says so to whoever listens (the other instances of a cluster).
     pub fn invalidate(&self, site_id: i64) {
+        self.invalidate_here(site_id);
+        // Fails only without listeners: nobody to tell.
+        let _ = self.invalidated.send(site_id);
+    }
+
+    /// Drops the cached runtime without telling anyone: another instance changed the site.
+    pub fn invalidate_here(&self, site_id: i64) {
         lock(&self.runtimes).remove(&site_id);
+    }
+
+    /// Drops every cached runtime without telling anyone: some change elsewhere was missed.
+    pub fn invalidate_all_here(&self) {
+        lock(&self.runtimes).clear();
     }
 
     /// Forgets everything live about a deleted site.
