@@ -3226,6 +3226,12 @@ paths:
             application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '503':
+          description: 'In a cluster: the readings could not be passed to the instance that runs the site; retry after the Retry-After seconds'
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
   /api/v1/sites/{site}/readings/impinj:
@@ -5269,7 +5275,9 @@ components:
       properties:
         accepted:
           type: integer
-          description: Readings of the site's objects' tags that their tracks used.
+          description: |-
+            Readings of the site's objects' tags that their tracks used; in a cluster, on an
+            instance that passed the batch to the site's owner, every reading of an object's tag.
           minimum: 0
         dropped:
           type: integer

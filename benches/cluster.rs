@@ -220,29 +220,33 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
             }));
         }
         // Readings at 10 Hz, to the instances in turn.
-        let (client, sim, bases, guitar, site) = (
-            client.clone(),
-            sim.clone(),
-            bases.clone(),
-            load.guitar,
-            load.site,
-        );
-        tasks.push(tokio::spawn(async move {
-            let mut rng = Pcg64::seed_from_u64(SEED + s as u64);
-            let mut ticker = tokio::time::interval(Duration::from_millis(100));
-            for n in 0usize.. {
-                ticker.tick().await;
-                let now_ms = chrono::Utc::now().timestamp_millis();
-                if let Some(body) = tagsight::demo::readings_body(&sim, &guitar, now_ms, &mut rng) {
-                    let base = &bases[n % bases.len()];
-                    let _ = client
-                        .post(format!("{base}/api/v1/sites/{site}/readings"))
-                        .json(&body)
-                        .send()
-                        .await;
+        {
+            let (client, sim, bases, guitar, site) = (
+                client.clone(),
+                sim.clone(),
+                bases.clone(),
+                load.guitar,
+                load.site,
+            );
+            tasks.push(tokio::spawn(async move {
+                let mut rng = Pcg64::seed_from_u64(SEED + s as u64);
+                let mut ticker = tokio::time::interval(Duration::from_millis(100));
+                for n in 0usize.. {
+                    ticker.tick().await;
+                    let now_ms = chrono::Utc::now().timestamp_millis();
+                    if let Some(body) =
+                        tagsight::demo::readings_body(&sim, &guitar, now_ms, &mut rng)
+                    {
+                        let base = &bases[n % bases.len()];
+                        let _ = client
+                            .post(format!("{base}/api/v1/sites/{site}/readings"))
+                            .json(&body)
+                            .send()
+                            .await;
+                    }
                 }
-            }
-        }));
+            }));
+        }
         // Frames, IN_FLIGHT_PER_SITE at a time, each posted to the next instance.
         for slot in 0..IN_FLIGHT_PER_SITE {
             let (client, bases, latencies) = (client.clone(), bases.clone(), latencies.clone());

@@ -29,7 +29,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run the HTTP and WebSocket server.
-    Serve(ServeArgs),
+    Serve(Box<ServeArgs>),
     /// GET /healthz of a running server; exits 0 when it answers ok, 1 otherwise.
     Healthcheck {
         /// The server's base URL.
@@ -278,7 +278,7 @@ mod tests {
         let mut argv = vec!["tagsight", "serve"];
         argv.extend_from_slice(args);
         match Cli::try_parse_from(argv)?.command {
-            Command::Serve(args) => Ok(args),
+            Command::Serve(args) => Ok(*args),
             other => panic!("parsed as {other:?}"),
         }
     }

@@ -27,7 +27,7 @@ fn main() -> ExitCode {
         .expect("a tokio runtime");
     let result = runtime.block_on(async move {
         match cli.command {
-            Command::Serve(args) => serve(args).await,
+            Command::Serve(args) => serve(*args).await,
             Command::Healthcheck { url } => tagsight::healthcheck::check(&url).await,
             Command::Openapi => {
                 print!("{}", tagsight::api::openapi::yaml());

@@ -84,7 +84,7 @@ fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
 }
 
 /// The live instance that should own `site`; `None` without any.
-pub fn preferred<'a>(site: i64, instances: &'a BTreeSet<String>) -> Option<&'a str> {
+pub fn preferred(site: i64, instances: &BTreeSet<String>) -> Option<&str> {
     instances
         .iter()
         .max_by_key(|instance| {

@@ -297,7 +297,7 @@ fn check_upload(camera: &StoredCamera, upload: &FrameUpload) -> ServiceResult<()
 /// What became of an upload: queued here, or passed to the instance of the cluster that runs
 /// the camera's site.
 pub enum Submitted {
-    Here(PendingFrame),
+    Here(Box<PendingFrame>),
     Forwarded { frame_id: i64 },
 }
 
@@ -310,7 +310,9 @@ pub async fn submit_anywhere(
     upload: FrameUpload,
 ) -> ServiceResult<Submitted> {
     let Some(cluster) = state.cluster.as_ref().filter(|c| !c.owns(camera.site_id)) else {
-        return Ok(Submitted::Here(submit(state, camera, mode, upload).await?));
+        return Ok(Submitted::Here(Box::new(
+            submit(state, camera, mode, upload).await?,
+        )));
     };
     check_upload(&camera, &upload)?;
     cluster.check_frame_size(
