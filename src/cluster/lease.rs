@@ -281,7 +281,7 @@ mod tests {
         let names = ["a", "b"];
         let site = site_preferring("b", &names);
         let mut a = Memory::default();
-        a.held.insert(site, held(3, 0, 0));
+        a.held.insert(site, held(3, 0, MIN_HOLD_MS - 600));
         let seen = observed(&[site], &names, &[(site, "a", 3)]);
         assert_eq!(
             plan("a", &seen, &mut a, MIN_HOLD_MS - 100),
