@@ -57,6 +57,7 @@ impl StreamThreads {
             tokio::runtime::Builder::new_multi_thread()
                 .worker_threads(threads)
                 .thread_name("tagsight-stream")
+                .on_thread_start(yield_to_requests)
                 .enable_all()
                 .build()
                 .expect("threads for WebSocket clients")
@@ -71,6 +72,28 @@ impl StreamThreads {
                 let _ = runtime.spawn(client).await;
             }
             None => client.await,
+        }
+    }
+}
+
+/// The nice value the stream threads take over the server's: when every core is busy the
+/// kernel runs requests first, and fan-out gets what is left; its clients then miss flushes and
+/// skip to the latest states, as a slow client does, instead of slowing ingestion.
+pub const STREAM_NICE: i32 = 10;
+
+/// Lowers the calling thread's priority by [`STREAM_NICE`] below the server's (at most to 19,
+/// the lowest); where that is refused (or on another OS) the thread runs as it is.
+fn yield_to_requests() {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: on Linux a nice value is per thread, and PRIO_PROCESS with id 0 names the
+        // calling thread; neither call reads or writes memory of ours.
+        let refused = unsafe {
+            let current = libc::getpriority(libc::PRIO_PROCESS, 0);
+            libc::setpriority(libc::PRIO_PROCESS, 0, (current + STREAM_NICE).min(19))
+        } != 0;
+        if refused {
+            tracing::debug!("the stream threads keep the server's priority");
         }
     }
 }

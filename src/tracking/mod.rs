@@ -639,4 +639,101 @@ mod tests {
             r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","state":"stationary","since":"1970-01-01T00:00:00Z","confidence":0.5,"timestamp":"1970-01-01T00:00:00Z","zone":"living room","near":null,"frame_id":3}"#
         );
     }
+
+    async fn site_with_an_object(store: &Store) -> (i64, i64) {
+        use crate::store::{NewObject, NewSite};
+        let site = store
+            .create_site(&NewSite {
+                name: "ward".into(),
+                width_m: 4.0,
+                length_m: 3.0,
+                default_rssi_dbm: -90.0,
+                k: 1,
+                weighting: crate::rfid::Weighting::Idw,
+                missing: crate::store::MissingMode::Penalty,
+                window_ms: 1000,
+                delta_m: None,
+                method: crate::rfid::LocateMethod::Wknn,
+                change_db: None,
+                fill_from_survey: false,
+            })
+            .await
+            .unwrap();
+        let object = store
+            .create_object(
+                site.id,
+                &NewObject {
+                    name: "cart".into(),
+                    tags: vec!["E1".into()],
+                    width_m: 0.4,
+                    height_m: 1.0,
+                    window: crate::store::Window {
+                        width: 32,
+                        height: 80,
+                    },
+                },
+            )
+            .await
+            .unwrap();
+        (site.id, object.id)
+    }
+
+    fn fix(x: f64, timestamp_ms: i64) -> LocationFix {
+        LocationFix {
+            x,
+            y: 1.0,
+            z: 0.0,
+            error_m: 0.5,
+            source: FixSource::Rfid,
+            timestamp_ms,
+        }
+    }
+
+    #[tokio::test]
+    async fn remote_fixes_are_served_until_a_reload_brings_back_what_the_store_holds() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
+        let (site, object) = site_with_an_object(&store).await;
+        let now_ms = Utc::now().timestamp_millis();
+        store
+            .save_location(&StoredLocation {
+                object_id: object,
+                x: 3.0,
+                y: 1.0,
+                z: 0.0,
+                error_m: 0.5,
+                source: FixSource::Rfid,
+                timestamp: millis_to_datetime(now_ms - 1_000),
+                frame_id: None,
+                camera_id: None,
+            })
+            .await
+            .unwrap();
+        let tracker = Tracker::new(store.clone(), EventBus::default())
+            .await
+            .unwrap();
+        assert_eq!(tracker.location(object).unwrap().0.fix().x, 3.0);
+        tracker.adopt_remote(site, object, fix(1.5, now_ms), Some(9));
+        let (answer, _) = tracker.location(object).expect("the remote fix");
+        assert_eq!((answer.fix().x, answer.frame_id), (1.5, Some(9)));
+        tracker.reload_site(site).await.unwrap();
+        assert_eq!(tracker.location(object).unwrap().0.fix().x, 3.0);
+        // Another site's reload leaves this one's answers alone.
+        tracker.adopt_remote(site, object, fix(2.5, now_ms), None);
+        tracker.reload_site(site + 1).await.unwrap();
+        assert_eq!(tracker.location(object).unwrap().0.fix().x, 2.5);
+    }
+
+    #[tokio::test]
+    async fn only_changes_made_here_are_announced() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
+        let tracker = Tracker::new(store, EventBus::default()).await.unwrap();
+        let mut changed = tracker.invalidations();
+        tracker.invalidate_here(4);
+        tracker.invalidate_all_here();
+        tracker.invalidate(7);
+        assert_eq!(changed.try_recv(), Ok(7));
+        assert!(changed.try_recv().is_err());
+    }
 }
