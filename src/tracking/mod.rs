@@ -145,7 +145,13 @@ pub struct Tracker {
     runtimes: Mutex<HashMap<i64, Arc<SiteRuntime>>>,
     live: Mutex<HashMap<i64, LiveSite>>,
     objects: Mutex<Known>,
+    /// Sites whose runtime was invalidated by this instance.
+    invalidated: tokio::sync::broadcast::Sender<i64>,
 }
+
+/// Invalidations a listener may fall behind by; one that lags has missed some and should drop
+/// every snapshot.
+pub const INVALIDATION_CAPACITY: usize = 256;
 
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     // A panic while holding one of these locks leaves plain data that is still consistent
@@ -167,37 +173,8 @@ impl Tracker {
     pub async fn new(store: Store, events: EventBus) -> Result<Self, StoreError> {
         store.fail_interrupted_captures().await?;
         let mut restored = HashMap::new();
-        let now_ms = Utc::now().timestamp_millis();
         for site in store.list_sites().await? {
-            for stored in store.site_locations(site.id).await? {
-                if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
-                    // Saved before future dates were refused: it would outrank every real fix.
-                    tracing::warn!(
-                        object = stored.object_id,
-                        timestamp = %stored.timestamp,
-                        "ignoring a stored location dated in the future"
-                    );
-                    continue;
-                }
-                let fix = LocationFix {
-                    x: stored.x,
-                    y: stored.y,
-                    z: stored.z,
-                    error_m: stored.error_m,
-                    source: stored.source,
-                    timestamp_ms: stored.timestamp.timestamp_millis(),
-                };
-                let origin = FixOrigin {
-                    frame_id: stored.frame_id,
-                    camera_id: stored.camera_id,
-                };
-                let known = Restored {
-                    site_id: site.id,
-                    fix,
-                    origin,
-                };
-                restored.insert(stored.object_id, known);
-            }
+            restored.extend(Self::stored_answers(&store, site.id).await?);
         }
         Ok(Self {
             store,
@@ -209,7 +186,91 @@ impl Tracker {
                 tracks: HashMap::new(),
                 restored,
             }),
+            invalidated: tokio::sync::broadcast::channel(INVALIDATION_CAPACITY).0,
         })
+    }
+
+    /// The site's stored locations, as answers to serve until live tracks replace them.
+    async fn stored_answers(
+        store: &Store,
+        site_id: i64,
+    ) -> Result<Vec<(i64, Restored)>, StoreError> {
+        let now_ms = Utc::now().timestamp_millis();
+        let mut restored = Vec::new();
+        for stored in store.site_locations(site_id).await? {
+            if is_future_dated(stored.timestamp.timestamp_millis(), now_ms) {
+                // Saved before future dates were refused: it would outrank every real fix.
+                tracing::warn!(
+                    object = stored.object_id,
+                    timestamp = %stored.timestamp,
+                    "ignoring a stored location dated in the future"
+                );
+                continue;
+            }
+            let fix = LocationFix {
+                x: stored.x,
+                y: stored.y,
+                z: stored.z,
+                error_m: stored.error_m,
+                source: stored.source,
+                timestamp_ms: stored.timestamp.timestamp_millis(),
+            };
+            let origin = FixOrigin {
+                frame_id: stored.frame_id,
+                camera_id: stored.camera_id,
+            };
+            restored.push((
+                stored.object_id,
+                Restored {
+                    site_id,
+                    fix,
+                    origin,
+                },
+            ));
+        }
+        Ok(restored)
+    }
+
+    /// Starts the site over from the store: its live tracks are dropped and its stored
+    /// locations served until new ones come. For an instance of a cluster that takes a site
+    /// over (its tracks, if any, are from an earlier ownership) or hands it on.
+    pub async fn reload_site(&self, site_id: i64) -> Result<(), StoreError> {
+        let stored = Self::stored_answers(&self.store, site_id).await?;
+        self.invalidate_here(site_id);
+        let mut objects = lock(&self.objects);
+        objects.tracks.retain(|_, track| track.site_id != site_id);
+        objects.restored.retain(|_, known| known.site_id != site_id);
+        objects.restored.extend(stored);
+        Ok(())
+    }
+
+    /// Serves a location another instance of the cluster found (the site's owner), in place
+    /// of anything this instance knew of the object.
+    pub fn adopt_remote(
+        &self,
+        site_id: i64,
+        object_id: i64,
+        fix: LocationFix,
+        frame_id: Option<i64>,
+    ) {
+        let mut objects = lock(&self.objects);
+        objects.tracks.remove(&object_id);
+        objects.restored.insert(
+            object_id,
+            Restored {
+                site_id,
+                fix,
+                origin: FixOrigin {
+                    frame_id,
+                    camera_id: None,
+                },
+            },
+        );
+    }
+
+    /// Sites whose snapshot was dropped here from now on, for a cluster to tell the others.
+    pub fn invalidations(&self) -> tokio::sync::broadcast::Receiver<i64> {
+        self.invalidated.subscribe()
     }
 
     pub fn store(&self) -> &Store {
@@ -239,9 +300,22 @@ impl Tracker {
         Ok(Some(runtime))
     }
 
-    /// Drops the cached runtime after the site, its readers, fingerprints or objects changed.
+    /// Drops the cached runtime after the site, its readers, fingerprints or objects changed,
+    /// and says so to whoever listens (the other instances of a cluster).
     pub fn invalidate(&self, site_id: i64) {
+        self.invalidate_here(site_id);
+        // Fails only without listeners: nobody to tell.
+        let _ = self.invalidated.send(site_id);
+    }
+
+    /// Drops the cached runtime without telling anyone: another instance changed the site.
+    pub fn invalidate_here(&self, site_id: i64) {
         lock(&self.runtimes).remove(&site_id);
+    }
+
+    /// Drops every cached runtime without telling anyone: some change elsewhere was missed.
+    pub fn invalidate_all_here(&self) {
+        lock(&self.runtimes).clear();
     }
 
     /// Forgets everything live about a deleted site.
@@ -564,5 +638,102 @@ mod tests {
             serde_json::to_string(&event).unwrap(),
             r#"{"type":"location","object_id":7,"name":"guitar","x":1.5,"y":2.0,"z":0.25,"error_m":0.1,"source":"depth","state":"stationary","since":"1970-01-01T00:00:00Z","confidence":0.5,"timestamp":"1970-01-01T00:00:00Z","zone":"living room","near":null,"frame_id":3}"#
         );
+    }
+
+    async fn site_with_an_object(store: &Store) -> (i64, i64) {
+        use crate::store::{NewObject, NewSite};
+        let site = store
+            .create_site(&NewSite {
+                name: "ward".into(),
+                width_m: 4.0,
+                length_m: 3.0,
+                default_rssi_dbm: -90.0,
+                k: 1,
+                weighting: crate::rfid::Weighting::Idw,
+                missing: crate::store::MissingMode::Penalty,
+                window_ms: 1000,
+                delta_m: None,
+                method: crate::rfid::LocateMethod::Wknn,
+                change_db: None,
+                fill_from_survey: false,
+            })
+            .await
+            .unwrap();
+        let object = store
+            .create_object(
+                site.id,
+                &NewObject {
+                    name: "cart".into(),
+                    tags: vec!["E1".into()],
+                    width_m: 0.4,
+                    height_m: 1.0,
+                    window: crate::store::Window {
+                        width: 32,
+                        height: 80,
+                    },
+                },
+            )
+            .await
+            .unwrap();
+        (site.id, object.id)
+    }
+
+    fn fix(x: f64, timestamp_ms: i64) -> LocationFix {
+        LocationFix {
+            x,
+            y: 1.0,
+            z: 0.0,
+            error_m: 0.5,
+            source: FixSource::Rfid,
+            timestamp_ms,
+        }
+    }
+
+    #[tokio::test]
+    async fn remote_fixes_are_served_until_a_reload_brings_back_what_the_store_holds() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
+        let (site, object) = site_with_an_object(&store).await;
+        let now_ms = Utc::now().timestamp_millis();
+        store
+            .save_location(&StoredLocation {
+                object_id: object,
+                x: 3.0,
+                y: 1.0,
+                z: 0.0,
+                error_m: 0.5,
+                source: FixSource::Rfid,
+                timestamp: millis_to_datetime(now_ms - 1_000),
+                frame_id: None,
+                camera_id: None,
+            })
+            .await
+            .unwrap();
+        let tracker = Tracker::new(store.clone(), EventBus::default())
+            .await
+            .unwrap();
+        assert_eq!(tracker.location(object).unwrap().0.fix().x, 3.0);
+        tracker.adopt_remote(site, object, fix(1.5, now_ms), Some(9));
+        let (answer, _) = tracker.location(object).expect("the remote fix");
+        assert_eq!((answer.fix().x, answer.frame_id), (1.5, Some(9)));
+        tracker.reload_site(site).await.unwrap();
+        assert_eq!(tracker.location(object).unwrap().0.fix().x, 3.0);
+        // Another site's reload leaves this one's answers alone.
+        tracker.adopt_remote(site, object, fix(2.5, now_ms), None);
+        tracker.reload_site(site + 1).await.unwrap();
+        assert_eq!(tracker.location(object).unwrap().0.fix().x, 2.5);
+    }
+
+    #[tokio::test]
+    async fn only_changes_made_here_are_announced() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
+        let tracker = Tracker::new(store, EventBus::default()).await.unwrap();
+        let mut changed = tracker.invalidations();
+        tracker.invalidate_here(4);
+        tracker.invalidate_all_here();
+        tracker.invalidate(7);
+        assert_eq!(changed.try_recv(), Ok(7));
+        assert!(changed.try_recv().is_err());
     }
 }
