@@ -226,8 +226,9 @@ async fn serve(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
         state.store.close().await;
         return Err(refused.into());
     }
+    let signal = tagsight::app::shutdown_signal();
     // One line on stdout once bound, so scripts and browser tests can find a :0 port.
     println!("tagsight listening on http://{}", listener.local_addr()?);
-    tagsight::app::serve(listener, state, stopping, tagsight::app::shutdown_signal()).await?;
+    tagsight::app::serve(listener, state, stopping, signal).await?;
     Ok(())
 }

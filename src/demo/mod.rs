@@ -364,10 +364,11 @@ pub async fn run(bind: SocketAddr, seed: u64) -> DemoResult<()> {
     );
     let mut progress = Progress::new(TRAINING_STEPS);
     train(&client, &config, object, seed, &mut progress).await?;
+    let signal = crate::app::shutdown_signal();
     println!("live: dashboard {base}/?site={site}, survey {base}/survey?site={site}; Ctrl-C stops");
     tokio::select! {
         result = drive(&client, &sim, &config, site, camera, seed) => result?,
-        () = crate::app::shutdown_signal() => {},
+        () = signal => {},
     }
     server.stop().await?;
     Ok(())

@@ -678,8 +678,9 @@ mod tests {
         assert_eq!(refined.rect, PixelRect::new(32, 50, 32, 80));
     }
 
-    #[test]
-    fn depth_must_stand_on_the_window_foot() {
+    /// A Kinect 1.5 m up looking down the room, a 0.4 x 1 m target, and the window whose bottom
+    /// edge is the foot of that object standing at (3.0, 1.2), 4 m from the camera.
+    fn standing_window() -> (Camera, Target<'static>, PixelRect) {
         let pose = Pose::looking_at(
             nalgebra::Point3::new(-0.6, 1.2, 1.5),
             nalgebra::Point3::new(2.4, 1.2, 0.0),
@@ -697,7 +698,6 @@ mod tests {
             delta_m: 1.0,
             detector: None,
         };
-        // A window whose bottom edge is the foot of an object at (3.0, 1.2), 4 m from the camera.
         let foot = camera
             .project_world(&nalgebra::Point3::new(3.0, 1.2, 0.0))
             .unwrap();
@@ -706,6 +706,12 @@ mod tests {
             .unwrap();
         let h = (foot.y - top.y).round() as i32;
         let window = PixelRect::new(foot.x.round() as i32 - 20, top.y.round() as i32, 40, h);
+        (camera, target, window)
+    }
+
+    #[test]
+    fn depth_must_stand_on_the_window_foot() {
+        let (camera, target, window) = standing_window();
         #[rustfmt::skip]
         let cases = [
             (3.0, true, "the object's foot"),
@@ -735,32 +741,8 @@ mod tests {
     /// whose core is measured, with no depth fix that fits it, frames something else.
     #[test]
     fn a_floor_fix_needs_a_hole_where_the_object_is() {
-        let pose = Pose::looking_at(
-            nalgebra::Point3::new(-0.6, 1.2, 1.5),
-            nalgebra::Point3::new(2.4, 1.2, 0.0),
-            Vector3::z(),
-        )
-        .unwrap();
-        let camera = Camera::kinect_v1(pose);
+        let (camera, target, window) = standing_window();
         let floor = camera.floor_in_camera();
-        let target = Target {
-            object_id: 1,
-            size: ObjectSize {
-                width_m: 0.4,
-                height_m: 1.0,
-            },
-            rfid: None,
-            delta_m: 1.0,
-            detector: None,
-        };
-        let foot = camera
-            .project_world(&nalgebra::Point3::new(3.0, 1.2, 0.0))
-            .unwrap();
-        let top = camera
-            .project_world(&nalgebra::Point3::new(3.0, 1.2, 1.12))
-            .unwrap();
-        let h = (foot.y - top.y).round() as i32;
-        let window = PixelRect::new(foot.x.round() as i32 - 20, top.y.round() as i32, 40, h);
         let svm = LinearSvm {
             weights: vec![0.0; HogParams::PAPER.descriptor_len()],
             bias: 0.0,

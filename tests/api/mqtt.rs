@@ -58,18 +58,25 @@ async fn start_broker(port: u16) -> Broker {
         .stderr(Stdio::null())
         .spawn()
         .expect("mosquitto starts");
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while tokio::net::TcpStream::connect(("127.0.0.1", port))
-        .await
-        .is_err()
-    {
-        assert!(
-            Instant::now() < deadline,
-            "mosquitto did not listen on {port}"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    listening(&[port]).await;
     Broker { child }
+}
+
+/// Waits until mosquitto listens on every port.
+async fn listening(ports: &[u16]) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    for &port in ports {
+        while tokio::net::TcpStream::connect(("127.0.0.1", port))
+            .await
+            .is_err()
+        {
+            assert!(
+                Instant::now() < deadline,
+                "mosquitto did not listen on {port}"
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
 }
 
 /// Subscribes to everything tagsight and discovery publish, resubscribing after reconnects;
@@ -430,19 +437,7 @@ async fn mqtts_reaches_a_broker_whose_certificate_a_private_ca_signed() {
         .spawn()
         .expect("mosquitto starts");
     let _broker = Broker { child };
-    let deadline = Instant::now() + Duration::from_secs(10);
-    for port in [tls_port, plain_port] {
-        while tokio::net::TcpStream::connect(("127.0.0.1", port))
-            .await
-            .is_err()
-        {
-            assert!(
-                Instant::now() < deadline,
-                "mosquitto did not listen on {port}"
-            );
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    }
+    listening(&[tls_port, plain_port]).await;
 
     let url = format!("mqtts://localhost:{tls_port}?ca_file={}", ca.display());
     let settings = app::Settings {
