@@ -172,3 +172,18 @@ async fn ids_are_never_reused_after_a_delete() {
     )
     .await;
 }
+
+/// serde_json's default parser read -120.00000000000001 as -120.0, so a value just below the
+/// schema's minimum was accepted (schemathesis found it); numbers are now read exactly.
+#[tokio::test]
+async fn a_value_one_ulp_outside_a_bound_is_refused() {
+    let app = spawn_app().await;
+    let site = app.create_site("edge").await;
+    let response = app
+        .patch(
+            &format!("/api/v1/sites/{site}"),
+            &json!({"default_rssi_dbm": -120.00000000000001}),
+        )
+        .await;
+    assert_eq!(response.status(), StatusCode::UNPROCESSABLE_ENTITY);
+}
