@@ -346,24 +346,27 @@ fn back_project(
         edge_on_m: target.size.width_m / 2.0,
     };
     let bbox = hit.rect;
-    let from_depth = frame.depth.as_ref().and_then(|depth| {
-        scratch
-            .depth
-            .object_position(depth, camera, Some(floor), bbox, axis)
-            .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
-            .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
-    });
-    timings.depth += elapsed_ms(started);
     // Whether what the window frames returns depth: an object that does not (dark, or beyond
-    // the sensor's range) leaves a hole where its body is. A depth fix in a window whose core
-    // is a hole is of something beside the object; a window whose core is measured but gave
-    // no fix that fits it frames something else.
+    // the sensor's range) leaves a hole where its body is. A window whose core is a hole gets
+    // no depth fix (depth there is of something beside the object), so none is computed; a
+    // window whose core is measured but gave no fix that fits it frames something else.
     let returns_depth = frame.depth.as_ref().and_then(|depth| {
         depth
             .unmeasured_share(object_core(bbox))
             .map(|share| share < MIN_CORE_HOLE_SHARE)
     });
-    let from_depth = from_depth.filter(|_| returns_depth != Some(false));
+    let from_depth = frame
+        .depth
+        .as_ref()
+        .filter(|_| returns_depth != Some(false))
+        .and_then(|depth| {
+            scratch
+                .depth
+                .object_position(depth, camera, Some(floor), bbox, axis)
+                .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
+                .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
+        });
+    timings.depth += elapsed_ms(started);
     if let Some(fix) = from_depth {
         return (fix.top_m >= MIN_SURFACE_TOP_SHARE * target.size.height_m).then_some(WorldFix {
             position: fix.world.into(),
