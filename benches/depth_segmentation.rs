@@ -51,6 +51,7 @@ fn bench(c: &mut Criterion) {
                 &camera,
                 Some(&fit.plane),
                 window,
+                None,
                 AxisDepth::round(0.1),
             ))
         })

@@ -11,73 +11,42 @@
 
 use std::path::PathBuf;
 
-use rand::SeedableRng;
-use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 
 use tagsight::eval::localization::{self, Table2Setup};
 use tagsight::eval::metrics::FrameVerdict;
 use tagsight::eval::seeds::parse_seed_list;
-use tagsight::eval::{EvalOptions, FrameRecord, STREAM_SAMPLES, STREAM_SURVEY, rfid_cases};
+use tagsight::eval::{self, EvalOptions, FrameRecord};
 use tagsight::fusion::pipeline::ObjectDetector;
-use tagsight::rfid;
-use tagsight::sim::SimSite;
-use tagsight::sim::samples;
 use tagsight::stats::rmse;
-use tagsight::vision::HogParams;
-use tagsight::vision::recipe;
 
 fn detector_for(options: &EvalOptions, cache: &std::path::Path) -> ObjectDetector {
     let path = cache.join(format!("seed-{}.json", options.seed));
     if let Ok(text) = std::fs::read_to_string(&path) {
         return serde_json::from_str(&text).expect("cached detector");
     }
-    let sets = samples::generate(
-        &options.scene,
-        &options.samples,
-        tagsight::eval::stream_seed(options.seed, STREAM_SAMPLES, 0),
-    )
-    .expect("samples");
-    let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
-    let trained = recipe::train_object_detector(
-        &recipe::image_refs(&sets.frontal),
-        &recipe::image_refs(&sets.side),
-        &recipe::image_refs(&sets.negatives),
-        &params,
-        &options.training,
-    )
-    .expect("training");
-    std::fs::write(&path, serde_json::to_string(&trained.detector).unwrap()).unwrap();
-    trained.detector
+    let detector = eval::train_detector(options)
+        .expect("training")
+        .trained
+        .detector;
+    std::fs::write(&path, serde_json::to_string(&detector).unwrap()).unwrap();
+    detector
 }
 
 fn records_for(seed: u64, cache: &std::path::Path) -> Vec<FrameRecord> {
     let options = EvalOptions::paper(seed);
     let detector = detector_for(&options, cache);
-    let site = SimSite::paper(seed);
-    let mut survey_rng =
-        Pcg64Mcg::seed_from_u64(tagsight::eval::stream_seed(seed, STREAM_SURVEY, 0));
-    let survey = rfid_cases::orientation_surveys(&site, &mut survey_rng);
-    let floor = *site.floor();
-    let loo = rfid::leave_one_out(&survey, &options.locate);
-    let delta_m = rfid::derive_delta_m(&loo, &survey, floor.width_m, floor.length_m);
-    let placements = localization::placements(
-        &options.table2_positions,
-        &options.table2_orientations_deg,
-        seed,
-    );
-    let today = site.on_day(rfid_cases::QUERY_DAY);
-    let queries = localization::rfid_queries(&today, &placements, seed);
+    let inputs = eval::table2_inputs(&options);
     let setup = Table2Setup {
         scene: &options.scene,
-        site: &today,
-        survey: &survey,
+        site: &inputs.site,
+        survey: &inputs.survey,
         locate: &options.locate,
-        delta_m,
+        delta_m: inputs.delta_m,
         detector: &detector,
         window_aspect: options.samples.window_aspect(),
     };
-    localization::run_frames(&setup, &placements, &queries, 8)
+    localization::run_frames(&setup, &inputs.placements, &inputs.queries, 8)
         .expect("frames")
         .0
 }

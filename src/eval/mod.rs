@@ -323,6 +323,94 @@ impl Report {
     }
 }
 
+/// Table II's inputs for one seed: the paper's site on the query day, its four orientation
+/// surveys, their leave-one-out and the RFID error radius derived from it, and the frames'
+/// placements with their RFID queries.
+pub struct Table2Inputs {
+    pub site: SimSite,
+    pub survey: rfid::Survey,
+    pub leave_one_out: rfid::Evaluation,
+    pub delta_m: f64,
+    pub placements: Vec<localization::Placement>,
+    pub queries: Vec<rfid_cases::RssiQuery>,
+}
+
+pub fn table2_inputs(options: &EvalOptions) -> Table2Inputs {
+    let seed = options.seed;
+    let site = SimSite::paper(seed);
+    let mut survey_rng = Pcg64Mcg::seed_from_u64(stream_seed(seed, STREAM_SURVEY, 0));
+    let survey = rfid_cases::orientation_surveys(&site, &mut survey_rng);
+    let floor = *site.floor();
+    let leave_one_out = rfid::leave_one_out(&survey, &options.locate);
+    let delta_m = rfid::derive_delta_m(&leave_one_out, &survey, floor.width_m, floor.length_m);
+    let placements = localization::placements(
+        &options.table2_positions,
+        &options.table2_orientations_deg,
+        seed,
+    );
+    let today = site.on_day(rfid_cases::QUERY_DAY);
+    let queries = localization::rfid_queries(&today, &placements, seed);
+    Table2Inputs {
+        site: today,
+        survey,
+        leave_one_out,
+        delta_m,
+        placements,
+        queries,
+    }
+}
+
+/// How many samples of each kind a seed's detector was trained on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SampleCounts {
+    pub frontal: usize,
+    pub side: usize,
+    pub negatives: usize,
+}
+
+/// A seed's trained detector, with what it was trained on and how long rendering took.
+pub struct SeedDetector {
+    pub trained: recipe::TrainedObjectDetector,
+    pub counts: SampleCounts,
+    pub samples_seconds: f64,
+}
+
+/// Renders the seed's training samples and trains its detector with the one recipe.
+pub fn train_detector(options: &EvalOptions) -> Result<SeedDetector, EvalError> {
+    let stage = Instant::now();
+    tracing::info!(
+        frontal = options.samples.frontal,
+        side = options.samples.side,
+        negatives = options.samples.negatives,
+        "eval: rendering training samples"
+    );
+    let sets = samples::generate(
+        &options.scene,
+        &options.samples,
+        stream_seed(options.seed, STREAM_SAMPLES, 0),
+    )?;
+    let samples_seconds = stage.elapsed().as_secs_f64();
+    tracing::info!("eval: training the frontal and side detectors");
+    let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
+    let mut trained = recipe::train_object_detector(
+        &recipe::image_refs(&sets.frontal),
+        &recipe::image_refs(&sets.side),
+        &recipe::image_refs(&sets.negatives),
+        &params,
+        &options.training,
+    )?;
+    trained.detector.options.pyramid = options.pyramid;
+    Ok(SeedDetector {
+        trained,
+        counts: SampleCounts {
+            frontal: sets.frontal.len(),
+            side: sets.side.len(),
+            negatives: sets.negatives.len(),
+        },
+        samples_seconds,
+    })
+}
+
 /// Runs the evaluation and writes report.md, report.json and the figures into `out_dir`
 /// (created if missing).
 pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
@@ -347,46 +435,23 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
         .collect();
     stages.table1 = stage.elapsed().as_secs_f64();
 
-    // Table II's RFID site: the paper's layout with its four orientation surveys.
-    let site = SimSite::paper(seed);
-    let mut survey_rng = Pcg64Mcg::seed_from_u64(stream_seed(seed, STREAM_SURVEY, 0));
-    let survey = rfid_cases::orientation_surveys(&site, &mut survey_rng);
-    let floor = *site.floor();
-    let leave_one_out = rfid::leave_one_out(&survey, &options.locate);
-    let delta_m = rfid::derive_delta_m(&leave_one_out, &survey, floor.width_m, floor.length_m);
-    let placements = localization::placements(
-        &options.table2_positions,
-        &options.table2_orientations_deg,
-        seed,
-    );
-    let today = site.on_day(rfid_cases::QUERY_DAY);
-    let queries = localization::rfid_queries(&today, &placements, seed);
+    let Table2Inputs {
+        site: today,
+        survey,
+        leave_one_out,
+        delta_m,
+        placements,
+        queries,
+    } = table2_inputs(options);
 
     // The detector.
     let stage = Instant::now();
-    tracing::info!(
-        frontal = options.samples.frontal,
-        side = options.samples.side,
-        negatives = options.samples.negatives,
-        "eval: rendering training samples"
-    );
-    let sample_sets = samples::generate(
-        &options.scene,
-        &options.samples,
-        stream_seed(seed, STREAM_SAMPLES, 0),
-    )?;
-    stages.samples = stage.elapsed().as_secs_f64();
-    let stage = Instant::now();
-    tracing::info!("eval: training the frontal and side detectors");
-    let params = HogParams::with_window(options.samples.window.0, options.samples.window.1);
-    let mut trained = recipe::train_object_detector(
-        &recipe::image_refs(&sample_sets.frontal),
-        &recipe::image_refs(&sample_sets.side),
-        &recipe::image_refs(&sample_sets.negatives),
-        &params,
-        &options.training,
-    )?;
-    trained.detector.options.pyramid = options.pyramid;
+    let SeedDetector {
+        trained,
+        counts,
+        samples_seconds,
+    } = train_detector(options)?;
+    stages.samples = samples_seconds;
     let calibration = calibration::validate_hit_threshold(
         &localization::Table2Setup {
             scene: &options.scene,
@@ -404,13 +469,13 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
         },
         seed,
     )?;
-    stages.training = stage.elapsed().as_secs_f64();
+    stages.training = stage.elapsed().as_secs_f64() - samples_seconds;
     let training = TrainingSummary {
-        frontal_samples: sample_sets.frontal.len(),
+        frontal_samples: counts.frontal,
         back_samples: (options.samples.frontal as f64 * options.samples.back_share).round()
             as usize,
-        side_samples: sample_sets.side.len(),
-        negative_samples: sample_sets.negatives.len(),
+        side_samples: counts.side,
+        negative_samples: counts.negatives,
         part_negative_samples: trained.part_negatives,
         frontal: (&trained.frontal).into(),
         side: (&trained.side).into(),
@@ -419,7 +484,6 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
         platt: trained.detector.calibration,
         calibration,
     };
-    drop(sample_sets);
 
     // Table II.
     let stage = Instant::now();
@@ -468,7 +532,7 @@ pub fn run(options: &EvalOptions, out_dir: &Path) -> Result<Report, EvalError> {
     };
     report.stage_seconds.total = started.elapsed().as_secs_f64();
     let figures = report::Figures {
-        site: &site,
+        site: &today,
         example: example.as_ref(),
         case_errors: case_data
             .iter()

@@ -243,8 +243,8 @@ pub fn process_frame(
         let window_px = detector.params.window.1 as f64;
         let prior = target.rfid.filter(|_| mode == Mode::Fused);
         let mut found = None;
-        let regions = ros2
-            .map(|r| (r, ros2_feet))
+        let regions = segmented
+            .map(|r| (room_for_a_window(camera, &r, target, detector), ros2_feet))
             .into_iter()
             .chain([(ros1, None)]);
         for (region, feet) in regions {
@@ -362,7 +362,14 @@ fn back_project(
         .and_then(|depth| {
             scratch
                 .depth
-                .object_position(depth, camera, Some(floor), bbox, axis)
+                .object_position(
+                    depth,
+                    camera,
+                    Some(floor),
+                    bbox,
+                    Some(object_core(bbox)),
+                    axis,
+                )
                 .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
                 .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
         });
@@ -393,6 +400,48 @@ fn back_project(
         error_m: (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M),
         source: FixSource::Rgb,
     })
+}
+
+/// RoS2 grown to hold a detector window around the object it framed: a window is scored only
+/// where it fits in the region, and the depth box of an object seen edge-on is a tenth as wide
+/// as tall where the window is four tenths. The window is the one an object of the target's
+/// height standing on the box's bottom row fills (or the box's own height, with the context
+/// above it, if that is taller), with a stride of slack on each side.
+fn room_for_a_window(
+    camera: &Camera,
+    ros2: &Ros2,
+    target: &Target<'_>,
+    detector: &ObjectDetector,
+) -> PixelRect {
+    let tight = ros2.tight;
+    let foot_v = f64::from(tight.bottom());
+    let centre_u = f64::from(tight.x) + f64::from(tight.w) / 2.0;
+    let window_height_m = target.size.height_m * WINDOW_HEIGHT_PER_OBJECT_HEIGHT;
+    let standing_px = camera
+        .floor_point(centre_u, foot_v)
+        .and_then(|foot| {
+            camera.project_world(&nalgebra::Point3::new(foot.x, foot.y, window_height_m))
+        })
+        .map_or(0.0, |top| foot_v - top.y);
+    let height = standing_px.max(f64::from(tight.h) * WINDOW_HEIGHT_PER_OBJECT_HEIGHT);
+    let (window_w, window_h) = detector.params.window;
+    let scale = height / window_h as f64;
+    let width = window_w as f64 * scale;
+    let (stride_x, stride_y) = detector.options.win_stride;
+    let (slack_x, slack_y) = (stride_x as f64 * scale, stride_y as f64 * scale);
+    let left = (centre_u - width / 2.0 - slack_x).floor();
+    let right = (centre_u + width / 2.0 + slack_x).ceil();
+    let top = (foot_v - height - slack_y).floor();
+    let bottom = (foot_v + slack_y).ceil();
+    let room = PixelRect::new(
+        left as i32,
+        top as i32,
+        (right - left) as i32,
+        (bottom - top) as i32,
+    );
+    ros2.rect
+        .bounding_union(&room)
+        .clip(camera.width, camera.height)
 }
 
 /// The part of a window that its object fills whichever way it faces: the middle fifth of its
@@ -712,6 +761,21 @@ mod tests {
         (camera, target, window)
     }
 
+    /// A paper-window detector that scores every window 0.
+    fn blank_detector() -> ObjectDetector {
+        let svm = LinearSvm {
+            weights: vec![0.0; HogParams::PAPER.descriptor_len()],
+            bias: 0.0,
+        };
+        ObjectDetector {
+            params: HogParams::PAPER,
+            frontal: svm.clone(),
+            side: svm,
+            options: default_detect_options(),
+            calibration: None,
+        }
+    }
+
     #[test]
     fn depth_must_stand_on_the_window_foot() {
         let (camera, target, window) = standing_window();
@@ -746,17 +810,7 @@ mod tests {
     fn a_floor_fix_needs_a_hole_where_the_object_is() {
         let (camera, target, window) = standing_window();
         let floor = camera.floor_in_camera();
-        let svm = LinearSvm {
-            weights: vec![0.0; HogParams::PAPER.descriptor_len()],
-            bias: 0.0,
-        };
-        let detector = ObjectDetector {
-            params: HogParams::PAPER,
-            frontal: svm.clone(),
-            side: svm,
-            options: default_detect_options(),
-            calibration: None,
-        };
+        let detector = blank_detector();
         let pixels = vec![90u8; 640 * 480];
         let hit = Detection {
             rect: window,
@@ -784,6 +838,40 @@ mod tests {
             );
             assert_eq!(fix.map(|f| f.source), expected);
         }
+    }
+
+    /// An edge-on object's depth box (a tenth as wide as tall) gets room for the whole window
+    /// around it, context above included; a box already wider keeps its own extent.
+    #[test]
+    fn ros2_is_grown_to_hold_a_window_around_the_object() {
+        let (camera, target, window) = standing_window();
+        let detector = blank_detector();
+        // The object's 1 m below the window's 12% context, 6 px wide about the window's centre.
+        let object_h = (f64::from(window.h) / 1.12).round() as i32;
+        let centre = window.x + window.w / 2;
+        let tight = PixelRect::new(centre - 3, window.bottom() - object_h, 6, object_h);
+        let edge_on = Ros2 {
+            rect: PixelRect::new(tight.x - 2, tight.y - 4, tight.w + 4, tight.h + 8),
+            tight,
+            groups: 1,
+            pixels: 100,
+        };
+        let room = room_for_a_window(&camera, &edge_on, &target, &detector);
+        let aspect = 32.0 / 80.0;
+        let window_w = (f64::from(window.h) * aspect).round() as i32;
+        let fitting = PixelRect::new(centre - window_w / 2, window.y, window_w, window.h);
+        assert_eq!(
+            room.intersect(&fitting),
+            fitting,
+            "{room:?} holds {fitting:?}"
+        );
+        assert!(room.w < 2 * window_w, "only a stride of slack: {room:?}");
+        let wide = Ros2 {
+            rect: PixelRect::new(100, 50, 400, 400),
+            ..edge_on
+        };
+        let room = room_for_a_window(&camera, &wide, &target, &detector);
+        assert_eq!(room.intersect(&wide.rect), wide.rect);
     }
 
     #[test]

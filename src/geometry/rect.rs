@@ -49,6 +49,18 @@ impl PixelRect {
         }
     }
 
+    /// The smallest rectangle holding both.
+    pub fn bounding_union(&self, other: &PixelRect) -> PixelRect {
+        let x = self.x.min(other.x);
+        let y = self.y.min(other.y);
+        PixelRect::new(
+            x,
+            y,
+            self.right().max(other.right()) - x,
+            self.bottom().max(other.bottom()) - y,
+        )
+    }
+
     /// Intersection over union, 0 when either rectangle is empty.
     pub fn iou(&self, other: &PixelRect) -> f64 {
         let inter = self.intersect(other).area();
@@ -77,6 +89,14 @@ mod tests {
         assert!((a.iou(&PixelRect::new(5, 0, 10, 10)) - 50.0 / 150.0).abs() < 1e-12);
         assert_eq!(a.iou(&a), 1.0);
         assert_eq!(a.iou(&PixelRect::new(20, 20, 5, 5)), 0.0);
+    }
+
+    #[test]
+    fn the_bounding_union_holds_both() {
+        let a = PixelRect::new(0, 5, 10, 10);
+        let b = PixelRect::new(4, -2, 3, 30);
+        assert_eq!(a.bounding_union(&b), PixelRect::new(0, -2, 10, 30));
+        assert_eq!(b.bounding_union(&a), a.bounding_union(&b));
     }
 
     #[test]

@@ -23,7 +23,7 @@ mod references;
 mod scratch;
 mod sites;
 #[cfg(test)]
-mod test_backends;
+pub(crate) mod test_backends;
 mod text;
 mod time;
 mod tokens;

@@ -92,7 +92,7 @@ macro_rules! backend_tests {
 pub(super) use backend_tests;
 
 /// A 4 m x 3 m site with the defaults the API would give it.
-pub(super) fn new_site(name: &str) -> NewSite {
+pub(crate) fn new_site(name: &str) -> NewSite {
     NewSite {
         name: name.into(),
         width_m: 4.0,

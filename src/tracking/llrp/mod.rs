@@ -248,18 +248,11 @@ mod tests {
         let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
         let site = store
             .create_site(&NewSite {
-                name: "hall".into(),
-                width_m: 4.0,
-                length_m: 3.0,
-                default_rssi_dbm: -90.0,
                 k: 1,
                 weighting: crate::rfid::Weighting::Idw,
                 missing: crate::store::MissingMode::Penalty,
-                window_ms: 1000,
-                delta_m: None,
-                method: crate::rfid::LocateMethod::Wknn,
-                change_db: None,
                 fill_from_survey: false,
+                ..crate::store::test_backends::new_site("hall")
             })
             .await
             .unwrap();

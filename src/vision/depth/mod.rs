@@ -43,6 +43,8 @@ pub struct DepthSegmenter {
     parent: Vec<u32>,
     stats: Vec<ComponentStats>,
     samples: Vec<[f32; 4]>,
+    /// Horizontal ranges of the samples inside a window's core.
+    core_ranges: Vec<f32>,
 }
 
 impl DepthSegmenter {

@@ -64,6 +64,11 @@ impl DepthSegmenter {
     /// distance with the spread of a position uniform across the window's metric width
     /// (width / sqrt 12).
     ///
+    /// When `core` (the part of the window the object fills whichever way it faces) holds
+    /// enough measured pixels, the surface is instead the cluster around the core's median
+    /// distance: a thin object seen edge on leaves most of its window to what stands beside it,
+    /// and a nearer thing there can hold the share the nearest-cluster rule asks for.
+    ///
     /// [`nearest_surface_quantile`]: super::DepthParams::nearest_surface_quantile
     pub fn object_position(
         &mut self,
@@ -71,6 +76,7 @@ impl DepthSegmenter {
         camera: &Camera,
         floor: Option<&Plane>,
         window: PixelRect,
+        core: Option<PixelRect>,
         axis: AxisDepth,
     ) -> Option<DepthFix> {
         let window = window.clip(
@@ -85,6 +91,11 @@ impl DepthSegmenter {
         let table = self.table.as_ref().expect("table built above");
         let eye = camera.pose.camera_centre_world();
         self.samples.clear();
+        self.core_ranges.clear();
+        let core = core.map(|c| c.intersect(&window)).filter(|c| !c.is_empty());
+        let in_core = |u: i32, v: i32| {
+            core.is_some_and(|c| (c.x..c.right()).contains(&u) && (c.y..c.bottom()).contains(&v))
+        };
         let step = params.sample_step.max(1);
         let area = |samples: usize| samples * step * step;
         for v in (window.y..window.bottom()).step_by(step) {
@@ -108,6 +119,9 @@ impl DepthSegmenter {
                 let range = (world.x - eye.x).hypot(world.y - eye.y);
                 self.samples
                     .push([range as f32, world.x as f32, world.y as f32, world.z as f32]);
+                if in_core(u, v) {
+                    self.core_ranges.push(range as f32);
+                }
             }
         }
         let n = self.samples.len();
@@ -115,25 +129,31 @@ impl DepthSegmenter {
             return None;
         }
         self.samples.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
-        let needed = ((params.min_surface_share * n as f64).ceil() as usize)
-            .max(params.min_component_pixels.div_ceil(step * step));
         let band = params.surface_band_m as f32;
-        // The nearest start whose band [z, z + band] holds enough pixels.
-        let mut end = 0;
-        let mut start = None;
-        for i in 0..n {
-            end = end.max(i);
-            while end < n && self.samples[end][0] <= self.samples[i][0] + band {
-                end += 1;
+        let centre = if area(self.core_ranges.len()) >= params.min_component_pixels {
+            let mid = self.core_ranges.len() / 2;
+            let (_, median, _) = self.core_ranges.select_nth_unstable_by(mid, f32::total_cmp);
+            *median
+        } else {
+            let needed = ((params.min_surface_share * n as f64).ceil() as usize)
+                .max(params.min_component_pixels.div_ceil(step * step));
+            // The nearest start whose band [z, z + band] holds enough pixels.
+            let mut end = 0;
+            let mut start = None;
+            for i in 0..n {
+                end = end.max(i);
+                while end < n && self.samples[end][0] <= self.samples[i][0] + band {
+                    end += 1;
+                }
+                if end - i >= needed {
+                    start = Some((i, end));
+                    break;
+                }
             }
-            if end - i >= needed {
-                start = Some((i, end));
-                break;
-            }
-        }
-        let (first, last) = start?;
-        // Re-centre the band on the cluster's median distance.
-        let centre = self.samples[(first + last) / 2][0];
+            let (first, last) = start?;
+            // Re-centre the band on the cluster's median distance.
+            self.samples[(first + last) / 2][0]
+        };
         self.samples.retain(|s| (s[0] - centre).abs() <= band / 2.0);
         let pixels = self.samples.len();
         if area(pixels) < params.min_component_pixels {
@@ -224,7 +244,7 @@ mod tests {
             let depth = DepthView::new(camera.width, camera.height, &data, 0.001).unwrap();
             let window = projected_box(&camera, &object);
             let fix = DepthSegmenter::new(DepthParams::default())
-                .object_position(&depth, &camera, Some(&floor), window, GUITAR_AXIS)
+                .object_position(&depth, &camera, Some(&floor), window, None, GUITAR_AXIS)
                 .unwrap();
             let error = (fix.world.x - 2.0).hypot(fix.world.y - 1.2);
             assert!(error < 0.02, "{half_width_m}: {:?}", fix.world);
@@ -235,6 +255,65 @@ mod tests {
             );
             assert!((fix.top_m - top_m).abs() < 0.03, "{}", fix.top_m);
         }
+    }
+
+    /// An edge-on object fills only the middle of its window; a nearer post beside it, inside
+    /// the window, holds the share the nearest-cluster rule asks for and takes the fix unless
+    /// the window's core says where the object is.
+    #[test]
+    fn the_core_anchors_the_surface_beside_a_nearer_thing() {
+        let camera = kinect_camera();
+        let floor = camera.floor_in_camera();
+        let edge_on = WorldBox {
+            min: Point3::new(1.8, 1.15, 0.0),
+            max: Point3::new(2.2, 1.25, 1.0),
+            dark_band: None,
+        };
+        let tight = projected_box(&camera, &edge_on);
+        // A post 0.6 m nearer the camera, just beside the object in the image.
+        let post = WorldBox {
+            min: Point3::new(1.3, 1.28, 0.0),
+            max: Point3::new(1.4, 1.4, 1.0),
+            dark_band: None,
+        };
+        let post_px = projected_box(&camera, &post);
+        let data = render(&camera, &[edge_on, post]);
+        let depth = DepthView::new(camera.width, camera.height, &data, 0.001).unwrap();
+        // The detector's window: four tenths as wide as tall, centred on the object.
+        let w = tight.h * 2 / 5;
+        let window = PixelRect::new(tight.x + tight.w / 2 - w / 2, tight.y, w, tight.h);
+        let post_px = post_px.intersect(&window);
+        assert!(
+            post_px.area() > window.area() / 5,
+            "the post is in the window: {post_px:?}"
+        );
+        let core = PixelRect::new(
+            tight.x + tight.w / 2 - w / 10,
+            tight.y + tight.h / 5,
+            w / 5,
+            tight.h * 13 / 20,
+        );
+        let mut segmenter = DepthSegmenter::new(DepthParams::default());
+        let error = |fix: DepthFix| (fix.world.x - 2.0).hypot(fix.world.y - 1.2);
+        let nearest = segmenter
+            .object_position(&depth, &camera, Some(&floor), window, None, GUITAR_AXIS)
+            .unwrap();
+        assert!(
+            error(nearest) > 0.4,
+            "the post took it: {:?}",
+            nearest.world
+        );
+        let anchored = segmenter
+            .object_position(
+                &depth,
+                &camera,
+                Some(&floor),
+                window,
+                Some(core),
+                GUITAR_AXIS,
+            )
+            .unwrap();
+        assert!(error(anchored) < 0.05, "{:?}", anchored.world);
     }
 
     #[test]
@@ -261,7 +340,7 @@ mod tests {
         let floor = camera.floor_in_camera();
         // The front face is 0.05 m in front of the axis (half the thickness).
         let fix = segmenter
-            .object_position(&depth, &camera, Some(&floor), window, GUITAR_AXIS)
+            .object_position(&depth, &camera, Some(&floor), window, None, GUITAR_AXIS)
             .unwrap();
         let error = (fix.world.x - 2.0).hypot(fix.world.y - 1.2);
         assert!(error < 0.02, "{:?}", fix.world);
@@ -275,7 +354,7 @@ mod tests {
         let depth = DepthView::new(camera.width, camera.height, &empty, 0.001).unwrap();
         assert!(
             segmenter
-                .object_position(&depth, &camera, Some(&floor), window, GUITAR_AXIS)
+                .object_position(&depth, &camera, Some(&floor), window, None, GUITAR_AXIS)
                 .is_none()
         );
     }
@@ -335,6 +414,7 @@ mod tests {
                     &camera,
                     Some(&floor),
                     window,
+                    None,
                     AxisDepth::round(radius),
                 )
                 .unwrap();

@@ -277,7 +277,7 @@ impl DepthSegmenter {
             }
             tight = Some(match tight {
                 None => rect,
-                Some(t) => bounding_union(&t, &rect),
+                Some(t) => t.bounding_union(&rect),
             });
             accepted += 1;
             pixels += area(g.pixels);
@@ -301,17 +301,6 @@ impl DepthSegmenter {
             pixels,
         })
     }
-}
-
-fn bounding_union(a: &PixelRect, b: &PixelRect) -> PixelRect {
-    let x = a.x.min(b.x);
-    let y = a.y.min(b.y);
-    PixelRect::new(
-        x,
-        y,
-        a.right().max(b.right()) - x,
-        a.bottom().max(b.bottom()) - y,
-    )
 }
 
 #[cfg(test)]
