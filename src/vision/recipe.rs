@@ -10,8 +10,7 @@
 //! 3. Hard negatives are mined over the negative scenes (whole frames and larger crops) for
 //!    several rounds.
 //! 4. The final training sets are cross-validated with folds grouped by source image (a positive
-//!    and its mirror, a scene and the windows mined from it stay together). Each view's SVM is
-//!    rescaled so that its score is its own held-out log-odds; the pooled held-out scores then
+//!    and its mirror, a scene and the windows mined from it stay together). The held-out scores
 //!    choose the hit threshold (the lowest with the best F1) and fit a Platt calibration, and
 //!    give the precision and recall reported.
 
@@ -209,17 +208,7 @@ pub fn train_object_detector(
         Ok::<_, VisionError>((trained, scores))
     };
     let (frontal, side) = rayon::join(|| view(frontal), || view(side));
-    let ((frontal, frontal_scores), (side, side_scores)) = (frontal?, side?);
-    let ((frontal_svm, mut scores), (side_svm, side_scores)) = match (
-        in_log_odds(&frontal.svm, &frontal_scores),
-        in_log_odds(&side.svm, &side_scores),
-    ) {
-        (Some(frontal), Some(side)) => (frontal, side),
-        _ => (
-            (frontal.svm.clone(), frontal_scores),
-            (side.svm.clone(), side_scores),
-        ),
-    };
+    let ((frontal, mut scores), (side, side_scores)) = (frontal?, side?);
     scores.extend(side_scores);
     let hit_threshold = best_f1_threshold(&scores);
     let calibration = PlattScaling::fit(&scores);
@@ -229,8 +218,8 @@ pub fn train_object_detector(
     Ok(TrainedObjectDetector {
         detector: ObjectDetector {
             params: *params,
-            frontal: frontal_svm,
-            side: side_svm,
+            frontal: frontal.svm.clone(),
+            side: side.svm.clone(),
             options: detect,
             calibration,
         },
@@ -239,36 +228,6 @@ pub fn train_object_detector(
         part_negatives: parts.len(),
         held_out,
     })
-}
-
-/// `svm` rescaled so that its score is the log-odds its own held-out Platt fit gives, with its
-/// held-out `scores` mapped alike: each view's SVM has its own margin scale (the side view's
-/// thin silhouette scores lower than the frontal outline for the same certainty), so only
-/// after this do one hit threshold and one calibration mean the same for both. `None` when
-/// the fit fails or does not rank objects above the rest.
-fn in_log_odds(
-    svm: &svm::LinearSvm,
-    scores: &[(f32, bool)],
-) -> Option<(svm::LinearSvm, Vec<(f32, bool)>)> {
-    let platt = PlattScaling::fit(scores)?;
-    // p = 1 / (1 + exp(a s + b)), so the log-odds is -(a s + b); a < 0 for a useful view.
-    if !(platt.a < 0.0 && platt.a.is_finite() && platt.b.is_finite()) {
-        return None;
-    }
-    let log_odds = |score: f64| -(platt.a * score + platt.b);
-    let rescaled = svm::LinearSvm {
-        weights: svm
-            .weights
-            .iter()
-            .map(|&w| (-platt.a * f64::from(w)) as f32)
-            .collect(),
-        bias: log_odds(f64::from(svm.bias)) as f32,
-    };
-    let scores = scores
-        .iter()
-        .map(|&(score, label)| (log_odds(f64::from(score)) as f32, label))
-        .collect();
-    Some((rescaled, scores))
 }
 
 /// Borrowed views of decoded RGB images, as the recipe takes them.
@@ -373,42 +332,6 @@ fn held_out_at(scores: &[(f32, bool)], threshold: f32) -> HeldOut {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_view_rescaled_to_log_odds_scores_its_own_calibrated_probability() {
-        // A weak view: objects score 0.2 to 0.6, the rest -0.4 to 0.3 (overlapping).
-        let scores: Vec<(f32, bool)> = (0..40)
-            .map(|i| (0.2 + 0.01 * i as f32, true))
-            .chain((0..60).map(|i| (-0.4 + 0.0117 * i as f32, false)))
-            .collect();
-        let svm = svm::LinearSvm {
-            weights: vec![0.5, -1.5, 2.0],
-            bias: -0.25,
-        };
-        let platt = PlattScaling::fit(&scores).unwrap();
-        let (rescaled, mapped) = in_log_odds(&svm, &scores).unwrap();
-        for features in [[1.0f32, 0.0, 0.0], [0.2, 0.1, 0.3], [0.0, 0.0, 0.0]] {
-            let p = platt.probability(svm.score(&features));
-            let log_odds = f64::from(rescaled.score(&features));
-            assert!(
-                (log_odds - (p / (1.0 - p)).ln()).abs() < 1e-4,
-                "{log_odds} vs {p}"
-            );
-        }
-        // The mapped scores keep their order and labels, and sit on the log-odds scale.
-        assert!(mapped.iter().zip(&scores).all(|(m, s)| m.1 == s.1));
-        assert!(mapped.windows(2).zip(scores.windows(2)).all(|(m, s)| {
-            (m[1].0 - m[0].0).signum() == (s[1].0 - s[0].0).signum() || s[1].0 == s[0].0
-        }));
-        let refit = PlattScaling::fit(&mapped).unwrap();
-        assert!(
-            (refit.a + 1.0).abs() < 1e-3 && refit.b.abs() < 1e-3,
-            "{refit:?}"
-        );
-        // A view that ranks the rest above objects is left alone.
-        let inverted: Vec<(f32, bool)> = scores.iter().map(|&(s, y)| (-s, y)).collect();
-        assert!(in_log_odds(&svm, &inverted).is_none());
-    }
 
     #[test]
     fn the_threshold_is_the_lowest_with_the_best_f1() {
