@@ -130,3 +130,102 @@ async fn a_future_dated_stored_location_does_not_freeze_the_object() {
         "{location}"
     );
 }
+
+/// The binary on `database`, and the address it says it listens on.
+fn serve(database: &std::path::Path) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_tagsight"))
+        .args(["serve", "--bind", "127.0.0.1:0", "--database"])
+        .arg(database)
+        .env("TAGSIGHT_RATE_PER_ADDRESS", "0")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the binary runs");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let url = line
+        .trim()
+        .strip_prefix("tagsight listening on ")
+        .unwrap_or_else(|| panic!("{line}"))
+        .to_string();
+    (child, url)
+}
+
+/// A kill -9 in the middle of a stream of writes loses none that was acknowledged (#13).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_kill_9_loses_no_acknowledged_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let database = dir.path().join("t.db");
+    let (mut child, url) = serve(&database);
+    let client = reqwest::Client::new();
+    let writers: Vec<_> = (0..4)
+        .map(|writer| {
+            let (client, url) = (client.clone(), url.clone());
+            tokio::spawn(async move {
+                let mut acknowledged = Vec::new();
+                for i in 0.. {
+                    let body =
+                        json!({"name": format!("w{writer}-{i}"), "width_m": 4.0, "length_m": 3.0});
+                    let Ok(response) = client
+                        .post(format!("{url}/api/v1/sites"))
+                        .json(&body)
+                        .send()
+                        .await
+                    else {
+                        break;
+                    };
+                    if response.status() != StatusCode::CREATED {
+                        break;
+                    }
+                    let Ok(site) = response.json::<serde_json::Value>().await else {
+                        break;
+                    };
+                    acknowledged.push(site["id"].as_i64().unwrap());
+                }
+                acknowledged
+            })
+        })
+        .collect();
+    tokio::time::sleep(std::time::Duration::from_millis(1500)).await;
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let mut acknowledged = Vec::new();
+    for writer in writers {
+        acknowledged.extend(writer.await.unwrap());
+    }
+    assert!(
+        acknowledged.len() > 20,
+        "{} writes before the kill",
+        acknowledged.len()
+    );
+
+    let (mut child, url) = serve(&database);
+    let sites: Vec<serde_json::Value> = client
+        .get(format!("{url}/api/v1/sites"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept: std::collections::HashSet<i64> =
+        sites.iter().map(|s| s["id"].as_i64().unwrap()).collect();
+    let lost: Vec<&i64> = acknowledged
+        .iter()
+        .filter(|id| !kept.contains(id))
+        .collect();
+    assert!(
+        lost.is_empty(),
+        "{} of {} lost: {lost:?}",
+        lost.len(),
+        acknowledged.len()
+    );
+    println!("{} acknowledged writes, all kept", acknowledged.len());
+}
