@@ -15,7 +15,7 @@
 //! CLUSTER_DATABASE=postgres://…, an empty database).
 
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader, Cursor};
+use std::io::Cursor;
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -28,6 +28,9 @@ use reqwest::multipart::{Form, Part};
 use serde_json::Value;
 use tagsight::sim::SimSite;
 use tagsight::sim::scene::{GuitarPlacement, Scene, SceneConfig};
+
+#[path = "../tests/support/listening.rs"]
+mod listening;
 
 /// Frames each site keeps in flight.
 const IN_FLIGHT_PER_SITE: usize = 2;
@@ -109,15 +112,7 @@ fn start_instance(database: &str, nats: Option<&str>) -> (String, Process) {
         command.args(["--nats-url", nats]);
     }
     let mut child = command.spawn().expect("tagsight starts");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let base = line
-        .trim()
-        .strip_prefix("tagsight listening on ")
-        .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
-        .to_owned();
+    let base = listening::listening_url(&mut child);
     (base, Process(child))
 }
 

@@ -3,7 +3,6 @@
 //! WebSocket clients, and after a kill -9 of the site's owner the survivor takes the site over
 //! and locates its objects within 5 s.
 
-use std::io::{BufRead, BufReader};
 use std::net::TcpListener;
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
@@ -16,6 +15,9 @@ use serde_json::{Value, json};
 use tagsight::cluster::{lease, wire};
 use tagsight::store::ScratchSchema;
 use tempfile::TempDir;
+
+#[path = "support/listening.rs"]
+mod listening;
 
 /// A child process killed (SIGKILL) and reaped when dropped.
 struct Process(Child);
@@ -91,16 +93,7 @@ fn start_instance(database: &str, nats: &str) -> Instance {
         .stderr(Stdio::inherit())
         .spawn()
         .expect("tagsight starts");
-    let stdout = child.stdout.take().expect("piped stdout");
-    let mut line = String::new();
-    BufReader::new(stdout)
-        .read_line(&mut line)
-        .expect("tagsight says where it listens");
-    let base = line
-        .trim()
-        .strip_prefix("tagsight listening on ")
-        .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
-        .to_owned();
+    let base = listening::listening_url(&mut child);
     Instance {
         base,
         pid: child.id(),

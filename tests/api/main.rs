@@ -11,6 +11,8 @@ mod frames;
 mod health;
 mod helpers;
 mod hotelpitt;
+#[path = "../support/listening.rs"]
+mod listening;
 mod llrp;
 mod memory;
 mod mqtt;

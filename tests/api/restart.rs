@@ -133,7 +133,6 @@ async fn a_future_dated_stored_location_does_not_freeze_the_object() {
 
 /// The binary on `database`, and the address it says it listens on.
 fn serve(database: &std::path::Path) -> (std::process::Child, String) {
-    use std::io::{BufRead, BufReader};
     use std::process::{Command, Stdio};
 
     let mut child = Command::new(env!("CARGO_BIN_EXE_tagsight"))
@@ -144,15 +143,7 @@ fn serve(database: &std::path::Path) -> (std::process::Child, String) {
         .stderr(Stdio::null())
         .spawn()
         .expect("the binary runs");
-    let mut line = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut line)
-        .unwrap();
-    let url = line
-        .trim()
-        .strip_prefix("tagsight listening on ")
-        .unwrap_or_else(|| panic!("{line}"))
-        .to_string();
+    let url = crate::listening::listening_url(&mut child);
     (child, url)
 }
 
