@@ -346,13 +346,14 @@ fn back_project(
         edge_on_m: target.size.width_m / 2.0,
     };
     let bbox = hit.rect;
+    let core = object_core(bbox);
     // Whether what the window frames returns depth: an object that does not (dark, or beyond
     // the sensor's range) leaves a hole where its body is. A window whose core is a hole gets
     // no depth fix (depth there is of something beside the object), so none is computed; a
     // window whose core is measured but gave no fix that fits it frames something else.
     let returns_depth = frame.depth.as_ref().and_then(|depth| {
         depth
-            .unmeasured_share(object_core(bbox))
+            .unmeasured_share(core)
             .map(|share| share < MIN_CORE_HOLE_SHARE)
     });
     let from_depth = frame
@@ -362,14 +363,7 @@ fn back_project(
         .and_then(|depth| {
             scratch
                 .depth
-                .object_position(
-                    depth,
-                    camera,
-                    Some(floor),
-                    bbox,
-                    Some(object_core(bbox)),
-                    axis,
-                )
+                .object_position(depth, camera, Some(floor), bbox, Some(core), axis)
                 .filter(|fix| agrees_with_window_scale(camera, target, bbox, fix.surface_camera.z))
                 .filter(|fix| stands_on_the_window_foot(camera, target, bbox, &fix.world))
         });

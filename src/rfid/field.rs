@@ -155,31 +155,30 @@ impl FieldModel {
         check_rssi(rssi_dbm, self.cells.readers().len())?;
         let query = Query::new(rssi_dbm, params.missing)?;
         let mut nearest = KNearest::new(params.k.min(self.cells.len()));
-        // Cells that heard nothing are no candidates. The refitted cells (ascending) are scored
-        // after the scan, from their refitted values: the k nearest do not depend on the order.
-        let refit = |index: usize| {
-            !refitted.is_empty()
-                && refitted
-                    .binary_search_by_key(&index, |(refit_index, _)| *refit_index)
-                    .is_ok()
-        };
-        query.scan(
-            &self.cells,
-            |index| refit(index) || self.cells.heard(index).0.is_empty(),
-            |index, distance| nearest.offer(index, distance),
-        );
+        let mut next_refit = refitted.iter().peekable();
         let mut sparse = (Vec::new(), Vec::new());
-        for (index, values) in refitted {
-            sparse.0.clear();
-            sparse.1.clear();
-            for (reader, &v) in values.iter().enumerate() {
-                if !v.is_nan() {
-                    sparse.0.push(reader as u32);
-                    sparse.1.push(v);
+        for index in 0..self.cells.len() {
+            match next_refit.peek() {
+                Some((refit_index, values)) if *refit_index == index => {
+                    sparse.0.clear();
+                    sparse.1.clear();
+                    for (reader, &v) in values.iter().enumerate() {
+                        if !v.is_nan() {
+                            sparse.0.push(reader as u32);
+                            sparse.1.push(v);
+                        }
+                    }
+                    next_refit.next();
+                    if !sparse.0.is_empty() {
+                        nearest.offer(index, query.distance(&sparse.0, &sparse.1));
+                    }
                 }
-            }
-            if !sparse.0.is_empty() {
-                nearest.offer(*index, query.distance(&sparse.0, &sparse.1));
+                _ => {
+                    let (readers, values) = self.cells.heard(index);
+                    if !readers.is_empty() {
+                        nearest.offer(index, query.distance(readers, values));
+                    }
+                }
             }
         }
         // A field whose every cell heard nothing offered no candidate: no reader is shared.
