@@ -3,9 +3,11 @@
 //! one database, each instance with one frame worker (one core's worth of frames). Every site
 //! streams its guitar's readings at 10 Hz and keeps frames in flight (640x480 PNG RGB + 16-bit
 //! depth), posted round-robin to the instances, so half of them are forwarded to the site's
-//! owner when there are two. Reports readings/s and frames/s per instance (from each one's
-//! /metrics: what it processed as owner), and the p99 from upload to the frame's event on the
-//! WebSocket of an instance other than the one the frame was posted to.
+//! owner when there are two. Each upload waits for its result (`wait=true`), so the frames in
+//! flight keep the workers busy whatever the WebSocket's conflation skips. Reports readings/s
+//! and frames/s per instance (from each one's /metrics: what it processed as owner) and per
+//! busy core, and the p99 from upload to the frame's event on the WebSocket of an instance
+//! other than the one the frame was posted to.
 //!
 //!     cargo bench --bench cluster                       # 4 sites, 15 s per run
 //!     CLUSTER_SITES=6 CLUSTER_SECONDS=20 cargo bench --bench cluster
@@ -140,13 +142,20 @@ struct SiteLoad {
     depth: Vec<u8>,
 }
 
-/// Upload times of frames in flight, by frame id, and the latencies measured so far.
+/// Upload times of frames whose event has not been seen, by frame id, and the latencies
+/// measured so far.
 #[derive(Default)]
 struct Latencies {
     posted: HashMap<i64, (Instant, usize)>,
-    waiting: HashMap<i64, tokio::sync::oneshot::Sender<()>>,
     measured: Vec<Duration>,
     measuring: bool,
+}
+
+/// One run's totals.
+struct RunResult {
+    report: String,
+    frames_per_s: f64,
+    cores_busy: f64,
 }
 
 fn percentile(sorted: &[Duration], p: f64) -> Duration {
@@ -156,7 +165,7 @@ fn percentile(sorted: &[Duration], p: f64) -> Duration {
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
-async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64) -> String {
+async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64) -> RunResult {
     let dir = tempfile::tempdir().unwrap();
     let (nats, _nats) = start_nats(dir.path());
     let mut bases = Vec::new();
@@ -208,9 +217,6 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
                     if l.measuring {
                         l.measured.push(posted.elapsed());
                     }
-                    if let Some(done) = l.waiting.remove(&frame) {
-                        let _ = done.send(());
-                    }
                 }
             }));
         }
@@ -254,7 +260,10 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
                         .part("depth", Part::bytes(depth.clone()).file_name("depth.png"));
                     let posted = Instant::now();
                     let Ok(response) = client
-                        .post(format!("{}/api/v1/cameras/{camera}/frames", bases[to]))
+                        .post(format!(
+                            "{}/api/v1/cameras/{camera}/frames?wait=true",
+                            bases[to]
+                        ))
                         .multipart(form)
                         .send()
                         .await
@@ -265,21 +274,17 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
                         tokio::time::sleep(Duration::from_millis(20)).await;
                         continue;
                     }
-                    let Ok(accepted) = response.json::<Value>().await else {
+                    let Ok(result) = response.json::<Value>().await else {
                         continue;
                     };
-                    let Some(frame) = accepted["frame_id"].as_i64() else {
-                        continue;
-                    };
-                    let (done, wait) = tokio::sync::oneshot::channel();
-                    {
+                    // The event may come before the answer: the upload time stands either way.
+                    if let Some(frame) = result["frame_id"].as_i64() {
                         let mut l = latencies.lock().unwrap();
                         l.posted.insert(frame, (posted, to));
-                        l.waiting.insert(frame, done);
+                        if l.posted.len() > 10_000 {
+                            l.posted.clear();
+                        }
                     }
-                    // A frame whose event never comes (its owner moved) is given up on.
-                    let _ = tokio::time::timeout(Duration::from_secs(10), wait).await;
-                    latencies.lock().unwrap().waiting.remove(&frame);
                 }
             }));
         }
@@ -303,13 +308,14 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
         "{instances} instance(s), {} sites, {seconds} s:\n",
         sites.len()
     );
-    let (mut readings_total, mut frames_total) = (0.0, 0.0);
+    let (mut readings_total, mut frames_total, mut cores_total) = (0.0, 0.0, 0.0);
     for (i, base) in bases.iter().enumerate() {
         let readings = counter(&client, base, "tagsight_readings_total", "").await - before[i].0;
         let frames = counter(&client, base, "tagsight_frames_total", "done").await - before[i].1;
         let cpu = cpu_seconds(processes[i].0.id()) - cpu_before[i];
         readings_total += readings;
         frames_total += frames;
+        cores_total += cpu / elapsed;
         report += &format!(
             "  instance {i}: {:7.1} readings/s, {:6.2} frames/s, {:4.2} cores busy\n",
             readings / elapsed,
@@ -320,9 +326,10 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
     let mut measured = std::mem::take(&mut latencies.lock().unwrap().measured);
     measured.sort();
     report += &format!(
-        "  all:        {:7.1} readings/s, {:6.2} frames/s; upload to event across instances: p50 {:.0} ms, p99 {:.0} ms ({} frames)\n",
+        "  all:        {:7.1} readings/s, {:6.2} frames/s, {:6.2} frames/s per busy core; upload to event across instances: p50 {:.0} ms, p99 {:.0} ms ({} frames)\n",
         readings_total / elapsed,
         frames_total / elapsed,
+        frames_total / elapsed / cores_total.max(f64::MIN_POSITIVE),
         percentile(&measured, 0.5).as_secs_f64() * 1000.0,
         percentile(&measured, 0.99).as_secs_f64() * 1000.0,
         measured.len()
@@ -331,7 +338,11 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
         task.abort();
     }
     drop(processes);
-    report
+    RunResult {
+        report,
+        frames_per_s: frames_total / elapsed,
+        cores_busy: cores_total,
+    }
 }
 
 /// A process's user + system CPU seconds so far.
@@ -399,21 +410,20 @@ fn main() {
     });
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("cluster benchmark on {cores} cores (each instance has one frame worker)");
-    let mut frames = Vec::new();
-    for instances in [1, 2] {
-        let report = runtime.block_on(run(instances, &database, &loads, seconds));
-        print!("{report}");
-        let all = report
-            .lines()
-            .find(|l| l.trim_start().starts_with("all:"))
-            .and_then(|l| l.split(',').nth(1))
-            .and_then(|f| f.trim().split(' ').next())
-            .and_then(|f| f.parse::<f64>().ok())
-            .unwrap_or(0.0);
-        frames.push(all);
-    }
+    let runs: Vec<RunResult> = [1, 2]
+        .into_iter()
+        .map(|instances| {
+            let result = runtime.block_on(run(instances, &database, &loads, seconds));
+            print!("{}", result.report);
+            result
+        })
+        .collect();
+    let per_core = |r: &RunResult| r.frames_per_s / r.cores_busy.max(f64::MIN_POSITIVE);
     println!(
-        "frames scale {:.2}x from one instance to two (target >= 1.8x)",
-        frames[1] / frames[0].max(f64::MIN_POSITIVE)
+        "frames scale {:.2}x from one instance to two (target >= 1.8x), on {:.2} and {:.2} busy cores; per busy core two instances keep {:.0}% of one's rate",
+        runs[1].frames_per_s / runs[0].frames_per_s.max(f64::MIN_POSITIVE),
+        runs[0].cores_busy,
+        runs[1].cores_busy,
+        100.0 * per_core(&runs[1]) / per_core(&runs[0]).max(f64::MIN_POSITIVE)
     );
 }

@@ -1,11 +1,12 @@
 //! locate() at the sizes docs/ARCHITECTURE.md sets targets for (1k fingerprints x 4 readers:
 //! p50 <= 50 us; 20k x 520: p50 <= 2 ms, one thread), the field model's locate (1k x 4:
-//! <= 200 us), plus reading-window ingestion.
+//! <= 200 us), `tune` (576 points x 121 transmitters: <= 10 s), plus reading-window ingestion.
 //!
 //!     cargo bench --bench rfid
 //!
 //! Surveys are synthetic: log-distance path loss with uniform +-3 dB shadowing, reference points
-//! on a regular grid, queries at random floor positions.
+//! on a regular grid, queries at random floor positions. `tune` also runs on a real WiFi survey,
+//! Anyplace's HOTELPITT floor 0.
 
 use std::hint::black_box;
 
@@ -13,9 +14,12 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use tagsight::rfid::{
-    FieldModel, LocateParams, MissingReaders, ReadingWindows, ReferencePoint, Survey,
-    leave_one_out, locate,
+    FieldModel, LocateMethod, LocateParams, MatchSettings, MissingReaders, ReadingWindows,
+    ReferencePoint, Survey, leave_one_out, locate, tune,
 };
+
+#[path = "../tests/support/hotelpitt.rs"]
+mod hotelpitt;
 
 struct Site {
     width_m: f64,
@@ -213,6 +217,43 @@ fn evaluation_benches(c: &mut Criterion) {
     });
 }
 
+fn tune_benches(c: &mut Criterion) {
+    // The size of the WiFi survey the defaults were found wanting on: 576 points x 121 access
+    // points over a 60 x 40 m floor, most of them out of range at any one point.
+    let mut rng = Pcg64::seed_from_u64(17);
+    let wifi = Site {
+        width_m: 60.0,
+        length_m: 40.0,
+        readers: reader_grid(11, 11, 60.0, 40.0),
+        exponent: 3.5,
+        sensitivity_dbm: -95.0,
+    };
+    let synthetic = wifi.survey(&mut rng, 24, 24);
+    let real = hotelpitt::load_floor(0);
+    let current = MatchSettings {
+        method: LocateMethod::Wknn,
+        params: LocateParams::default(),
+    };
+    let mut group = c.benchmark_group("tune");
+    group.sample_size(10);
+    for (name, survey) in [("576_x_121", &synthetic), ("hotelpitt_floor0", &real)] {
+        let outcome = tune(std::slice::from_ref(survey), &current).expect("a survey to tune");
+        println!(
+            "tune/{name}: {} points x {} readers, {} candidates, best {:?} at {:.2} m (current {:.2} m)",
+            survey.len(),
+            survey.readers().len(),
+            outcome.candidates,
+            outcome.best,
+            outcome.best_score.mean_m,
+            outcome.current_score.mean_m
+        );
+        group.bench_function(name, |b| {
+            b.iter(|| black_box(tune(std::slice::from_ref(survey), &current).ok()))
+        });
+    }
+    group.finish();
+}
+
 fn window_benches(c: &mut Criterion) {
     // One ingestion batch: 500 readings of 50 tags by 4 readers, timestamps advancing 2 ms.
     let epcs: Vec<String> = (0..50).map(|i| format!("3008{i:020x}")).collect();
@@ -236,6 +277,7 @@ criterion_group!(
     locate_benches,
     field_benches,
     evaluation_benches,
+    tune_benches,
     window_benches
 );
 criterion_main!(benches);

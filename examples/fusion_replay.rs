@@ -3,11 +3,12 @@
 //! seconds rather than the full eval's half hour. Prints a row per seed, the aggregate, and every
 //! frame the fused pipeline got wrong or missed.
 //!
-//! `cargo run --release --example fusion_replay -- 11-30 [CACHE_DIR]`
+//! `cargo run --release --example fusion_replay -- 11-30 [CACHE_DIR] [exact|fast]`
 //!
 //! The cache (default `target/fusion-replay`) holds `seed-N.json`, the detector
 //! `eval::run` would train for seed N; delete it after changing the training recipe or the
-//! simulator.
+//! simulator. The pyramid mode (default exact) is how the detectors search frames, as
+//! `tagsight eval --pyramid` sets it; the records go to `records-MODE.json` in the cache.
 
 use std::path::PathBuf;
 
@@ -19,6 +20,7 @@ use tagsight::eval::seeds::parse_seed_list;
 use tagsight::eval::{self, EvalOptions, FrameRecord};
 use tagsight::fusion::pipeline::ObjectDetector;
 use tagsight::stats::rmse;
+use tagsight::vision::PyramidMode;
 
 fn detector_for(options: &EvalOptions, cache: &std::path::Path) -> ObjectDetector {
     let path = cache.join(format!("seed-{}.json", options.seed));
@@ -33,9 +35,10 @@ fn detector_for(options: &EvalOptions, cache: &std::path::Path) -> ObjectDetecto
     detector
 }
 
-fn records_for(seed: u64, cache: &std::path::Path) -> Vec<FrameRecord> {
+fn records_for(seed: u64, cache: &std::path::Path, pyramid: PyramidMode) -> Vec<FrameRecord> {
     let options = EvalOptions::paper(seed);
-    let detector = detector_for(&options, cache);
+    let mut detector = detector_for(&options, cache);
+    detector.options.pyramid = pyramid;
     let inputs = eval::table2_inputs(&options);
     let setup = Table2Setup {
         scene: &options.scene,
@@ -55,11 +58,15 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let seeds = parse_seed_list(&args.next().unwrap_or_else(|| "11-30".into())).unwrap();
     let cache = PathBuf::from(args.next().unwrap_or_else(|| "target/fusion-replay".into()));
+    let pyramid: PyramidMode = args
+        .next()
+        .map_or(Ok(PyramidMode::Exact), |mode| mode.parse())
+        .expect("the pyramid mode is exact or fast");
     std::fs::create_dir_all(&cache).unwrap();
 
     let per_seed: Vec<(u64, Vec<FrameRecord>)> = seeds
         .par_iter()
-        .map(|&seed| (seed, records_for(seed, &cache)))
+        .map(|&seed| (seed, records_for(seed, &cache, pyramid)))
         .collect();
 
     let (mut tp, mut fp, mut fn_) = (0, 0, 0);
@@ -161,7 +168,7 @@ fn main() {
             );
         }
     }
-    let out = cache.join("records.json");
+    let out = cache.join(format!("records-{}.json", pyramid.as_str()));
     std::fs::write(&out, serde_json::to_string(&per_seed).unwrap()).unwrap();
     eprintln!("records: {}", out.display());
 }

@@ -24,6 +24,7 @@ use crate::ingest::network::{Networks, is_loopback};
 use crate::limits::{RateLimit, RateLimiter, StreamCaps, StreamSlots};
 use crate::metrics::Metrics;
 use crate::mqtt::{self, MqttTarget};
+use crate::service::readings::Route;
 pub use crate::state::AppState;
 use crate::state::{Guard, StreamThreads};
 use crate::store::{Database, Store, StoreError};
@@ -220,12 +221,17 @@ pub async fn state_with(
         None => None,
     };
     let store = Store::open(database).await?;
+    // A lone server's start fails every capture left recording; in a cluster another instance
+    // may be recording one, so only the abandoned ones.
+    crate::tracking::fail_abandoned_captures(&store, cluster.is_none()).await?;
     let tracker =
         Arc::new(Tracker::new(store.clone(), EventBus::new(settings.stream_rate_hz)).await?);
     let metrics = Arc::<Metrics>::default();
     let devices = Arc::<DeviceRegistry>::default();
+    let route = Route::new(tracker.clone(), cluster.clone());
     let llrp = Arc::new(LlrpDevices::new(
         tracker.clone(),
+        Arc::new(route.clone()),
         devices.clone(),
         metrics.clone(),
         settings.device_networks.clone(),
@@ -242,8 +248,10 @@ pub async fn state_with(
     let mqtt = settings.mqtt.map(|target| {
         let shared = mqtt::Shared {
             tracker: tracker.clone(),
+            route,
             devices: devices.clone(),
             metrics: metrics.clone(),
+            clustered: cluster.is_some(),
         };
         mqtt::start(target, shared, shutdown.clone())
     });
@@ -282,8 +290,10 @@ pub async fn serve(
     let store = state.store.clone();
     let llrp = state.llrp.clone();
     let cluster = state.cluster.clone();
+    // In a cluster a device's session starts when its site's lease is taken.
     match store.list_devices(None).await {
-        Ok(devices) => llrp.start_all(&devices),
+        Ok(devices) if cluster.is_none() => llrp.start_all(&devices),
+        Ok(_) => {}
         Err(error) => {
             store.close().await;
             return Err(std::io::Error::other(error));

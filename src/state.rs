@@ -165,18 +165,30 @@ impl Guard {
 
 impl AppState {
     /// Connects to a new enabled LLRP device (its status starts as connecting), and subscribes
-    /// to a new MQTT reader's topic.
+    /// to a new MQTT reader's topic. In a cluster only the site's owner connects, and the other
+    /// instances hear of the device.
     pub fn device_added(&self, device: &Device) {
-        self.llrp.start(device);
+        match &self.cluster {
+            Some(cluster) => {
+                if cluster.owns(device.site_id) {
+                    self.llrp.start(device);
+                }
+                cluster.announce_devices_changed(device.site_id);
+            }
+            None => self.llrp.start(device),
+        }
         if let Some(mqtt) = &self.mqtt {
             mqtt.devices_changed();
         }
     }
 
     /// Closes the device's session before forgetting its status, so none comes back.
-    pub fn device_removed(&self, device_id: i64) {
-        self.llrp.stop(device_id);
-        self.devices.forget(device_id);
+    pub fn device_removed(&self, device: &Device) {
+        self.llrp.stop(device.id);
+        self.devices.forget(device.id);
+        if let Some(cluster) = &self.cluster {
+            cluster.announce_devices_changed(device.site_id);
+        }
         if let Some(mqtt) = &self.mqtt {
             mqtt.devices_changed();
         }

@@ -211,10 +211,10 @@ async fn settled_owner(kv: &jetstream::kv::Store, site: i64, pids: [u32; 2]) -> 
             .into_iter()
             .filter(|n| pid_of(n).is_some_and(|p| pids.contains(&p)))
             .collect();
-        if live.len() == 2
-            && let Some(owner) = owner
-            && lease::preferred(site, &live) == Some(owner.as_str())
-        {
+        let settled = owner.filter(|owner| {
+            live.len() == 2 && lease::preferred(site, &live) == Some(owner.as_str())
+        });
+        if let Some(owner) = settled {
             return pid_of(&owner).unwrap();
         }
         assert!(Instant::now() < deadline, "the site's lease never settled");
@@ -382,4 +382,123 @@ async fn two_instances_share_a_site_and_the_survivor_of_a_kill_takes_it_over() {
         survivor_name.starts_with(&format!("{}-", survivor.pid)),
         "{survivor_name}"
     );
+}
+
+/// Two seconds of Impinj IoT tag events of `epc` at RSSI (antenna 1, antenna 2), ending now.
+fn impinj_events(epc: &str, (r1, r2): (f64, f64)) -> Value {
+    let now = chrono::Utc::now();
+    let events: Vec<Value> = (0..20)
+        .flat_map(|i| {
+            let at = (now - chrono::Duration::milliseconds(2_000 - i * 100))
+                .to_rfc3339_opts(chrono::SecondsFormat::Millis, true);
+            [(1, r1), (2, r2)].map(|(antenna, rssi)| {
+                json!({"timestamp": at, "hostname": "r700", "eventType": "tagInventory",
+                       "tagInventoryEvent": {"epcHex": epc, "antennaPort": antenna,
+                                             "peakRssiCdbm": (rssi * 100.0) as i64}})
+            })
+        })
+        .collect();
+    Value::Array(events)
+}
+
+async fn get(client: &reqwest::Client, url: String) -> (StatusCode, Value) {
+    let response = client.get(&url).send().await.unwrap();
+    let status = response.status();
+    (status, response.json().await.unwrap_or(Value::Null))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive() {
+    let dir = tempfile::tempdir().unwrap();
+    let nats = start_nats(&dir).await;
+    let (database, _schema) = database(&dir).await;
+    let client = reqwest::Client::new();
+    let a = start_instance(&database, &nats.url);
+    let (site, guitar, _) = set_up(&client, &a).await;
+    let b = start_instance(&database, &nats.url);
+    let kv = jetstream::new(async_nats::connect(&nats.url).await.unwrap())
+        .get_key_value(wire::LEASE_BUCKET)
+        .await
+        .expect("the instances made the lease bucket");
+    let owner_pid = settled_owner(&kv, site, [a.pid, b.pid]).await;
+    let (owner, other) = if owner_pid == a.pid {
+        (&a, &b)
+    } else {
+        (&b, &a)
+    };
+
+    // An Impinj reader's webhook lands on the instance that does not run the site: its events
+    // are routed to the owner, which locates the guitar from its own tracker.
+    let device = post(
+        &client,
+        other.url(&format!("/api/v1/sites/{site}/devices")),
+        json!({"name": "r700", "kind": "impinj-iot", "antennas": {"1": "r1", "2": "r2"}}),
+    )
+    .await["id"]
+        .as_i64()
+        .unwrap();
+    let accepted = post(
+        &client,
+        other.url(&format!("/api/v1/devices/{device}/impinj")),
+        impinj_events("e1", NEAR_R1),
+    )
+    .await;
+    assert_eq!(accepted["accepted"], 40, "{accepted}");
+    let deadline = Instant::now() + Duration::from_secs(5);
+    let location = loop {
+        let (status, body) = get(
+            &client,
+            owner.url(&format!("/api/v1/objects/{guitar}/location")),
+        )
+        .await;
+        if status == StatusCode::OK {
+            break body;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the owner never located the guitar from events posted to the other instance"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert!(location["x"].as_f64().unwrap() < 1.5, "near r1: {location}");
+
+    // A survey capture started on the instance that does not run the site counts the tag's
+    // readings posted to either instance while it records.
+    let capture = post(
+        &client,
+        other.url(&format!("/api/v1/sites/{site}/captures")),
+        json!({"epc": "e7", "x": 2.0, "y": 0.0, "duration_ms": 2000}),
+    )
+    .await["id"]
+        .as_i64()
+        .unwrap();
+    for at in [owner, other] {
+        post(
+            &client,
+            at.url(&format!("/api/v1/sites/{site}/readings")),
+            readings("E7", (-60.0, -60.0)),
+        )
+        .await;
+    }
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let done = loop {
+        let (status, body) = get(
+            &client,
+            other.url(&format!("/api/v1/sites/{site}/captures/{capture}")),
+        )
+        .await;
+        assert_eq!(status, StatusCode::OK, "{body}");
+        if body["status"] != "recording" {
+            break body;
+        }
+        assert!(Instant::now() < deadline, "the capture never ended: {body}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(done["status"], "done", "{done}");
+    assert_eq!(
+        done["reads"], 80,
+        "every reading from both instances: {done}"
+    );
+    let fingerprint = &done["fingerprint"];
+    assert_eq!(fingerprint["rssi"]["r1"], -60.0, "{done}");
 }

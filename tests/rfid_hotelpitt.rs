@@ -1,53 +1,20 @@
 //! Leave-one-out on a real survey: Anyplace's hotel floor 0 (208 positions, 206 WiFi transmitters
 //! as readers), against the reference figures computed independently of tagsight
-//! (shared data README: K=1 4.08 m, K=3 plain 3.95 m, K=3 inverse distance 3.61 m).
+//! (the data set's README: K=1 4.08 m, K=3 plain 3.95 m, K=3 inverse distance 3.61 m).
 
-use tagsight::rfid::{
-    Evaluation, LocateParams, MissingReaders, ReferencePoint, Survey, Weighting, leave_one_out,
-};
+use tagsight::rfid::{Evaluation, LocateParams, MissingReaders, Survey, Weighting, leave_one_out};
 
 /// The radiomap's own "not heard" value (its `# NaN -110` header).
 const RADIOMAP_NOT_HEARD_DBM: f64 = -110.0;
 
+#[path = "support/hotelpitt.rs"]
+mod hotelpitt;
+
+use hotelpitt::load_floor;
+
 /// Floor 0's survey.
 fn load_survey() -> Survey {
     load_floor(0)
-}
-
-/// Parses the API-format CSV (x,y,z,survey,<reader>...; empty = not heard) of floor 0 or 1.
-fn load_floor(floor: u8) -> Survey {
-    let path = format!(
-        "{}/tests/fixtures/anyplace-hotelpitt/floor{floor}-fingerprints.csv",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header[..4], ["x", "y", "z", "survey"]);
-    let mut survey = Survey::new(header[4..].iter().map(|s| s.to_string()).collect());
-    for (row, line) in lines.enumerate() {
-        let cells: Vec<&str> = line.split(',').collect();
-        let number = |cell: &str| cell.parse::<f64>().unwrap();
-        let rssi_dbm = cells[4..]
-            .iter()
-            .map(|c| {
-                if c.is_empty() {
-                    f32::NAN
-                } else {
-                    c.parse().unwrap()
-                }
-            })
-            .collect();
-        let point = ReferencePoint {
-            id: row as i64 + 1,
-            x: number(cells[0]),
-            y: number(cells[1]),
-            z: number(cells[2]),
-            rssi_dbm,
-        };
-        survey.push(point).unwrap();
-    }
-    survey
 }
 
 fn evaluate(

@@ -11,16 +11,15 @@ use super::extract::{Json, Path};
 use super::problem::{ApiError, ApiResult, Problem};
 use super::rules;
 use super::validate;
-use crate::service::lookup;
+use crate::service::{self, lookup};
 use crate::state::AppState;
-use crate::store::{Capture, CaptureStatus, DEFAULT_SURVEY, Fingerprint, NewCapture};
+use crate::store::{Capture, DEFAULT_SURVEY, Fingerprint, NewCapture};
+use crate::tracking::MAX_CAPTURE_MS;
 
 /// The paper holds the tag still for one second at each reference point.
 const DEFAULT_CAPTURE_MS: i64 = 1000;
 /// Shortest capture: a reader reporting every few milliseconds still needs some to average.
 const MIN_CAPTURE_MS: i64 = 10;
-/// Longest capture: nobody holds a tag still for more than a minute.
-const MAX_CAPTURE_MS: i64 = 60_000;
 
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -83,16 +82,7 @@ pub async fn create(
             MAX_CAPTURE_MS,
         )?,
     };
-    let capture = state.store.create_capture(site_id, &capture).await?;
-    state.tracker.begin_capture(site_id, &capture);
-    let tracker = state.tracker.clone();
-    let running = capture.clone();
-    tokio::spawn(async move {
-        let id = running.id;
-        if let Err(error) = tracker.run_capture(running).await {
-            tracing::error!(capture = id, error = %error, "capture could not be stored");
-        }
-    });
+    let capture = service::captures::start(&state, site_id, &capture).await?;
     Ok((
         StatusCode::ACCEPTED,
         Json(CaptureView {
@@ -110,16 +100,9 @@ pub async fn get(
     State(state): State<AppState>,
     Path((site_id, id)): Path<(i64, i64)>,
 ) -> ApiResult<Json<CaptureView>> {
-    let mut capture = state
-        .store
-        .capture(site_id, id)
+    let capture = service::captures::current(&state, site_id, id)
         .await?
         .ok_or_else(|| ApiError::not_found("capture", id))?;
-    if capture.status == CaptureStatus::Recording {
-        if let Some(reads) = state.tracker.capture_reads(site_id, id) {
-            capture.reads = reads as i64;
-        }
-    }
     let fingerprint = match capture.fingerprint_id {
         Some(fid) => state.store.fingerprint(site_id, fid).await?,
         None => None,

@@ -203,8 +203,8 @@ pub async fn get(
     responses((status = 204, description = "Deleted; its connection is closed"),
               (status = 404, description = "No such device", body = Problem)))]
 pub async fn delete(State(state): State<AppState>, Path(id): Path<i64>) -> ApiResult<StatusCode> {
-    lookup::existing_device(&state, id).await?;
+    let device = lookup::existing_device(&state, id).await?;
     state.store.delete_device(id).await?;
-    state.device_removed(id);
+    state.device_removed(&device);
     Ok(StatusCode::NO_CONTENT)
 }

@@ -151,8 +151,9 @@ async fn ingest<'d>(
     parsed: &impinj::ParsedEvents,
     device_of: impl Fn(&TagEvent) -> Option<&'d Device>,
 ) -> ApiResult<(StatusCode, Json<ImpinjAccepted>)> {
+    let route = service::readings::Route::of(state);
     let sink = service::impinj::Sink {
-        tracker: &state.tracker,
+        route: &route,
         devices: &state.devices,
         metrics: &state.metrics,
         source: ReadingSource::Impinj,

@@ -8,7 +8,8 @@ use utoipa::{PartialSchema, ToSchema};
 
 use super::problem::ApiError;
 use crate::rfid;
-use crate::tracking;
+use crate::tracking::checks;
+pub use crate::tracking::checks::shown;
 
 /// RSSI bounds: finite and in [-120, 0] dBm (defined with the RFID core).
 pub use crate::rfid::{RSSI_MAX_DBM, RSSI_MIN_DBM};
@@ -147,22 +148,13 @@ pub fn mqtt_topic(field: &str, value: &str) -> Result<String, ApiError> {
 /// An EPC in its canonical spelling (upper-case hex, separators stripped), so that every
 /// spelling of one tag matches.
 pub fn epc(field: &str, value: &str) -> Result<String, ApiError> {
-    rfid::normalize_epc(value)
-        .map_err(|error| ApiError::invalid(format!("{field}: {error}, got {value:?}")))
+    checks::epc(field, value).map_err(ApiError::invalid)
 }
 
 /// A reading's or frame's time, refused when it is further ahead of the server's clock than
-/// drift explains: a fix dated in the future would outrank every present one.
+/// drift explains ([`checks::not_future`]).
 pub fn not_future(field: &str, timestamp_ms: i64, now_ms: i64) -> Result<i64, ApiError> {
-    if tracking::is_future_dated(timestamp_ms, now_ms) {
-        let ahead_s = (timestamp_ms - now_ms) as f64 / 1000.0;
-        Err(ApiError::invalid(format!(
-            "{field} is {ahead_s:.0} s ahead of the server's clock; at most {} s is allowed (is the sender's clock set?)",
-            tracking::MAX_CLOCK_AHEAD_MS / 1000
-        )))
-    } else {
-        Ok(timestamp_ms)
-    }
+    checks::not_future(field, timestamp_ms, now_ms).map_err(ApiError::invalid)
 }
 
 pub fn finite(field: &str, value: f64) -> Result<f64, ApiError> {
@@ -172,21 +164,6 @@ pub fn finite(field: &str, value: f64) -> Result<f64, ApiError> {
         Err(ApiError::invalid(format!(
             "{field} must be a finite number"
         )))
-    }
-}
-
-/// Magnitudes from which a number in a message is written in exponent form, so that 1e308 is not
-/// spelled out in 309 digits.
-const PLAIN_MAX: f64 = 1e9;
-const PLAIN_MIN: f64 = 1e-6;
-
-/// A number as a message shows it: plain when readable, in exponent form when huge or tiny.
-pub fn shown(value: f64) -> String {
-    let magnitude = value.abs();
-    if magnitude != 0.0 && value.is_finite() && !(PLAIN_MIN..PLAIN_MAX).contains(&magnitude) {
-        format!("{value:e}")
-    } else {
-        value.to_string()
     }
 }
 
@@ -214,14 +191,7 @@ pub fn int_in_range(field: &str, value: i64, min: i64, max: i64) -> Result<i64, 
 }
 
 pub fn rssi(field: &str, value: f64) -> Result<f64, ApiError> {
-    if value.is_finite() && (RSSI_MIN_DBM..=RSSI_MAX_DBM).contains(&value) {
-        Ok(value)
-    } else {
-        Err(ApiError::invalid(format!(
-            "{field} must be an RSSI in dBm between {RSSI_MIN_DBM} and {RSSI_MAX_DBM}, got {}",
-            shown(value)
-        )))
-    }
+    checks::rssi(field, value).map_err(ApiError::invalid)
 }
 
 /// The widest Doppler shift readers report, Hz: Impinj's 16-bit field in 1/16 Hz steps.
@@ -301,32 +271,6 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn rssi_bounds() {
-        assert!(rssi("r", -120.0).is_ok());
-        assert!(rssi("r", 0.0).is_ok());
-        assert!(rssi("r", -120.5).is_err());
-        assert!(rssi("r", 0.1).is_err());
-        assert!(rssi("r", f64::NAN).is_err());
-    }
-
-    #[test]
-    fn timestamps_beyond_clock_drift_are_refused() {
-        let now = 1_700_000_000_000;
-        assert_eq!(not_future("t", now + 5_000, now).unwrap(), now + 5_000);
-        assert_eq!(
-            not_future("t", now - 86_400_000, now).unwrap(),
-            now - 86_400_000
-        );
-        let refused = not_future("readings[3].timestamp", now + 5_001, now).unwrap_err();
-        assert!(
-            refused
-                .to_string()
-                .starts_with("readings[3].timestamp is 5 s ahead")
-        );
-        assert!(not_future("t", i64::MAX, now).is_err());
-    }
 
     #[derive(Debug, serde::Deserialize)]
     struct Counts {

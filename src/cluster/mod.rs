@@ -12,8 +12,12 @@
 //!   the last [`REPLAY_MS`] of the site's readings and still-queued frames from the stream;
 //! - every event an instance publishes goes out on `tagsight.<site>.events`; every instance
 //!   puts the others' events on its own WebSocket streams, and serves their locations over REST;
-//! - a site changed through one instance (readers, survey, objects) is invalidated on all.
+//! - a site changed through one instance (readers, survey, objects) is invalidated on all;
+//! - a survey capture listens to its site's readings subject on the instance that started it;
+//! - the owner of a site holds its LLRP devices' sessions, since a reader takes one client;
+//!   a device added or removed through any instance is announced to all.
 
+mod capture;
 mod error;
 pub mod lease;
 pub mod wire;
@@ -31,6 +35,7 @@ use futures_util::StreamExt;
 use serde::Deserialize;
 use tokio::task::JoinHandle;
 
+pub use capture::CaptureRecording;
 pub use error::ClusterError;
 
 use crate::events::EventKey;
@@ -308,7 +313,22 @@ impl ClusterHandle {
     }
 
     /// Starts the lease loop and the relays; they end when the server stops.
+    /// Tells the other instances that the site's devices changed, without waiting.
+    pub fn announce_devices_changed(&self, site_id: i64) {
+        let client = self.inner.client.clone();
+        let headers = self.headers(false);
+        tokio::spawn(async move {
+            if let Err(error) = client
+                .publish_with_headers(wire::DEVICES_CHANGED, headers, site_id.to_string().into())
+                .await
+            {
+                tracing::warn!(%error, site = site_id, "device change not announced to the cluster");
+            }
+        });
+    }
+
     pub fn start(&self, state: AppState) {
+        tokio::spawn(relay_device_changes(self.clone(), state.clone()));
         tokio::spawn(relay_events_out(self.clone(), state.clone()));
         tokio::spawn(relay_events_in(self.clone(), state.clone()));
         tokio::spawn(relay_invalidations(self.clone(), state.clone()));
@@ -320,10 +340,10 @@ impl ClusterHandle {
     /// is stopping, so that others take them over at once rather than after the TTL.
     pub async fn stop(&self) {
         let task = lock(&self.inner.lease_task).take();
-        if let Some(task) = task
-            && tokio::time::timeout(RELEASE_LIMIT, task).await.is_err()
-        {
-            tracing::warn!("leases not released in time; they lapse on their own");
+        if let Some(task) = task {
+            if tokio::time::timeout(RELEASE_LIMIT, task).await.is_err() {
+                tracing::warn!("leases not released in time; they lapse on their own");
+            }
         }
     }
 
@@ -537,6 +557,7 @@ async fn take_over(
         tracing::error!(%error, site, "the site's stored state could not be loaded");
     }
     lock(&cluster.inner.owned).insert(site);
+    run_devices(state, site).await;
     let tasks = vec![
         tokio::spawn(consume(
             cluster.clone(),
@@ -566,6 +587,7 @@ async fn stop_site(
 ) {
     lock(&cluster.inner.owned).remove(&site);
     running.remove(&site);
+    state.llrp.run_site(site, &[]);
     if let Err(error) = state.tracker.reload_site(site).await {
         tracing::error!(%error, site, "the site's stored state could not be loaded");
     }
@@ -742,10 +764,13 @@ async fn relay_events_in(cluster: ClusterHandle, state: AppState) {
             tracing::warn!(subject = %message.subject, "a malformed cluster event was ignored");
             continue;
         };
-        if let (EventKey::Object(_), false) = (key, cluster.owns(site))
-            && let Ok(location) = serde_json::from_str::<RemoteLocation>(json)
-            && location.kind == "location"
-        {
+        let remote_location = match (key, cluster.owns(site)) {
+            (EventKey::Object(_), false) => serde_json::from_str::<RemoteLocation>(json)
+                .ok()
+                .filter(|location| location.kind == "location"),
+            _ => None,
+        };
+        if let Some(location) = remote_location {
             let fix = LocationFix {
                 x: location.x,
                 y: location.y,
@@ -803,6 +828,47 @@ async fn relay_invalidations(cluster: ClusterHandle, state: AppState) {
                 match std::str::from_utf8(&message.payload).map(str::parse::<i64>) {
                     Ok(Ok(site)) => state.tracker.invalidate_here(site),
                     _ => state.tracker.invalidate_all_here(),
+                }
+            }
+            _ = shutdown.changed() => return,
+        }
+    }
+}
+
+/// Starts (or keeps) the sessions of the site's LLRP devices, which its owner holds.
+async fn run_devices(state: &AppState, site: i64) {
+    match state.store.list_devices(Some(site)).await {
+        Ok(devices) => state.llrp.run_site(site, &devices),
+        Err(error) => tracing::error!(%error, site, "the site's devices could not be listed"),
+    }
+}
+
+/// Follows device changes made through the other instances: every instance's MQTT adapter
+/// subscribes again, and the site's owner starts or ends LLRP sessions to match.
+async fn relay_device_changes(cluster: ClusterHandle, state: AppState) {
+    let mut shutdown = state.shutdown.clone();
+    let mut changes = match cluster.inner.client.subscribe(wire::DEVICES_CHANGED).await {
+        Ok(changes) => changes,
+        Err(error) => {
+            tracing::error!(%error, "cannot subscribe to the cluster's device changes");
+            return;
+        }
+    };
+    loop {
+        tokio::select! {
+            message = changes.next() => {
+                let Some(message) = message else { return };
+                if header(message.headers.as_ref(), wire::ORIGIN) == Some(cluster.instance()) {
+                    continue;
+                }
+                if let Some(mqtt) = &state.mqtt {
+                    mqtt.devices_changed();
+                }
+                let site = std::str::from_utf8(&message.payload).map(str::parse::<i64>);
+                if let Ok(Ok(site)) = site {
+                    if cluster.owns(site) {
+                        run_devices(&state, site).await;
+                    }
                 }
             }
             _ = shutdown.changed() => return,

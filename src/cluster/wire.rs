@@ -13,6 +13,9 @@ pub const STREAM: &str = "TAGSIGHT";
 pub const STREAM_SUBJECTS: [&str; 2] = ["tagsight.*.readings", "tagsight.*.frames"];
 /// Every site's events, for the relay: plain NATS, not kept.
 pub const ALL_EVENTS: &str = "tagsight.*.events";
+/// A site whose devices changed (body: its id): plain NATS, for every instance's MQTT
+/// subscriptions and the owner's LLRP sessions.
+pub const DEVICES_CHANGED: &str = "tagsight.devices";
 /// The lease bucket: `site.<id>` leases and `node.<instance>` presence keys.
 pub const LEASE_BUCKET: &str = "tagsight_leases";
 pub const SITE_KEY_PREFIX: &str = "site.";
@@ -111,6 +114,17 @@ pub fn encode_readings<'a>(
         })
         .collect();
     serde_json::to_vec(&wire).expect("readings are plain data and always serialise")
+}
+
+/// A capture's share of a batch: reader and RSSI of each reading of `epc` (canonical hex).
+pub fn capture_reads(body: &[u8], epc: &str) -> Result<Vec<(String, f64)>, ClusterError> {
+    let wire: Vec<WireReading> =
+        serde_json::from_slice(body).map_err(|e| ClusterError::Malformed(e.to_string()))?;
+    Ok(wire
+        .into_iter()
+        .filter(|w| w.epc == epc)
+        .map(|w| (w.reader, w.rssi_dbm))
+        .collect())
 }
 
 /// The readings of a batch whose reader the site still has, and how many named one it lost.
@@ -279,6 +293,21 @@ mod tests {
             decode_readings(b"{not json", |_| Some(0)),
             Err(ClusterError::Malformed(_))
         ));
+    }
+
+    #[test]
+    fn a_capture_takes_its_tags_reads_by_reader_name() {
+        let names = ["r1", "r2"];
+        let body = encode_readings(
+            &[reading("E1", 1), reading("E2", 0), reading("E1", 0)],
+            |i| names[i],
+        );
+        assert_eq!(
+            capture_reads(&body, "E1").unwrap(),
+            [("r2".to_owned(), -55.5), ("r1".to_owned(), -55.5)]
+        );
+        assert!(capture_reads(&body, "E3").unwrap().is_empty());
+        assert!(capture_reads(b"[{", "E1").is_err());
     }
 
     #[test]

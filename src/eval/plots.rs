@@ -273,11 +273,12 @@ pub fn annotate_frame(frame: &Frame, record: &FrameRecord) -> RgbImage {
     if let Some(found) = record.rgb.found {
         outline(&mut canvas, &found.bbox, BLUE);
     }
-    if let Some(rfid) = record.rfid
-        && let Some(pixel) = frame
+    let rfid_pixel = record.rfid.and_then(|rfid| {
+        frame
             .camera
             .project_world(&Point3::new(rfid.x, rfid.y, 0.0))
-    {
+    });
+    if let Some(pixel) = rfid_pixel {
         canvas.disc(pixel.x, pixel.y, 6.0, RED);
     }
     let legend = [

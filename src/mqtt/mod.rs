@@ -23,7 +23,9 @@ use tokio::sync::{broadcast, mpsc, watch};
 
 pub use target::MqttTarget;
 
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, ReadingSource};
+use crate::service::impinj::Sink;
+use crate::service::readings::Route;
 use crate::tracking::devices::DeviceRegistry;
 use crate::tracking::{Tracker, millis_to_datetime};
 use readings::{Feed, ReaderTopics};
@@ -225,12 +227,15 @@ pub fn start(target: MqttTarget, shared: Shared, shutdown: watch::Receiver<bool>
     MqttHandle { commands }
 }
 
-/// What the adapter reads and feeds: the tracker, and the device counts and metrics that
-/// readings arriving over MQTT update.
+/// What the adapter reads and feeds: the tracker, where readings go, and the device counts and
+/// metrics that readings arriving over MQTT update.
 pub struct Shared {
     pub tracker: Arc<Tracker>,
+    pub route: Route,
     pub devices: Arc<DeviceRegistry>,
     pub metrics: Arc<Metrics>,
+    /// In a cluster: subscribe to the readers' topics as one of the instances' shared group.
+    pub clustered: bool,
 }
 
 struct Publisher {
@@ -357,10 +362,14 @@ async fn run(
     let tracker = &shared.tracker;
     let feed = Feed {
         tracker,
-        devices: &shared.devices,
-        metrics: &shared.metrics,
+        sink: Sink {
+            route: &shared.route,
+            devices: &shared.devices,
+            metrics: &shared.metrics,
+            source: ReadingSource::Mqtt,
+        },
     };
-    let mut readers = ReaderTopics::default();
+    let mut readers = ReaderTopics::new(shared.clustered);
     let mut backoff = MIN_BACKOFF;
     let mut connected = false;
     loop {

@@ -1,25 +1,46 @@
 //! Readings over MQTT: an Impinj IoT reader in MQTT mode publishes its tag events to the topic
 //! set on its device (`mqtt_topic`). The adapter subscribes to every enabled device's topic and
-//! feeds what arrives exactly as the device's webhook would.
+//! feeds what arrives exactly as the device's webhook would. In a cluster the instances share
+//! one subscription (`$share/tagsight/<topic>`), so the broker hands each message to one of
+//! them, which routes it to the site's owner.
 
 use std::collections::HashMap;
 
 use rumqttc::{AsyncClient, QoS};
 
 use crate::ingest::impinj;
-use crate::metrics::{Metrics, ReadingSource};
 use crate::service::impinj::{Sink, ingest};
 use crate::store::{Device, Store, StoreResult};
 use crate::tracking::Tracker;
-use crate::tracking::devices::DeviceRegistry;
+
+/// The shared-subscription group of a cluster's instances.
+const SHARED_GROUP: &str = "tagsight";
 
 /// The devices the adapter reads, by the topic each publishes to.
 #[derive(Debug, Default)]
 pub(super) struct ReaderTopics {
     by_topic: HashMap<String, Device>,
+    /// Whether the topics are subscribed as one share of a cluster's group.
+    shared: bool,
 }
 
 impl ReaderTopics {
+    pub(super) fn new(shared: bool) -> Self {
+        Self {
+            by_topic: HashMap::new(),
+            shared,
+        }
+    }
+
+    /// The filter subscribed for a device's topic.
+    fn filter(&self, topic: &str) -> String {
+        if self.shared {
+            format!("$share/{SHARED_GROUP}/{topic}")
+        } else {
+            topic.to_owned()
+        }
+    }
+
     /// Re-reads the devices and (un)subscribes to match: after a reconnect (`all`, since a
     /// clean session forgets subscriptions) or when a device was added or removed.
     pub(super) async fn refresh(&mut self, store: &Store, client: &AsyncClient, all: bool) {
@@ -32,14 +53,14 @@ impl ReaderTopics {
         };
         for topic in self.by_topic.keys() {
             if !wanted.contains_key(topic) {
-                if let Err(error) = client.try_unsubscribe(topic.clone()) {
+                if let Err(error) = client.try_unsubscribe(self.filter(topic)) {
                     tracing::warn!(%error, topic, "MQTT unsubscribe not queued");
                 }
             }
         }
         for topic in wanted.keys() {
             if all || !self.by_topic.contains_key(topic) {
-                if let Err(error) = client.try_subscribe(topic.clone(), QoS::AtLeastOnce) {
+                if let Err(error) = client.try_subscribe(self.filter(topic), QoS::AtLeastOnce) {
                     tracing::warn!(%error, topic, "MQTT subscribe not queued");
                 }
             }
@@ -63,11 +84,11 @@ async fn topics_of_devices(store: &Store) -> StoreResult<HashMap<String, Device>
         .collect())
 }
 
-/// Where a device's events go: the tracker, with the device's counts and the metrics.
+/// Where a device's events go: the Impinj use case's sink (source `mqtt`), and the tracker
+/// that knows the device's site.
 pub(super) struct Feed<'a> {
     pub(super) tracker: &'a Tracker,
-    pub(super) devices: &'a DeviceRegistry,
-    pub(super) metrics: &'a Metrics,
+    pub(super) sink: Sink<'a>,
 }
 
 impl Feed<'_> {
@@ -89,13 +110,7 @@ impl Feed<'_> {
                 return;
             }
         };
-        let sink = Sink {
-            tracker: self.tracker,
-            devices: self.devices,
-            metrics: self.metrics,
-            source: ReadingSource::Mqtt,
-        };
-        if let Err(error) = ingest(&sink, &runtime, &parsed, |_| Some(device)).await {
+        if let Err(error) = ingest(&self.sink, &runtime, &parsed, |_| Some(device)).await {
             tracing::warn!(device = device.id, %error, "MQTT events refused");
         }
     }

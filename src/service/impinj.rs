@@ -5,13 +5,14 @@ use std::collections::HashMap;
 
 use chrono::Utc;
 
+use super::readings::Route;
 use super::{ServiceError, ServiceResult};
 use crate::ingest::impinj::{ParsedEvents, TagEvent};
 use crate::metrics::{Metrics, ReadingSource};
-use crate::rfid::{self, RSSI_MAX_DBM, RSSI_MIN_DBM};
 use crate::store::Device;
+use crate::tracking::checks;
 use crate::tracking::devices::DeviceRegistry;
-use crate::tracking::{self, LiveReading, SiteRuntime, Tracker};
+use crate::tracking::{LiveReading, SiteRuntime};
 
 /// What became of a body's events.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,7 +26,7 @@ pub struct Ingested {
 
 /// Where the events go and who counts them.
 pub struct Sink<'a> {
-    pub tracker: &'a Tracker,
+    pub route: &'a Route,
     pub devices: &'a DeviceRegistry,
     pub metrics: &'a Metrics,
     pub source: ReadingSource,
@@ -68,7 +69,7 @@ pub async fn ingest<'d>(
         }
         readings.push(reading);
     }
-    let summary = sink.tracker.ingest(runtime, &readings).await?;
+    let summary = sink.route.ingest(runtime, &readings).await?;
     for (device_id, counts) in per_device {
         sink.devices.report(device_id, counts.reads, now_ms);
         sink.devices.count_unknown(device_id, counts.unknown_epc);
@@ -86,23 +87,14 @@ pub async fn ingest<'d>(
 /// RSSI is out of range, or it is dated ahead of the server's clock (it would outrank every
 /// present fix).
 fn reading(i: usize, tag: &TagEvent, reader: usize, now_ms: i64) -> ServiceResult<LiveReading> {
-    let epc = rfid::normalize_epc(&tag.epc).map_err(|error| {
-        ServiceError::invalid(format!("[{i}].epcHex: {error}, got {:?}", tag.epc))
-    })?;
-    if !rfid::is_plausible_rssi_dbm(tag.rssi_dbm) {
-        return Err(ServiceError::invalid(format!(
-            "[{i}].peakRssiCdbm must be an RSSI in dBm between {RSSI_MIN_DBM} and {RSSI_MAX_DBM}, got {}",
-            tag.rssi_dbm
-        )));
-    }
-    let timestamp_ms = tag.timestamp.timestamp_millis();
-    if tracking::is_future_dated(timestamp_ms, now_ms) {
-        let ahead_s = (timestamp_ms - now_ms) as f64 / 1000.0;
-        return Err(ServiceError::invalid(format!(
-            "[{i}].timestamp is {ahead_s:.0} s ahead of the server's clock; at most {} s is allowed (is the reader's clock set?)",
-            tracking::MAX_CLOCK_AHEAD_MS / 1000
-        )));
-    }
+    let epc = checks::epc(&format!("[{i}].epcHex"), &tag.epc).map_err(ServiceError::invalid)?;
+    checks::rssi(&format!("[{i}].peakRssiCdbm"), tag.rssi_dbm).map_err(ServiceError::invalid)?;
+    let timestamp_ms = checks::not_future(
+        &format!("[{i}].timestamp"),
+        tag.timestamp.timestamp_millis(),
+        now_ms,
+    )
+    .map_err(ServiceError::invalid)?;
     Ok(LiveReading {
         epc,
         reader,

@@ -4,6 +4,7 @@
 //! A handler extracts and validates its request, calls one function here and maps the result;
 //! what a use case does to the store, the tracker, the workers and the event bus lives here.
 
+pub mod captures;
 pub mod detectors;
 pub mod devices;
 mod error;

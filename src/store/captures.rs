@@ -151,16 +151,15 @@ impl Store {
         Ok(())
     }
 
-    /// Captures left recording by a previous run can never finish: mark them failed at start.
-    pub async fn fail_interrupted_captures(&self) -> StoreResult<u64> {
-        Ok(on_pool!(self, |pool| sqlx::query(
-            "UPDATE captures SET status = $1, error = 'the server restarted during the capture'
-             WHERE status = $2",
-        )
-        .bind(CaptureStatus::Failed)
-        .bind(CaptureStatus::Recording)
-        .execute(pool)
-        .await?
-        .rows_affected()))
+    /// Captures still recording, oldest first: the ones a stopped process may have left.
+    pub async fn recording_captures(&self) -> StoreResult<Vec<Capture>> {
+        let sql = format!("SELECT {CAPTURE_COLUMNS} FROM captures WHERE status = $1 ORDER BY id");
+        on_pool!(self, |pool| sqlx::query_as::<_, CaptureRow>(&sql)
+            .bind(CaptureStatus::Recording)
+            .fetch_all(pool)
+            .await?)
+        .into_iter()
+        .map(Capture::try_from)
+        .collect()
     }
 }

@@ -422,6 +422,25 @@ mod backend_tests {
         assert_eq!(capture.reads, 7);
     }
 
+    async fn only_unfinished_captures_are_listed_as_recording(store: &Store) {
+        let p = populate(store, "home").await;
+        assert_eq!(
+            store
+                .recording_captures()
+                .await
+                .unwrap()
+                .iter()
+                .map(|c| c.id)
+                .collect::<Vec<_>>(),
+            [p.capture]
+        );
+        store
+            .finish_capture(p.capture, CaptureStatus::Failed, 0, None, Some("stopped"))
+            .await
+            .unwrap();
+        assert!(store.recording_captures().await.unwrap().is_empty());
+    }
+
     /// A phone may hold an id for ever: once a row is deleted, no new row takes its id, even
     /// when the deleted row had the largest one.
     async fn ids_are_never_reused_after_a_delete(store: &Store) {
@@ -458,6 +477,7 @@ mod backend_tests {
         deleting_a_site_removes_everything_in_it_and_nothing_else,
         deleting_an_object_removes_its_tags_location_mark_and_detectors,
         deleting_a_fingerprint_unlinks_the_capture_that_made_it,
+        only_unfinished_captures_are_listed_as_recording,
         ids_are_never_reused_after_a_delete,
         a_ping_answers,
     );

@@ -4,8 +4,51 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::Duration;
 
+use chrono::{DateTime, Utc};
+
 use super::{LiveSite, Tracker, lock};
-use crate::store::{Capture, CaptureStatus, NewFingerprint, StoreError};
+use crate::store::{Capture, CaptureStatus, NewFingerprint, Store, StoreError};
+
+/// Longest capture: nobody holds a tag still for more than a minute.
+pub const MAX_CAPTURE_MS: i64 = 60_000;
+/// How long after its window a capture may still be storing its fingerprint.
+const FINISH_GRACE_MS: i64 = 30_000;
+/// Why an abandoned capture failed.
+pub const ABANDONED: &str = "the server recording the capture stopped before it ended";
+
+/// Whether a capture still recording can no longer end: its window closed longer ago than
+/// storing the result takes, so whoever recorded it has stopped.
+pub fn is_abandoned(capture: &Capture, now: DateTime<Utc>) -> bool {
+    capture.status == CaptureStatus::Recording
+        && now.timestamp_millis()
+            > capture.started_at.timestamp_millis() + capture.duration_ms + FINISH_GRACE_MS
+}
+
+/// Marks failed the captures nobody will end, and says how many. At a lone server's start that
+/// is every capture still recording, since the process that ran them is gone; in a cluster,
+/// where another instance may be recording one, only the abandoned ones.
+pub async fn fail_abandoned_captures(
+    store: &Store,
+    every_recording: bool,
+) -> Result<usize, StoreError> {
+    let now = Utc::now();
+    let mut failed = 0;
+    for capture in store.recording_captures().await? {
+        if every_recording || is_abandoned(&capture, now) {
+            store
+                .finish_capture(
+                    capture.id,
+                    CaptureStatus::Failed,
+                    capture.reads,
+                    None,
+                    Some(ABANDONED),
+                )
+                .await?;
+            failed += 1;
+        }
+    }
+    Ok(failed)
+}
 
 #[derive(Debug)]
 pub(super) struct ActiveCapture {
@@ -90,7 +133,17 @@ impl Tracker {
                 })
                 .unwrap_or_default()
         };
-        let outcome = self.store_capture(&capture, &reads).await?;
+        self.finish_capture(&capture, &reads).await
+    }
+
+    /// Stores what a capture's window collected, `(reader, RSSI)` per reading of its tag: the
+    /// averaged fingerprint, or the failure.
+    pub async fn finish_capture(
+        &self,
+        capture: &Capture,
+        reads: &[(String, f64)],
+    ) -> Result<CaptureOutcome, StoreError> {
+        let outcome = self.store_capture(capture, reads).await?;
         match &outcome {
             CaptureOutcome::Done {
                 reads,
@@ -162,6 +215,65 @@ impl Tracker {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::store::NewCapture;
+
+    fn recording(started_at: DateTime<Utc>, duration_ms: i64) -> Capture {
+        Capture {
+            id: 1,
+            site_id: 1,
+            epc: "E1".into(),
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            survey: "default".into(),
+            duration_ms,
+            status: CaptureStatus::Recording,
+            reads: 0,
+            fingerprint_id: None,
+            error: None,
+            started_at,
+        }
+    }
+
+    #[test]
+    fn a_capture_is_abandoned_only_once_its_window_and_the_grace_have_passed() {
+        let started = DateTime::from_timestamp_millis(1_700_000_000_000).unwrap();
+        let capture = recording(started, 2_000);
+        let at = |ms: i64| started + chrono::Duration::milliseconds(ms);
+        assert!(!is_abandoned(&capture, at(2_000 + FINISH_GRACE_MS)));
+        assert!(is_abandoned(&capture, at(2_001 + FINISH_GRACE_MS)));
+        let done = Capture {
+            status: CaptureStatus::Done,
+            ..capture
+        };
+        assert!(!is_abandoned(&done, at(MAX_CAPTURE_MS * 10)));
+    }
+
+    #[tokio::test]
+    async fn a_lone_server_fails_every_capture_left_and_a_cluster_only_abandoned_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = Store::open(&dir.path().join("t.db").into()).await.unwrap();
+        let site = store
+            .create_site(&crate::store::test_backends::new_site("hall"))
+            .await
+            .unwrap();
+        let capture = NewCapture {
+            epc: "E1".into(),
+            x: 1.0,
+            y: 1.0,
+            z: 0.0,
+            survey: "default".into(),
+            duration_ms: 1_000,
+        };
+        let fresh = store.create_capture(site.id, &capture).await.unwrap();
+        // Just started: another instance of a cluster may be recording it.
+        assert_eq!(fail_abandoned_captures(&store, false).await.unwrap(), 0);
+        assert_eq!(fail_abandoned_captures(&store, true).await.unwrap(), 1);
+        let failed = store.capture(site.id, fresh.id).await.unwrap().unwrap();
+        assert_eq!(failed.status, CaptureStatus::Failed);
+        assert_eq!(failed.error.as_deref(), Some(ABANDONED));
+        assert_eq!(fail_abandoned_captures(&store, true).await.unwrap(), 0);
+    }
 
     #[test]
     fn average_per_reader_with_unheard_readers() {

@@ -5,10 +5,12 @@
 //! store and the event bus, and keeps the math in the core.
 
 mod capture;
+pub mod checks;
 pub mod devices;
 pub mod llrp;
 pub mod pool;
 mod runtime;
+mod sink;
 pub mod teaching;
 mod tracks;
 pub mod vision;
@@ -26,8 +28,11 @@ use crate::geometry::Position;
 use crate::rfid::{DriftEstimator, ReaderOffset};
 use crate::store::{Store, StoreError, StoredLocation};
 
-pub use capture::CaptureOutcome;
+pub use capture::{
+    ABANDONED, CaptureOutcome, MAX_CAPTURE_MS, fail_abandoned_captures, is_abandoned,
+};
 pub use runtime::{SiteRuntime, TrackedObject, build_survey};
+pub use sink::ReadingsSink;
 pub use tracks::Answer;
 
 use capture::ActiveCapture;
@@ -171,7 +176,6 @@ impl Tracker {
     /// Loads every object's last location, so the first reading after a restart is judged
     /// against what was known before it.
     pub async fn new(store: Store, events: EventBus) -> Result<Self, StoreError> {
-        store.fail_interrupted_captures().await?;
         let mut restored = HashMap::new();
         for site in store.list_sites().await? {
             restored.extend(Self::stored_answers(&store, site.id).await?);

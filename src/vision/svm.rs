@@ -252,12 +252,12 @@ fn validate(set: &SampleSet, options: &TrainOptions) -> Result<(), VisionError> 
             "choosing C needs at least 2 folds".into(),
         ));
     }
-    if let ClassWeights::Manual { positive, negative } = options.class_weights
-        && !(positive > 0.0 && negative > 0.0)
-    {
-        return Err(VisionError::TrainOptions(
-            "class weights must be positive".into(),
-        ));
+    if let ClassWeights::Manual { positive, negative } = options.class_weights {
+        if !(positive > 0.0 && negative > 0.0) {
+            return Err(VisionError::TrainOptions(
+                "class weights must be positive".into(),
+            ));
+        }
     }
     if options.tolerance.is_nan() || options.tolerance <= 0.0 || options.max_epochs == 0 {
         return Err(VisionError::TrainOptions(

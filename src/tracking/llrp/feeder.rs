@@ -16,7 +16,7 @@ use super::{STOP_LIMIT, Sessions};
 use crate::ingest::llrp::session::{self, DeviceRead, SessionConfig};
 use crate::metrics::Metrics;
 use crate::store::Device;
-use crate::tracking::{Tracker, lock};
+use crate::tracking::{ReadingsSink, Tracker, lock};
 
 /// Reads queued between the session and the feeding task: several seconds at 130 reads/s
 /// (the upper end of READERS.md's rates), so a slow store write does not stall the socket.
@@ -61,6 +61,8 @@ pub(super) struct Feeder {
     pub(super) device: Device,
     pub(super) generation: u64,
     pub(super) tracker: Arc<Tracker>,
+    /// Where the readings go: the tracker, or in a cluster the site's owner.
+    pub(super) sink: Arc<dyn ReadingsSink>,
     pub(super) metrics: Arc<Metrics>,
     pub(super) mirror: Arc<Mirror>,
     pub(super) counters: Arc<Counters>,
@@ -158,7 +160,7 @@ impl Feeder {
         if readings.is_empty() {
             return Ok(());
         }
-        match self.tracker.ingest(&map.runtime, &readings).await {
+        match self.sink.feed(&map.runtime, &readings).await {
             Ok(summary) => {
                 self.metrics.readings(summary.accepted as u64);
                 let unknown = summary.unknown_epc as u64;

@@ -1,7 +1,8 @@
 //! LLRP devices as a source of readings: one client session per enabled `llrp` device, its tag
 //! reads mapped antenna -> reader name -> index in the site's current runtime and fed to the
 //! tracker in small batches with the reader's own timestamps, and its connection status
-//! mirrored into the device registry.
+//! mirrored into the device registry. In a cluster only the instance that runs a site holds
+//! its devices' sessions (a reader takes one client), moving them with the site's lease.
 //!
 //! A device's task ends when it is stopped (device deleted), when its site or the device row is
 //! gone (a site deletion cascades in the database), or at shutdown. Every registry write of a
@@ -25,7 +26,7 @@ pub use feeder::FeedCounts;
 pub use mirror::DEVICE_ERROR;
 
 use super::devices::{ConnectionState, DeviceRegistry};
-use super::{Tracker, lock};
+use super::{ReadingsSink, Tracker, lock};
 use crate::ingest::llrp::session::SessionConfig;
 use crate::ingest::network::Networks;
 use crate::metrics::Metrics;
@@ -37,6 +38,8 @@ use mirror::Mirror;
 pub use crate::ingest::llrp::session::STOP_LIMIT;
 
 struct Running {
+    /// The device as the session was started for it, to tell a changed one.
+    device: Device,
     generation: u64,
     mirror: Arc<Mirror>,
     counters: Arc<Counters>,
@@ -72,6 +75,7 @@ impl Sessions {
 /// Every LLRP device's session and feeding task, keyed by device id.
 pub struct LlrpDevices {
     tracker: Arc<Tracker>,
+    sink: Arc<dyn ReadingsSink>,
     registry: Arc<DeviceRegistry>,
     metrics: Arc<Metrics>,
     sessions: Arc<Mutex<Sessions>>,
@@ -80,14 +84,17 @@ pub struct LlrpDevices {
 }
 
 impl LlrpDevices {
+    /// Sessions whose reads go to `sink` (the tracker itself, or a cluster's route).
     pub fn new(
         tracker: Arc<Tracker>,
+        sink: Arc<dyn ReadingsSink>,
         registry: Arc<DeviceRegistry>,
         metrics: Arc<Metrics>,
         networks: Networks,
     ) -> Self {
         Self {
             tracker,
+            sink,
             registry,
             metrics,
             sessions: Arc::default(),
@@ -133,6 +140,7 @@ impl LlrpDevices {
             device: device.clone(),
             generation,
             tracker: self.tracker.clone(),
+            sink: self.sink.clone(),
             metrics: self.metrics.clone(),
             mirror: mirror.clone(),
             counters: counters.clone(),
@@ -148,6 +156,7 @@ impl LlrpDevices {
         sessions.running.insert(
             device.id,
             Running {
+                device: device.clone(),
                 generation,
                 mirror,
                 counters,
@@ -160,6 +169,40 @@ impl LlrpDevices {
     /// Starts every enabled `llrp` device of `devices` (the server's start).
     pub fn start_all(&self, devices: &[Device]) {
         for device in devices {
+            self.start(device);
+        }
+    }
+
+    /// Makes this instance hold exactly the sessions of `devices` (the site's rows) that an
+    /// enabled `llrp` device needs: the ones it took over in a cluster, or none when it lost the
+    /// site. A session whose device is unchanged keeps running.
+    pub fn run_site(&self, site_id: i64, devices: &[Device]) {
+        let wanted: HashMap<i64, &Device> = devices
+            .iter()
+            .filter(|d| d.site_id == site_id && d.kind == "llrp" && d.enabled)
+            .map(|d| (d.id, d))
+            .collect();
+        let (stale, missing): (Vec<i64>, Vec<&Device>) = {
+            let sessions = lock(&self.sessions);
+            let stale = sessions
+                .running
+                .iter()
+                .filter(|(id, r)| {
+                    r.device.site_id == site_id && wanted.get(id).is_none_or(|d| **d != r.device)
+                })
+                .map(|(&id, _)| id)
+                .collect();
+            let missing = wanted
+                .values()
+                .filter(|d| sessions.running.get(&d.id).is_none_or(|r| r.device != ***d))
+                .copied()
+                .collect();
+            (stale, missing)
+        };
+        for id in stale {
+            self.stop(id);
+        }
+        for device in missing {
             self.start(device);
         }
     }
@@ -307,6 +350,7 @@ mod tests {
         );
         let registry = Arc::<DeviceRegistry>::default();
         let devices = LlrpDevices::new(
+            tracker.clone(),
             tracker.clone(),
             registry.clone(),
             Arc::default(),
@@ -466,6 +510,70 @@ mod tests {
             .local_addr()
             .unwrap()
             .port()
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn running_a_site_keeps_unchanged_sessions_and_ends_the_others() {
+        let fx = fixture().await;
+        let device = fx.llrp_device(unused_port()).await;
+        let generation = |id: i64| {
+            lock(&fx.devices.sessions)
+                .running
+                .get(&id)
+                .map(|r| r.generation)
+        };
+        fx.devices
+            .run_site(fx.site_id, std::slice::from_ref(&device));
+        let first = generation(device.id).expect("a session for the site's device");
+
+        fx.devices
+            .run_site(fx.site_id, std::slice::from_ref(&device));
+        assert_eq!(
+            generation(device.id),
+            Some(first),
+            "an unchanged device keeps its session"
+        );
+
+        let moved = Device {
+            port: unused_port(),
+            ..device.clone()
+        };
+        fx.devices
+            .run_site(fx.site_id, std::slice::from_ref(&moved));
+        let second = generation(device.id).expect("a session for the changed device");
+        assert_ne!(second, first, "a changed device gets a new session");
+
+        // Another site's rows start nothing here, and running it leaves this site's alone.
+        let elsewhere = Device {
+            id: device.id + 100,
+            site_id: fx.site_id + 1,
+            ..device.clone()
+        };
+        fx.devices
+            .run_site(fx.site_id, std::slice::from_ref(&elsewhere));
+        assert!(!fx.devices.is_running(elsewhere.id));
+        assert!(
+            !fx.devices.is_running(device.id),
+            "the site's device is no longer listed"
+        );
+
+        fx.devices
+            .run_site(fx.site_id, std::slice::from_ref(&moved));
+        fx.devices.run_site(fx.site_id + 1, &[]);
+        assert!(
+            fx.devices.is_running(device.id),
+            "another site's lease leaves it alone"
+        );
+        let disabled = Device {
+            enabled: false,
+            ..moved
+        };
+        fx.devices.run_site(fx.site_id, &[disabled]);
+        assert!(
+            !fx.devices.is_running(device.id),
+            "a disabled device has no session"
+        );
+        fx.devices.shutdown().await;
     }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
