@@ -1,7 +1,8 @@
 //! Two `tagsight serve --nats-url` processes on one database and a NATS server of the test's
 //! own (`nats-server -js` on a free port): readings posted to one instance reach the other's
 //! WebSocket clients, and after a kill -9 of the site's owner the survivor takes the site over
-//! and locates its objects within 5 s.
+//! and locates its objects within 5 s. Reader devices and survey captures work through either
+//! instance, and an LLRP reader's session follows the site's lease.
 
 use std::net::TcpListener;
 use std::path::PathBuf;
@@ -18,6 +19,8 @@ use tempfile::TempDir;
 
 #[path = "support/listening.rs"]
 mod listening;
+#[path = "support/llrp_emulator.rs"]
+mod llrp_emulator;
 
 /// A child process killed (SIGKILL) and reaped when dropped.
 struct Process(Child);
@@ -501,4 +504,96 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
     );
     let fingerprint = &done["fingerprint"];
     assert_eq!(fingerprint["rssi"]["r1"], -60.0, "{done}");
+}
+
+/// A tag at the survey's (2, 0): -60 dBm at both readers, above the emulator's -72 dBm limit.
+const LLRP_TAG: &str = "E2000017010B016210000099";
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
+    llrp_emulator::require_llrpkit();
+    let dir = tempfile::tempdir().unwrap();
+    let nats = start_nats(&dir).await;
+    let (database, _schema) = database(&dir).await;
+    let client = reqwest::Client::new();
+    let a = start_instance(&database, &nats.url);
+    let (site, _, _) = set_up(&client, &a).await;
+    let cart = post(
+        &client,
+        a.url(&format!("/api/v1/sites/{site}/objects")),
+        json!({"name": "cart", "tags": [LLRP_TAG.to_ascii_lowercase()], "width_m": 0.4, "height_m": 1.0}),
+    )
+    .await["id"]
+        .as_i64()
+        .unwrap();
+    let b = start_instance(&database, &nats.url);
+    let kv = jetstream::new(async_nats::connect(&nats.url).await.unwrap())
+        .get_key_value(wire::LEASE_BUCKET)
+        .await
+        .expect("the instances made the lease bucket");
+    let owner_pid = settled_owner(&kv, site, [a.pid, b.pid]).await;
+    let (mut owner, survivor) = if owner_pid == a.pid { (a, b) } else { (b, a) };
+
+    // The device is added through the instance that does not run the site: the owner hears of
+    // it and connects, since a reader takes one client.
+    let port = free_port();
+    let _emulator =
+        llrp_emulator::Emulator::start(port, &[(LLRP_TAG, 1, -60.0), (LLRP_TAG, 2, -60.0)]);
+    let device = post(
+        &client,
+        survivor.url(&format!("/api/v1/sites/{site}/devices")),
+        json!({"name": "speedway", "kind": "llrp", "host": "127.0.0.1", "port": port,
+               "antennas": {"1": "r1", "2": "r2"}}),
+    )
+    .await["id"]
+        .as_i64()
+        .unwrap();
+    let connected_on = |at: &Instance| {
+        let (client, url) = (client.clone(), at.url(&format!("/api/v1/devices/{device}")));
+        async move { get(&client, url).await.1["status"] == "connected" }
+    };
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !connected_on(&owner).await {
+        assert!(
+            Instant::now() < deadline,
+            "the owner never connected to the reader"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    assert!(
+        !connected_on(&survivor).await,
+        "only the site's owner holds the reader's session"
+    );
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let (status, body) = get(
+            &client,
+            owner.url(&format!("/api/v1/objects/{cart}/location")),
+        )
+        .await;
+        if status == StatusCode::OK {
+            assert!(
+                (body["x"].as_f64().unwrap() - 2.0).abs() < 1.0,
+                "near (2, 0): {body}"
+            );
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the reader's reads never located the cart"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
+    // kill -9 the owner: the survivor takes the site over and the session with it.
+    owner.process.0.kill().expect("kill -9 the owner");
+    owner.process.0.wait().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !connected_on(&survivor).await {
+        assert!(
+            Instant::now() < deadline,
+            "the survivor never took the reader's session over"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
 }

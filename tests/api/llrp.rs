@@ -5,8 +5,6 @@
 //! site are checked. Also
 //! `inspect`, the installer's view of the same reader.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use reqwest::StatusCode;
@@ -17,23 +15,7 @@ use tokio::sync::mpsc;
 use tokio::time::{Instant, sleep};
 
 use crate::helpers::{TestApp, spawn_app};
-
-const EMULATOR: &str = r#"
-import asyncio, json, sys
-from llrpkit.emulator import LLRPEmulator
-from llrpkit.emulator.core import EmulatedTag
-
-async def main():
-    port = int(sys.argv[1])
-    tags = [EmulatedTag(epc=bytes.fromhex(t["epc"]), antennas=(t["antenna"],), rssi_dbm=t["rssi"])
-            for t in json.loads(sys.argv[2])]
-    async with LLRPEmulator(host="127.0.0.1", port=port, reads_per_sec=150, antenna_count=4,
-                            tags=tags) as emulator:
-        print("READY", emulator.port, flush=True)
-        await asyncio.Event().wait()
-
-asyncio.run(main())
-"#;
+use crate::llrp_emulator::{Emulator, require_llrpkit};
 
 const TAG: &str = "E2000017010B016210000001";
 
@@ -50,68 +32,6 @@ const SURVEY: [(f64, f64, f64, f64); 4] = [
     (4.0, 0.0, -66.0, -44.0),
     (2.0, 2.0, -60.0, -60.0),
 ];
-
-struct Emulator(Child);
-
-impl Emulator {
-    fn start(port: u16) -> Self {
-        let tags: Vec<Value> = SCRIPT
-            .iter()
-            .map(|(epc, antenna, rssi)| json!({"epc": epc, "antenna": antenna, "rssi": rssi}))
-            .collect();
-        let mut child = Command::new("python3")
-            .args([
-                "-c",
-                EMULATOR,
-                &port.to_string(),
-                &Value::from(tags).to_string(),
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("python3 runs");
-        let stdout = child.stdout.take().expect("piped stdout");
-        let mut line = String::new();
-        BufReader::new(stdout)
-            .read_line(&mut line)
-            .expect("emulator prints a line");
-        assert_eq!(
-            line.trim(),
-            format!("READY {port}"),
-            "llrpkit emulator did not start"
-        );
-        Emulator(child)
-    }
-
-    fn kill(mut self) {
-        self.stop();
-    }
-
-    fn stop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        self.stop();
-    }
-}
-
-fn require_llrpkit() {
-    let found = Command::new("python3")
-        .args([
-            "-c",
-            "import llrpkit; assert llrpkit.__version__ == '0.3.0', llrpkit.__version__",
-        ])
-        .status()
-        .is_ok_and(|status| status.success());
-    assert!(
-        found,
-        "this test needs llrpkit 0.3.0: pip install llrpkit==0.3.0 (Python >= 3.11)"
-    );
-}
 
 fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0")
@@ -169,7 +89,7 @@ async fn an_llrp_reader_locates_a_tag_and_its_device_survives_the_reader_dying()
         .create_object(site, "cart", &[&TAG.to_ascii_lowercase()])
         .await;
     let port = free_port();
-    let emulator = Emulator::start(port);
+    let emulator = Emulator::start(port, &SCRIPT);
 
     let body = json!({"name": "speedway", "kind": "llrp", "host": "127.0.0.1", "port": port,
                       "antennas": {"1": "r1", "2": "r2"}});
@@ -227,7 +147,7 @@ async fn an_llrp_reader_locates_a_tag_and_its_device_survives_the_reader_dying()
     let reads_before = failed["reads_total"].as_u64().unwrap();
 
     // It comes back on the same port: tagsight reconnects by itself and reads resume.
-    let emulator = Emulator::start(port);
+    let emulator = Emulator::start(port, &SCRIPT);
     poll(
         &app,
         &device_path,
@@ -288,7 +208,7 @@ async fn a_device_deleted_through_the_api_lets_go_of_its_reader() {
     let app = spawn_app().await;
     let site = llrp_site(&app).await;
     let port = free_port();
-    let _emulator = Emulator::start(port);
+    let _emulator = Emulator::start(port, &SCRIPT);
     let body = json!({"name": "speedway", "kind": "llrp", "host": "127.0.0.1", "port": port,
                       "antennas": {"1": "r1"}});
     let device = app
@@ -337,7 +257,7 @@ async fn a_device_deleted_through_the_api_lets_go_of_its_reader() {
 async fn inspect_prints_every_read_and_sums_up_per_antenna() {
     require_llrpkit();
     let port = free_port();
-    let _emulator = Emulator::start(port);
+    let _emulator = Emulator::start(port, &SCRIPT);
     let config = inspect::target_config(&format!("127.0.0.1:{port}")).unwrap();
     let mut out = Vec::new();
     let summary = inspect::inspect(config, Duration::from_millis(1500), &mut out)

@@ -14,6 +14,8 @@ mod hotelpitt;
 #[path = "../support/listening.rs"]
 mod listening;
 mod llrp;
+#[path = "../support/llrp_emulator.rs"]
+mod llrp_emulator;
 mod memory;
 mod mqtt;
 mod objects;
