@@ -22,6 +22,10 @@ mod listening;
 #[path = "support/llrp_emulator.rs"]
 mod llrp_emulator;
 
+/// One cluster at a time: each test times a takeover against its 5 s bound, and two clusters of
+/// debug builds sharing the cores would measure the machine instead.
+static ONE_CLUSTER_AT_A_TIME: tokio::sync::Mutex<()> = tokio::sync::Mutex::const_new(());
+
 /// A child process killed (SIGKILL) and reaped when dropped.
 struct Process(Child);
 
@@ -279,6 +283,7 @@ async fn database(dir: &TempDir) -> (String, Option<ScratchSchema>) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_instances_share_a_site_and_the_survivor_of_a_kill_takes_it_over() {
+    let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
     let dir = tempfile::tempdir().unwrap();
     let nats = start_nats(&dir).await;
     let (database, _schema) = database(&dir).await;
@@ -412,6 +417,7 @@ async fn get(client: &reqwest::Client, url: String) -> (StatusCode, Value) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive() {
+    let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
     let dir = tempfile::tempdir().unwrap();
     let nats = start_nats(&dir).await;
     let (database, _schema) = database(&dir).await;
@@ -506,11 +512,30 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
     assert_eq!(fingerprint["rssi"]["r1"], -60.0, "{done}");
 }
 
+/// Connections established to a listening port on this machine, from /proc/net/tcp: a
+/// connection shows there once per end, and the listener's end has the port as its local one.
+fn clients_of(port: u16) -> usize {
+    let table = std::fs::read_to_string("/proc/net/tcp").expect("Linux's TCP table");
+    table
+        .lines()
+        .skip(1)
+        .filter(|line| {
+            let fields: Vec<&str> = line.split_whitespace().collect();
+            let local_port = fields
+                .get(1)
+                .and_then(|a| a.rsplit(':').next())
+                .and_then(|p| u16::from_str_radix(p, 16).ok());
+            local_port == Some(port) && fields.get(3) == Some(&"01")
+        })
+        .count()
+}
+
 /// A tag at the survey's (2, 0): -60 dBm at both readers, above the emulator's -72 dBm limit.
 const LLRP_TAG: &str = "E2000017010B016210000099";
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
+    let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
     llrp_emulator::require_llrpkit();
     let dir = tempfile::tempdir().unwrap();
     let nats = start_nats(&dir).await;
@@ -560,10 +585,20 @@ async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
         );
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
-    assert!(
-        !connected_on(&survivor).await,
+    assert_eq!(
+        clients_of(port),
+        1,
         "only the site's owner holds the reader's session"
     );
+    // The owner shares its status every half second.
+    let deadline = Instant::now() + Duration::from_secs(3);
+    while !connected_on(&survivor).await {
+        assert!(
+            Instant::now() < deadline,
+            "the other instance answers with the owner's status"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
     let deadline = Instant::now() + Duration::from_secs(5);
     loop {
         let (status, body) = get(
@@ -589,7 +624,7 @@ async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
     owner.process.0.kill().expect("kill -9 the owner");
     owner.process.0.wait().unwrap();
     let deadline = Instant::now() + Duration::from_secs(10);
-    while !connected_on(&survivor).await {
+    while clients_of(port) != 1 || !connected_on(&survivor).await {
         assert!(
             Instant::now() < deadline,
             "the survivor never took the reader's session over"

@@ -65,14 +65,9 @@ pub struct DeviceView {
     pub status: DeviceStatus,
 }
 
-pub fn device_view(state: &AppState, device: Device) -> DeviceView {
+pub async fn device_view(state: &AppState, device: Device) -> DeviceView {
     let pushes = device.kind == "impinj-iot";
-    let status = state.devices.status(
-        device.id,
-        device.enabled,
-        pushes,
-        Utc::now().timestamp_millis(),
-    );
+    let status = devices::status(state, &device).await;
     DeviceView {
         id: device.id,
         site_id: device.site_id,
@@ -168,7 +163,7 @@ pub async fn create(
     };
     let device = state.store.create_device(site_id, &device).await?;
     state.device_added(&device);
-    Ok((StatusCode::CREATED, Json(device_view(&state, device))))
+    Ok((StatusCode::CREATED, Json(device_view(&state, device).await)))
 }
 
 #[utoipa::path(operation_id = "devices_list", get, path = "/api/v1/sites/{site}/devices", tag = "devices", params(("site" = i64, Path)),
@@ -180,12 +175,11 @@ pub async fn list(
 ) -> ApiResult<Json<Vec<DeviceView>>> {
     lookup::existing_site(&state, site_id).await?;
     let devices = state.store.list_devices(Some(site_id)).await?;
-    Ok(Json(
-        devices
-            .into_iter()
-            .map(|d| device_view(&state, d))
-            .collect(),
-    ))
+    let mut views = Vec::with_capacity(devices.len());
+    for device in devices {
+        views.push(device_view(&state, device).await);
+    }
+    Ok(Json(views))
 }
 
 #[utoipa::path(operation_id = "devices_get", get, path = "/api/v1/devices/{device}", tag = "devices", params(("device" = i64, Path)),
@@ -196,7 +190,7 @@ pub async fn get(
     Path(id): Path<i64>,
 ) -> ApiResult<Json<DeviceView>> {
     let device = lookup::existing_device(&state, id).await?;
-    Ok(Json(device_view(&state, device)))
+    Ok(Json(device_view(&state, device).await))
 }
 
 #[utoipa::path(operation_id = "devices_delete", delete, path = "/api/v1/devices/{device}", tag = "devices", params(("device" = i64, Path)),

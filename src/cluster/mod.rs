@@ -46,6 +46,7 @@ use crate::service::ServiceError;
 use crate::service::frames::{self, FrameUpload};
 use crate::state::AppState;
 use crate::store::{FrameStatus, TextEnum};
+use crate::tracking::devices::DeviceStatus;
 use crate::tracking::{LiveReading, SiteRuntime, millis_to_datetime};
 use lease::{Action, Held, Lease, Memory, Observed};
 
@@ -327,8 +328,21 @@ impl ClusterHandle {
         });
     }
 
+    /// An LLRP device's status as the owner of its site last shared it (within the lease
+    /// bucket's TTL), or `None` when nobody runs its session.
+    pub async fn shared_device_status(&self, device_id: i64) -> Option<DeviceStatus> {
+        let value = self
+            .inner
+            .leases
+            .get(wire::device_key(device_id))
+            .await
+            .ok()??;
+        serde_json::from_slice(&value).ok()
+    }
+
     pub fn start(&self, state: AppState) {
         tokio::spawn(relay_device_changes(self.clone(), state.clone()));
+        tokio::spawn(share_device_status(self.clone(), state.clone()));
         tokio::spawn(relay_events_out(self.clone(), state.clone()));
         tokio::spawn(relay_events_in(self.clone(), state.clone()));
         tokio::spawn(relay_invalidations(self.clone(), state.clone()));
@@ -840,6 +854,49 @@ async fn run_devices(state: &AppState, site: i64) {
     match state.store.list_devices(Some(site)).await {
         Ok(devices) => state.llrp.run_site(site, &devices),
         Err(error) => tracing::error!(%error, site, "the site's devices could not be listed"),
+    }
+}
+
+/// Shares the status of the LLRP devices whose sites this instance runs, every tick, so that
+/// any instance answers for them (entries lapse with the bucket's TTL once nobody renews them).
+async fn share_device_status(cluster: ClusterHandle, state: AppState) {
+    let mut shutdown = state.shutdown.clone();
+    let mut ticker = tokio::time::interval(Duration::from_millis(lease::TICK_MS as u64));
+    ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    loop {
+        tokio::select! {
+            _ = ticker.tick() => {}
+            _ = shutdown.changed() => return,
+        }
+        let owned = cluster.owned_sites();
+        if owned.is_empty() {
+            continue;
+        }
+        let devices = match state.store.list_devices(None).await {
+            Ok(devices) => devices,
+            Err(error) => {
+                tracing::warn!(%error, "cannot list devices to share their status");
+                continue;
+            }
+        };
+        let now_ms = Utc::now().timestamp_millis();
+        for device in devices
+            .iter()
+            .filter(|d| d.kind == "llrp" && owned.contains(&d.site_id))
+        {
+            let status = state
+                .devices
+                .status(device.id, device.enabled, false, now_ms);
+            let body = serde_json::to_vec(&status).expect("a status is plain data");
+            if let Err(error) = cluster
+                .inner
+                .leases
+                .put(wire::device_key(device.id), body.into())
+                .await
+            {
+                tracing::debug!(%error, device = device.id, "device status not shared");
+            }
+        }
     }
 }
 

@@ -20,6 +20,8 @@ pub const DEVICES_CHANGED: &str = "tagsight.devices";
 pub const LEASE_BUCKET: &str = "tagsight_leases";
 pub const SITE_KEY_PREFIX: &str = "site.";
 pub const NODE_KEY_PREFIX: &str = "node.";
+/// `device.<id>`: an LLRP device's status as the owner of its site sees it, for the others.
+pub const DEVICE_KEY_PREFIX: &str = "device.";
 
 /// Which instance published a message.
 pub const ORIGIN: &str = "Tagsight-Origin";
@@ -49,6 +51,10 @@ pub fn events_subject(site_id: i64) -> String {
 /// Everything of one site in the stream, for its owner's consumer.
 pub fn site_filter(site_id: i64) -> String {
     format!("tagsight.{site_id}.*")
+}
+
+pub fn device_key(device_id: i64) -> String {
+    format!("{DEVICE_KEY_PREFIX}{device_id}")
 }
 
 pub fn site_key(site_id: i64) -> String {
@@ -267,6 +273,8 @@ mod tests {
         assert_eq!(parse_subject("other.1.events"), None);
         assert_eq!(site_of_key(&site_key(42)), Some(42));
         assert_eq!(site_of_key(&node_key("n1")), None);
+        assert_eq!(site_of_key(&device_key(42)), None);
+        assert_eq!(device_key(7), "device.7");
         assert_eq!(site_filter(5), "tagsight.5.*");
     }
 

@@ -1,9 +1,14 @@
-//! Device creation rules that need more than the request: the address allow-list and the cap.
+//! Device rules that need more than the request (the address allow-list and the cap), and a
+//! device's status wherever its session runs.
 
 use std::net::IpAddr;
 
+use chrono::Utc;
+
 use super::{ServiceError, ServiceResult};
 use crate::state::AppState;
+use crate::store::Device;
+use crate::tracking::devices::DeviceStatus;
 
 /// Most devices over all sites: each LLRP device holds a connection and a task, so the count
 /// is bounded like any other resource a client can make the server hold.
@@ -41,4 +46,23 @@ pub async fn check_llrp_host(state: &AppState, host: &str, port: u16) -> Service
         return Err(outside());
     }
     Ok(())
+}
+
+/// The device's status as this instance knows it, or, for an LLRP device whose site another
+/// instance of a cluster runs, as that owner shares it: only the owner holds the session.
+pub async fn status(state: &AppState, device: &Device) -> DeviceStatus {
+    let pushes = device.kind == "impinj-iot";
+    let here = state.devices.status(
+        device.id,
+        device.enabled,
+        pushes,
+        Utc::now().timestamp_millis(),
+    );
+    match &state.cluster {
+        Some(cluster) if !pushes && device.enabled && !cluster.owns(device.site_id) => cluster
+            .shared_device_status(device.id)
+            .await
+            .unwrap_or(here),
+        _ => here,
+    }
 }

@@ -4,7 +4,7 @@ use std::collections::{HashMap, VecDeque};
 use std::sync::Mutex;
 
 use chrono::{DateTime, Utc};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::lock;
@@ -14,7 +14,7 @@ pub const READ_RATE_WINDOW_MS: i64 = 5_000;
 /// A push device (Impinj IoT) counts as receiving while it posted within this span.
 pub const PUSH_FRESHNESS_MS: i64 = 60_000;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ConnectionState {
     /// tagsight is dialling the reader (LLRP).
@@ -31,7 +31,7 @@ pub enum ConnectionState {
     Silent,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct DeviceStatus {
     pub status: ConnectionState,
     pub last_error: Option<String>,
