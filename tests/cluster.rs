@@ -95,7 +95,7 @@ fn start_instance(database: &str, nats: &str) -> Instance {
     let mut child = Command::new(env!("CARGO_BIN_EXE_tagsight"))
         .args(["serve", "--bind", "127.0.0.1:0", "--database", database])
         .args(["--nats-url", nats, "--rate-per-address", "0"])
-        .env("RUST_LOG", "warn,tagsight::cluster=info")
+        .env("RUST_LOG", std::env::var("CLUSTER_TEST_LOG").unwrap_or_else(|_| "warn,tagsight::cluster=info".into()))
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -281,14 +281,29 @@ async fn database(dir: &TempDir) -> (String, Option<ScratchSchema>) {
     }
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn two_instances_share_a_site_and_the_survivor_of_a_kill_takes_it_over() {
-    let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
+/// Two instances on one database and NATS server of their own, with `set_up`'s site held by its
+/// preferred instance. Fields drop in order: the instances before the server and the files, so
+/// a test that takes the fields out binds the last three too.
+struct TwoInstances {
+    a: Instance,
+    b: Instance,
+    client: reqwest::Client,
+    kv: jetstream::kv::Store,
+    site: i64,
+    guitar: i64,
+    chair: i64,
+    /// The pid of the site's owner.
+    owner: u32,
+    _nats: Nats,
+    _schema: Option<ScratchSchema>,
+    _dir: TempDir,
+}
+
+async fn two_instances() -> TwoInstances {
     let dir = tempfile::tempdir().unwrap();
     let nats = start_nats(&dir).await;
-    let (database, _schema) = database(&dir).await;
+    let (database, schema) = database(&dir).await;
     let client = reqwest::Client::new();
-
     let a = start_instance(&database, &nats.url);
     let (site, guitar, chair) = set_up(&client, &a).await;
     let b = start_instance(&database, &nats.url);
@@ -297,6 +312,37 @@ async fn two_instances_share_a_site_and_the_survivor_of_a_kill_takes_it_over() {
         .await
         .expect("the instances made the lease bucket");
     let owner = settled_owner(&kv, site, [a.pid, b.pid]).await;
+    TwoInstances {
+        a,
+        b,
+        client,
+        kv,
+        site,
+        guitar,
+        chair,
+        owner,
+        _nats: nats,
+        _schema: schema,
+        _dir: dir,
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_instances_share_a_site_and_the_survivor_of_a_kill_takes_it_over() {
+    let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
+    let TwoInstances {
+        a,
+        b,
+        client,
+        kv,
+        site,
+        guitar,
+        chair,
+        owner,
+        _nats,
+        _schema,
+        _dir,
+    } = two_instances().await;
 
     // Readings posted to B reach a client of A, and readings posted to A a client of B:
     // whichever owns the site, one direction is forwarded to it and the other relayed from it.
@@ -418,28 +464,18 @@ async fn get(client: &reqwest::Client, url: String) -> (StatusCode, Value) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive() {
     let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
-    let dir = tempfile::tempdir().unwrap();
-    let nats = start_nats(&dir).await;
-    let (database, _schema) = database(&dir).await;
-    let client = reqwest::Client::new();
-    let a = start_instance(&database, &nats.url);
-    let (site, guitar, _) = set_up(&client, &a).await;
-    let b = start_instance(&database, &nats.url);
-    let kv = jetstream::new(async_nats::connect(&nats.url).await.unwrap())
-        .get_key_value(wire::LEASE_BUCKET)
-        .await
-        .expect("the instances made the lease bucket");
-    let owner_pid = settled_owner(&kv, site, [a.pid, b.pid]).await;
-    let (owner, other) = if owner_pid == a.pid {
-        (&a, &b)
+    let cluster = two_instances().await;
+    let (client, site, guitar) = (&cluster.client, cluster.site, cluster.guitar);
+    let (owner, other) = if cluster.owner == cluster.a.pid {
+        (&cluster.a, &cluster.b)
     } else {
-        (&b, &a)
+        (&cluster.b, &cluster.a)
     };
 
     // An Impinj reader's webhook lands on the instance that does not run the site: its events
     // are routed to the owner, which locates the guitar from its own tracker.
     let device = post(
-        &client,
+        client,
         other.url(&format!("/api/v1/sites/{site}/devices")),
         json!({"name": "r700", "kind": "impinj-iot", "antennas": {"1": "r1", "2": "r2"}}),
     )
@@ -447,7 +483,7 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
         .as_i64()
         .unwrap();
     let accepted = post(
-        &client,
+        client,
         other.url(&format!("/api/v1/devices/{device}/impinj")),
         impinj_events("e1", NEAR_R1),
     )
@@ -456,7 +492,7 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
     let deadline = Instant::now() + Duration::from_secs(5);
     let location = loop {
         let (status, body) = get(
-            &client,
+            client,
             owner.url(&format!("/api/v1/objects/{guitar}/location")),
         )
         .await;
@@ -474,7 +510,7 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
     // A survey capture started on the instance that does not run the site counts the tag's
     // readings posted to either instance while it records.
     let capture = post(
-        &client,
+        client,
         other.url(&format!("/api/v1/sites/{site}/captures")),
         json!({"epc": "e7", "x": 2.0, "y": 0.0, "duration_ms": 2000}),
     )
@@ -483,7 +519,7 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
         .unwrap();
     for at in [owner, other] {
         post(
-            &client,
+            client,
             at.url(&format!("/api/v1/sites/{site}/readings")),
             readings("E7", (-60.0, -60.0)),
         )
@@ -492,7 +528,7 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
     let deadline = Instant::now() + Duration::from_secs(10);
     let done = loop {
         let (status, body) = get(
-            &client,
+            client,
             other.url(&format!("/api/v1/sites/{site}/captures/{capture}")),
         )
         .await;
@@ -537,12 +573,17 @@ const LLRP_TAG: &str = "E2000017010B016210000099";
 async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
     let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
     llrp_emulator::require_llrpkit();
-    let dir = tempfile::tempdir().unwrap();
-    let nats = start_nats(&dir).await;
-    let (database, _schema) = database(&dir).await;
-    let client = reqwest::Client::new();
-    let a = start_instance(&database, &nats.url);
-    let (site, _, _) = set_up(&client, &a).await;
+    let TwoInstances {
+        a,
+        b,
+        client,
+        site,
+        owner,
+        _nats,
+        _schema,
+        _dir,
+        ..
+    } = two_instances().await;
     let cart = post(
         &client,
         a.url(&format!("/api/v1/sites/{site}/objects")),
@@ -551,13 +592,7 @@ async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
     .await["id"]
         .as_i64()
         .unwrap();
-    let b = start_instance(&database, &nats.url);
-    let kv = jetstream::new(async_nats::connect(&nats.url).await.unwrap())
-        .get_key_value(wire::LEASE_BUCKET)
-        .await
-        .expect("the instances made the lease bucket");
-    let owner_pid = settled_owner(&kv, site, [a.pid, b.pid]).await;
-    let (mut owner, survivor) = if owner_pid == a.pid { (a, b) } else { (b, a) };
+    let (mut owner, survivor) = if owner == a.pid { (a, b) } else { (b, a) };
 
     // The device is added through the instance that does not run the site: the owner hears of
     // it and connects, since a reader takes one client.

@@ -3,9 +3,7 @@
 //! scripted per-antenna RSSI. See READERS.md for how the emulator behaves.
 
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader};
 use std::net::TcpListener;
-use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use tagsight::ingest::llrp::session::{
@@ -15,22 +13,10 @@ use tagsight::ingest::llrp::types::IMPINJ_PEN;
 use tokio::sync::mpsc;
 use tokio::time::{Instant, sleep, timeout};
 
-const EMULATOR: &str = r#"
-import asyncio, json, sys
-from llrpkit.emulator import LLRPEmulator
-from llrpkit.emulator.core import EmulatedTag
+#[path = "support/llrp_emulator.rs"]
+mod llrp_emulator;
 
-async def main():
-    port = int(sys.argv[1])
-    tags = [EmulatedTag(epc=bytes.fromhex(t["epc"]), antennas=(t["antenna"],), rssi_dbm=t["rssi"])
-            for t in json.loads(sys.argv[2])]
-    async with LLRPEmulator(host="127.0.0.1", port=port, reads_per_sec=200, antenna_count=4,
-                            tags=tags) as emulator:
-        print("READY", emulator.port, flush=True)
-        await asyncio.Event().wait()
-
-asyncio.run(main())
-"#;
+use llrp_emulator::{Emulator, require_llrpkit};
 
 const TAG_A: &str = "E2000017010B016210000001";
 const TAG_B: &str = "E2000017010B016210000002";
@@ -39,73 +25,13 @@ const TAG_B: &str = "E2000017010B016210000002";
 /// visibility limit at 30 dBm.
 const SCRIPT: [(&str, u16, f64); 3] = [(TAG_A, 1, -50.0), (TAG_A, 2, -62.0), (TAG_B, 3, -58.0)];
 
-struct Emulator(Child);
-
-impl Emulator {
-    fn start(port: u16) -> Self {
-        let tags: Vec<String> = SCRIPT
-            .iter()
-            .map(|(epc, antenna, rssi)| {
-                format!(r#"{{"epc":"{epc}","antenna":{antenna},"rssi":{rssi}}}"#)
-            })
-            .collect();
-        let mut child = Command::new("python3")
-            .args([
-                "-c",
-                EMULATOR,
-                &port.to_string(),
-                &format!("[{}]", tags.join(",")),
-            ])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("python3 runs");
-        let stdout = child.stdout.take().expect("piped stdout");
-        let mut line = String::new();
-        BufReader::new(stdout)
-            .read_line(&mut line)
-            .expect("emulator prints a line");
-        assert_eq!(
-            line.trim(),
-            format!("READY {port}"),
-            "llrpkit emulator did not start"
-        );
-        Emulator(child)
-    }
-
-    fn kill(mut self) {
-        self.stop();
-    }
-
-    fn stop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        self.stop();
-    }
-}
-
-fn require_llrpkit() {
-    // RUST_LOG=tagsight=debug shows the session's steps.
+/// RUST_LOG=tagsight=debug shows the session's steps.
+fn log_and_require_llrpkit() {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_test_writer()
         .try_init();
-    let found = Command::new("python3")
-        .args([
-            "-c",
-            "import llrpkit; assert llrpkit.__version__ == '0.3.0', llrpkit.__version__",
-        ])
-        .status()
-        .is_ok_and(|status| status.success());
-    assert!(
-        found,
-        "this test needs llrpkit 0.3.0: pip install llrpkit==0.3.0 (Python >= 3.11)"
-    );
+    require_llrpkit();
 }
 
 fn free_port() -> u16 {
@@ -213,9 +139,9 @@ fn check_reads_match_the_script(reads: &[DeviceRead]) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn session_streams_scripted_reads_and_reconnects_after_the_reader_dies() {
-    require_llrpkit();
+    log_and_require_llrpkit();
     let port = free_port();
-    let emulator = Emulator::start(port);
+    let emulator = Emulator::start(port, &SCRIPT);
     let (sender, mut reads) = mpsc::channel(4096);
     let handle = session::spawn(fast_config(port), sender);
     let status = handle.status.clone();
@@ -245,7 +171,7 @@ async fn session_streams_scripted_reads_and_reconnects_after_the_reader_dies() {
     .await;
 
     // It comes back on the same port: the session reconnects by itself.
-    let emulator = Emulator::start(port);
+    let emulator = Emulator::start(port, &SCRIPT);
     wait_for(&status, "reconnected", Duration::from_secs(10), |s| {
         s.state == SessionState::Connected && s.connections_total == 2
     })
@@ -261,9 +187,9 @@ async fn session_streams_scripted_reads_and_reconnects_after_the_reader_dies() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_second_client_is_refused_and_says_why() {
-    require_llrpkit();
+    log_and_require_llrpkit();
     let port = free_port();
-    let _emulator = Emulator::start(port);
+    let _emulator = Emulator::start(port, &SCRIPT);
     let (first_sender, _first_reads) = mpsc::channel(4096);
     let first = session::spawn(fast_config(port), first_sender);
     wait_for(

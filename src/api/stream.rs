@@ -22,7 +22,7 @@ use serde::Deserialize;
 use super::access::Peer;
 use super::extract::Path;
 use super::problem::{ApiError, ApiResult, Problem};
-use crate::events::SiteEvent;
+use crate::events::{SiteEvent, Subscription};
 use crate::limits::{StreamRefusal, StreamSlot};
 use crate::service::lookup;
 use crate::state::AppState;
@@ -75,10 +75,14 @@ pub async fn stream(
                 retry_after_s: STREAM_RETRY_AFTER_S,
             },
         })?;
+    // Subscribed before the handshake is answered, so that a client sees every event published
+    // once it is connected, however late its thread gets to run (the stream threads yield to
+    // requests when the cores are busy).
+    let events = state.tracker.events().subscribe(site_id);
     let threads = state.streams.clone();
     Ok(upgrade.on_upgrade(move |socket| async move {
         threads
-            .run(serve_client(state, site_id, socket, slot))
+            .run(serve_client(state, events, socket, slot))
             .await;
     }))
 }
@@ -89,9 +93,13 @@ async fn stopped(shutdown: &mut tokio::sync::watch::Receiver<bool>) {
 }
 
 /// The slot is held for the connection's life and given back when it ends.
-async fn serve_client(state: AppState, site_id: i64, socket: WebSocket, _slot: StreamSlot) {
+async fn serve_client(
+    state: AppState,
+    mut events: Subscription,
+    socket: WebSocket,
+    _slot: StreamSlot,
+) {
     state.metrics.stream_opened();
-    let mut events = state.tracker.events().subscribe(site_id);
     let mut shutdown = state.shutdown.clone();
     let (mut sink, mut incoming) = socket.split();
     let mut filter = HashSet::new();
