@@ -95,7 +95,11 @@ fn start_instance(database: &str, nats: &str) -> Instance {
     let mut child = Command::new(env!("CARGO_BIN_EXE_tagsight"))
         .args(["serve", "--bind", "127.0.0.1:0", "--database", database])
         .args(["--nats-url", nats, "--rate-per-address", "0"])
-        .env("RUST_LOG", std::env::var("CLUSTER_TEST_LOG").unwrap_or_else(|_| "warn,tagsight::cluster=info".into()))
+        .env(
+            "RUST_LOG",
+            std::env::var("CLUSTER_TEST_LOG")
+                .unwrap_or_else(|_| "warn,tagsight::cluster=info".into()),
+        )
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()

@@ -81,9 +81,7 @@ pub async fn stream(
     let events = state.tracker.events().subscribe(site_id);
     let threads = state.streams.clone();
     Ok(upgrade.on_upgrade(move |socket| async move {
-        threads
-            .run(serve_client(state, events, socket, slot))
-            .await;
+        threads.run(serve_client(state, events, socket, slot)).await;
     }))
 }
 
