@@ -15,6 +15,8 @@ pub const MAX_CAPTURE_MS: i64 = 60_000;
 const FINISH_GRACE_MS: i64 = 30_000;
 /// Why an abandoned capture failed.
 pub const ABANDONED: &str = "the server recording the capture stopped before it ended";
+/// Why a capture left by the previous run of a lone server failed.
+const RESTARTED: &str = "the server restarted during the capture";
 
 /// Whether a capture still recording can no longer end: its window closed longer ago than
 /// storing the result takes, so whoever recorded it has stopped.
@@ -41,7 +43,11 @@ pub async fn fail_abandoned_captures(
                     CaptureStatus::Failed,
                     capture.reads,
                     None,
-                    Some(ABANDONED),
+                    Some(if every_recording {
+                        RESTARTED
+                    } else {
+                        ABANDONED
+                    }),
                 )
                 .await?;
             failed += 1;
@@ -271,7 +277,7 @@ mod tests {
         assert_eq!(fail_abandoned_captures(&store, true).await.unwrap(), 1);
         let failed = store.capture(site.id, fresh.id).await.unwrap().unwrap();
         assert_eq!(failed.status, CaptureStatus::Failed);
-        assert_eq!(failed.error.as_deref(), Some(ABANDONED));
+        assert_eq!(failed.error.as_deref(), Some(RESTARTED));
         assert_eq!(fail_abandoned_captures(&store, true).await.unwrap(), 0);
     }
 
