@@ -465,6 +465,33 @@ async fn get(client: &reqwest::Client, url: String) -> (StatusCode, Value) {
     (status, response.json().await.unwrap_or(Value::Null))
 }
 
+/// GETs `url` every 50 ms until `ok` holds for its status and JSON, failing with `what` after
+/// `within`; returns that JSON.
+async fn poll(
+    client: &reqwest::Client,
+    url: String,
+    within: Duration,
+    what: &str,
+    ok: impl Fn(StatusCode, &Value) -> bool,
+) -> Value {
+    let deadline = Instant::now() + within;
+    loop {
+        let (status, body) = get(client, url.clone()).await;
+        if ok(status, &body) {
+            return body;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "{what} within {within:?}: {status} {body}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+fn connected(status: StatusCode, device: &Value) -> bool {
+    status == StatusCode::OK && device["status"] == "connected"
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive() {
     let _alone = ONE_CLUSTER_AT_A_TIME.lock().await;
@@ -493,22 +520,14 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
     )
     .await;
     assert_eq!(accepted["accepted"], 40, "{accepted}");
-    let deadline = Instant::now() + Duration::from_secs(5);
-    let location = loop {
-        let (status, body) = get(
-            client,
-            owner.url(&format!("/api/v1/objects/{guitar}/location")),
-        )
-        .await;
-        if status == StatusCode::OK {
-            break body;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "the owner never located the guitar from events posted to the other instance"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    };
+    let location = poll(
+        client,
+        owner.url(&format!("/api/v1/objects/{guitar}/location")),
+        Duration::from_secs(5),
+        "the owner locates the guitar from events posted to the other instance",
+        |status, _| status == StatusCode::OK,
+    )
+    .await;
     assert!(location["x"].as_f64().unwrap() < 1.5, "near r1: {location}");
 
     // A survey capture started on the instance that does not run the site counts the tag's
@@ -529,20 +548,14 @@ async fn device_events_and_survey_captures_reach_the_owner_wherever_they_arrive(
         )
         .await;
     }
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let done = loop {
-        let (status, body) = get(
-            client,
-            other.url(&format!("/api/v1/sites/{site}/captures/{capture}")),
-        )
-        .await;
-        assert_eq!(status, StatusCode::OK, "{body}");
-        if body["status"] != "recording" {
-            break body;
-        }
-        assert!(Instant::now() < deadline, "the capture never ended: {body}");
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    };
+    let done = poll(
+        client,
+        other.url(&format!("/api/v1/sites/{site}/captures/{capture}")),
+        Duration::from_secs(10),
+        "the capture ends",
+        |status, capture| status == StatusCode::OK && capture["status"] != "recording",
+    )
+    .await;
     assert_eq!(done["status"], "done", "{done}");
     assert_eq!(
         done["reads"], 80,
@@ -612,62 +625,51 @@ async fn an_llrp_session_runs_on_the_sites_owner_and_follows_its_lease() {
     .await["id"]
         .as_i64()
         .unwrap();
-    let connected_on = |at: &Instance| {
-        let (client, url) = (client.clone(), at.url(&format!("/api/v1/devices/{device}")));
-        async move { get(&client, url).await.1["status"] == "connected" }
-    };
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while !connected_on(&owner).await {
-        assert!(
-            Instant::now() < deadline,
-            "the owner never connected to the reader"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
+    let device_path = format!("/api/v1/devices/{device}");
+    poll(
+        &client,
+        owner.url(&device_path),
+        Duration::from_secs(10),
+        "the owner connects to the reader",
+        connected,
+    )
+    .await;
     assert_eq!(
         clients_of(port),
         1,
         "only the site's owner holds the reader's session"
     );
     // The owner shares its status every half second.
-    let deadline = Instant::now() + Duration::from_secs(3);
-    while !connected_on(&survivor).await {
-        assert!(
-            Instant::now() < deadline,
-            "the other instance answers with the owner's status"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
-    let deadline = Instant::now() + Duration::from_secs(5);
-    loop {
-        let (status, body) = get(
-            &client,
-            owner.url(&format!("/api/v1/objects/{cart}/location")),
-        )
-        .await;
-        if status == StatusCode::OK {
-            assert!(
-                (body["x"].as_f64().unwrap() - 2.0).abs() < 1.0,
-                "near (2, 0): {body}"
-            );
-            break;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "the reader's reads never located the cart"
-        );
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    poll(
+        &client,
+        survivor.url(&device_path),
+        Duration::from_secs(3),
+        "the other instance answers with the owner's status",
+        connected,
+    )
+    .await;
+    let location = poll(
+        &client,
+        owner.url(&format!("/api/v1/objects/{cart}/location")),
+        Duration::from_secs(5),
+        "the reader's reads locate the cart",
+        |status, _| status == StatusCode::OK,
+    )
+    .await;
+    assert!(
+        (location["x"].as_f64().unwrap() - 2.0).abs() < 1.0,
+        "near (2, 0): {location}"
+    );
 
     // kill -9 the owner: the survivor takes the site over and the session with it.
     owner.process.0.kill().expect("kill -9 the owner");
     owner.process.0.wait().unwrap();
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while clients_of(port) != 1 || !connected_on(&survivor).await {
-        assert!(
-            Instant::now() < deadline,
-            "the survivor never took the reader's session over"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
+    poll(
+        &client,
+        survivor.url(&device_path),
+        Duration::from_secs(10),
+        "the survivor takes the reader's session over",
+        |status, device| connected(status, device) && clients_of(port) == 1,
+    )
+    .await;
 }

@@ -857,8 +857,9 @@ async fn run_devices(state: &AppState, site: i64) {
     }
 }
 
-/// Shares the status of the LLRP devices whose sites this instance runs, every tick, so that
-/// any instance answers for them (entries lapse with the bucket's TTL once nobody renews them).
+/// Shares the status of the LLRP sessions this instance holds (those of the sites it runs),
+/// every tick, so that any instance answers for them; entries lapse with the bucket's TTL once
+/// nobody renews them. The sessions are known here, so no tick reads the store.
 async fn share_device_status(cluster: ClusterHandle, state: AppState) {
     let mut shutdown = state.shutdown.clone();
     let mut ticker = tokio::time::interval(Duration::from_millis(lease::TICK_MS as u64));
@@ -868,33 +869,18 @@ async fn share_device_status(cluster: ClusterHandle, state: AppState) {
             _ = ticker.tick() => {}
             _ = shutdown.changed() => return,
         }
-        let owned = cluster.owned_sites();
-        if owned.is_empty() {
-            continue;
-        }
-        let devices = match state.store.list_devices(None).await {
-            Ok(devices) => devices,
-            Err(error) => {
-                tracing::warn!(%error, "cannot list devices to share their status");
-                continue;
-            }
-        };
         let now_ms = Utc::now().timestamp_millis();
-        for device in devices
-            .iter()
-            .filter(|d| d.kind == "llrp" && owned.contains(&d.site_id))
-        {
-            let status = state
-                .devices
-                .status(device.id, device.enabled, false, now_ms);
+        for device_id in state.llrp.running_devices() {
+            // A session runs only for an enabled device.
+            let status = state.devices.status(device_id, true, false, now_ms);
             let body = serde_json::to_vec(&status).expect("a status is plain data");
             if let Err(error) = cluster
                 .inner
                 .leases
-                .put(wire::device_key(device.id), body.into())
+                .put(wire::device_key(device_id), body.into())
                 .await
             {
-                tracing::debug!(%error, device = device.id, "device status not shared");
+                tracing::debug!(%error, device = device_id, "device status not shared");
             }
         }
     }

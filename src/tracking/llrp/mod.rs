@@ -217,6 +217,13 @@ impl LlrpDevices {
         }
     }
 
+    /// The ids of the devices whose sessions run here.
+    pub fn running_devices(&self) -> Vec<i64> {
+        let mut ids: Vec<i64> = lock(&self.sessions).running.keys().copied().collect();
+        ids.sort_unstable();
+        ids
+    }
+
     pub fn is_running(&self, device_id: i64) -> bool {
         lock(&self.sessions).running.contains_key(&device_id)
     }
