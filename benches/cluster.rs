@@ -281,9 +281,9 @@ async fn run(instances: usize, database: &str, sites: &[SiteLoad], seconds: u64)
                     if let Some(frame) = result["frame_id"].as_i64() {
                         let mut l = latencies.lock().unwrap();
                         l.posted.insert(frame, (posted, to));
-                        if l.posted.len() > 10_000 {
-                            l.posted.clear();
-                        }
+                        // Conflation skips some frames' events: forget those, not the rest.
+                        l.posted
+                            .retain(|_, (at, _)| at.elapsed() < Duration::from_secs(10));
                     }
                 }
             }));
