@@ -3,7 +3,8 @@
 
 use serde::Serialize;
 
-use super::locate::{FALLBACK_GRID_CELL_M, locate_excluding};
+use super::locate::{FALLBACK_GRID_CELL_M, locate_sweep_excluding};
+use super::sweep::{Sweep, evaluations};
 use super::{LocateParams, Survey};
 use crate::stats::{mean, percentile_linear, rmse};
 
@@ -39,27 +40,41 @@ pub struct Evaluation {
 /// left out with it, since a site keeps one survey per tag orientation at each position. Points run
 /// in parallel; the result does not depend on the thread count.
 pub fn leave_one_out(survey: &Survey, params: &LocateParams) -> Evaluation {
+    leave_one_out_sweep(survey, std::slice::from_ref(params))
+        .pop()
+        .expect("one evaluation per setting")
+}
+
+/// [`leave_one_out`] for each of `settings`, with one scan per held-out point and missing-reader
+/// mode (see `sweep`).
+pub fn leave_one_out_sweep(survey: &Survey, settings: &[LocateParams]) -> Vec<Evaluation> {
     use rayon::prelude::*;
 
+    let sweep = Sweep::new(settings);
     let survey_points = survey.points();
-    let results: Vec<Option<PointError>> = survey_points
+    let per_point: Vec<Vec<Option<PointError>>> = survey_points
         .par_iter()
         .map(|held_out| {
             let at_held_out =
                 |index: usize| survey_points[index].same_position(held_out.x, held_out.y);
-            let fix = locate_excluding(survey, &held_out.rssi_dbm, params, at_held_out).ok()?;
-            Some(PointError {
-                id: held_out.id,
-                x: held_out.x,
-                y: held_out.y,
-                est_x: fix.x,
-                est_y: fix.y,
-                error_m: fix.position().floor_distance_m(&held_out.position()),
-                claimed_m: fix.error_m,
-            })
+            locate_sweep_excluding(survey, &held_out.rssi_dbm, &sweep, at_held_out)
+                .into_iter()
+                .map(|fix| {
+                    let fix = fix.ok()?;
+                    Some(PointError {
+                        id: held_out.id,
+                        x: held_out.x,
+                        y: held_out.y,
+                        est_x: fix.x,
+                        est_y: fix.y,
+                        error_m: fix.position().floor_distance_m(&held_out.position()),
+                        claimed_m: fix.error_m,
+                    })
+                })
+                .collect()
         })
         .collect();
-    Evaluation::from_results(results)
+    evaluations(per_point, sweep.len())
 }
 
 impl Evaluation {

@@ -10,9 +10,12 @@
 
 use super::distance::Query;
 use super::locate::{GRID_QUANTISATION_RMS_PER_CELL, weights};
-use super::nearest::KNearest;
+use super::nearest::{Candidate, KNearest};
 use super::survey::check_rssi;
-use super::{Evaluation, Fix, LocateError, LocateParams, PointError, ReferencePoint, Survey};
+use super::sweep::{Sweep, evaluations};
+use super::{
+    Evaluation, Fix, LocateError, LocateParams, PointError, ReferencePoint, Survey, Weighting,
+};
 
 /// Grid cells per survey spacing along each axis.
 const CELLS_PER_SPACING: f64 = 4.0;
@@ -140,21 +143,40 @@ impl FieldModel {
 
     /// The best cells for a live vector (indexed like the survey's readers), averaged.
     pub fn locate(&self, rssi_dbm: &[f32], params: &LocateParams) -> Result<Fix, LocateError> {
-        self.locate_with(rssi_dbm, params, &[])
-    }
-
-    /// `locate` against the field refitted without the survey points in `excluded` (whose
-    /// cells are recomputed on the fly: leave-one-out without refitting the whole grid).
-    fn locate_with(
-        &self,
-        rssi_dbm: &[f32],
-        params: &LocateParams,
-        refitted: &[(usize, Vec<f32>)],
-    ) -> Result<Fix, LocateError> {
         params.validate()?;
         check_rssi(rssi_dbm, self.cells.readers().len())?;
         let query = Query::new(rssi_dbm, params.missing)?;
-        let mut nearest = KNearest::new(params.k.min(self.cells.len()));
+        let scored = self.best_cells(&query, params.k, &[])?;
+        Ok(self.fix_from(&scored, params.weighting))
+    }
+
+    /// [`FieldModel::locate`] under every setting of `sweep`, against the field refitted as
+    /// `refitted` says, with one scan of the cells per missing-reader mode.
+    pub(super) fn locate_sweep(
+        &self,
+        rssi_dbm: &[f32],
+        sweep: &Sweep,
+        refitted: &[(usize, Vec<f32>)],
+    ) -> Vec<Result<Fix, LocateError>> {
+        if let Err(error) = check_rssi(rssi_dbm, self.cells.readers().len()) {
+            return vec![Err(error); sweep.len()];
+        }
+        sweep.run(
+            |missing, k_max| self.best_cells(&Query::new(rssi_dbm, missing)?, k_max, refitted),
+            |scored, weighting| self.fix_from(scored, weighting),
+        )
+    }
+
+    /// The `k` cells nearest `query`, nearest first. The cells in `refitted` (ascending) take
+    /// the values given there: the field without some survey points, recomputed on the fly
+    /// rather than refitting the whole grid.
+    fn best_cells(
+        &self,
+        query: &Query,
+        k: usize,
+        refitted: &[(usize, Vec<f32>)],
+    ) -> Result<Vec<Candidate>, LocateError> {
+        let mut nearest = KNearest::new(k.min(self.cells.len()));
         let mut next_refit = refitted.iter().peekable();
         let mut sparse = (Vec::new(), Vec::new());
         for index in 0..self.cells.len() {
@@ -182,7 +204,7 @@ impl FieldModel {
             }
         }
         // A field whose every cell heard nothing offered no candidate: no reader is shared.
-        let scored = nearest
+        nearest
             .into_sorted(query.needed_shared())
             .map_err(|error| match error {
                 LocateError::EmptySurvey => LocateError::TooFewSharedReaders {
@@ -190,9 +212,13 @@ impl FieldModel {
                     needed: query.needed_shared(),
                 },
                 other => other,
-            })?;
+            })
+    }
+
+    /// The weighted mean of the best cells, with their weighted spread as the error.
+    fn fix_from(&self, scored: &[Candidate], weighting: Weighting) -> Fix {
         let distances: Vec<f64> = scored.iter().map(|c| c.distance).collect();
-        let weights = weights(&distances, params.weighting);
+        let weights = weights(&distances, weighting);
         let cells = self.cells.points();
         let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
         for (candidate, &w) in scored.iter().zip(&weights) {
@@ -209,7 +235,7 @@ impl FieldModel {
                 w * ((cell.x - x).powi(2) + (cell.y - y).powi(2))
             })
             .sum();
-        Ok(Fix {
+        Fix {
             x,
             y,
             z,
@@ -217,16 +243,29 @@ impl FieldModel {
                 .sqrt()
                 .max(self.cell_m * GRID_QUANTISATION_RMS_PER_CELL),
             neighbors: Vec::new(),
-        })
+        }
     }
 
     /// Locates every reference point from a field fitted without its position (all surveys
     /// there), as `rfid::leave_one_out` does for WKNN.
     pub fn leave_one_out(&self, survey: &Survey, params: &LocateParams) -> Evaluation {
+        self.leave_one_out_sweep(survey, std::slice::from_ref(params))
+            .pop()
+            .expect("one evaluation per setting")
+    }
+
+    /// [`FieldModel::leave_one_out`] for each of `settings`: each held-out point's cells are
+    /// refitted once, and scanned once per missing-reader mode.
+    pub fn leave_one_out_sweep(
+        &self,
+        survey: &Survey,
+        settings: &[LocateParams],
+    ) -> Vec<Evaluation> {
         use rayon::prelude::*;
 
+        let sweep = Sweep::new(settings);
         let points = survey.points();
-        let results: Vec<Option<PointError>> = points
+        let per_point: Vec<Vec<Option<PointError>>> = points
             .par_iter()
             .map(|held_out| {
                 let excluded = |index: usize| points[index].same_position(held_out.x, held_out.y);
@@ -248,21 +287,24 @@ impl FieldModel {
                         (cell, values)
                     })
                     .collect();
-                let fix = self
-                    .locate_with(&held_out.rssi_dbm, params, &refitted)
-                    .ok()?;
-                Some(PointError {
-                    id: held_out.id,
-                    x: held_out.x,
-                    y: held_out.y,
-                    est_x: fix.x,
-                    est_y: fix.y,
-                    error_m: (fix.x - held_out.x).hypot(fix.y - held_out.y),
-                    claimed_m: fix.error_m,
-                })
+                self.locate_sweep(&held_out.rssi_dbm, &sweep, &refitted)
+                    .into_iter()
+                    .map(|fix| {
+                        let fix = fix.ok()?;
+                        Some(PointError {
+                            id: held_out.id,
+                            x: held_out.x,
+                            y: held_out.y,
+                            est_x: fix.x,
+                            est_y: fix.y,
+                            error_m: (fix.x - held_out.x).hypot(fix.y - held_out.y),
+                            claimed_m: fix.error_m,
+                        })
+                    })
+                    .collect()
             })
             .collect();
-        Evaluation::from_results(results)
+        evaluations(per_point, sweep.len())
     }
 }
 
@@ -391,6 +433,38 @@ mod tests {
             (fix.x - from_loo.est_x).hypot(fix.y - from_loo.est_y) < 1e-9,
             "{fix:?} vs {from_loo:?}"
         );
+    }
+
+    #[test]
+    fn a_leave_one_out_sweep_equals_each_settings_own() {
+        let survey = survey();
+        let field = FieldModel::fit(&survey).unwrap();
+        let settings: Vec<LocateParams> = [1, 4, 16]
+            .into_iter()
+            .flat_map(|k| {
+                [
+                    MissingReaders::default(),
+                    MissingReaders::Fill { rssi_dbm: -90.0 },
+                ]
+                .into_iter()
+                .flat_map(move |missing| {
+                    [Weighting::Idw, Weighting::Uniform]
+                        .into_iter()
+                        .map(move |weighting| LocateParams {
+                            k,
+                            weighting,
+                            missing,
+                        })
+                })
+            })
+            .collect();
+        let swept = field.leave_one_out_sweep(&survey, &settings);
+        for (params, swept) in settings.iter().zip(&swept) {
+            assert_eq!(*swept, field.leave_one_out(&survey, params), "{params:?}");
+        }
+        // The k = 16 answers average more cells than the k = 1 ones: not one scan's prefix
+        // handed to every setting.
+        assert_ne!(swept[0].points, swept[8].points);
     }
 
     #[test]

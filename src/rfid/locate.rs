@@ -5,6 +5,7 @@ use serde::Serialize;
 use super::distance::Query;
 use super::nearest::{Candidate, KNearest};
 use super::survey::check_rssi;
+use super::sweep::Sweep;
 use super::{LocateError, LocateParams, Survey, Weighting};
 use crate::geometry::Position;
 
@@ -56,21 +57,28 @@ pub fn locate(
     rssi_dbm: &[f32],
     params: &LocateParams,
 ) -> Result<Fix, LocateError> {
-    locate_excluding(survey, rssi_dbm, params, |_| false)
-}
-
-/// `locate` over the reference points for which `excluded(index)` is false: leave-one-out.
-pub(super) fn locate_excluding(
-    survey: &Survey,
-    rssi_dbm: &[f32],
-    params: &LocateParams,
-    excluded: impl Fn(usize) -> bool,
-) -> Result<Fix, LocateError> {
     params.validate()?;
     check_rssi(rssi_dbm, survey.readers().len())?;
     let query = Query::new(rssi_dbm, params.missing)?;
-    let nearest = nearest(survey, &query, params.k, excluded)?;
+    let nearest = nearest(survey, &query, params.k, |_| false)?;
     Ok(fix_from(survey, &nearest, params.weighting))
+}
+
+/// [`locate`] over the reference points for which `excluded(index)` is false (leave-one-out),
+/// under every setting of `sweep`, with one scan per missing-reader mode.
+pub(super) fn locate_sweep_excluding(
+    survey: &Survey,
+    rssi_dbm: &[f32],
+    sweep: &Sweep,
+    excluded: impl Fn(usize) -> bool,
+) -> Vec<Result<Fix, LocateError>> {
+    if let Err(error) = check_rssi(rssi_dbm, survey.readers().len()) {
+        return vec![Err(error); sweep.len()];
+    }
+    sweep.run(
+        |missing, k_max| nearest(survey, &Query::new(rssi_dbm, missing)?, k_max, &excluded),
+        |nearest, weighting| fix_from(survey, nearest, weighting),
+    )
 }
 
 /// The k nearest candidates, nearest first.

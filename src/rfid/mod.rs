@@ -15,6 +15,7 @@ mod nearest;
 mod params;
 mod rssi;
 mod survey;
+mod sweep;
 mod tune;
 mod window;
 
@@ -26,7 +27,7 @@ pub use epc::{InvalidEpc, MAX_EPC_HEX_DIGITS, normalize_epc};
 pub use error::LocateError;
 pub use evaluation::{
     ERROR_SCALE_RANGE, Evaluation, MIN_CALIBRATION_POINTS, PointError, derive_delta_m, error_scale,
-    leave_one_out,
+    leave_one_out, leave_one_out_sweep,
 };
 pub use field::FieldModel;
 pub use locate::{Fix, Neighbor, locate, mean_fix};

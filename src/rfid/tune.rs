@@ -7,9 +7,11 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::locate::locate_sweep_excluding;
+use super::sweep::{Sweep, by_setting};
 use super::{
-    Evaluation, FieldModel, LocateError, LocateParams, MissingReaders, Survey, Weighting,
-    leave_one_out, locate,
+    Evaluation, FieldModel, Fix, LocateError, LocateParams, MissingReaders, Survey, Weighting,
+    leave_one_out_sweep,
 };
 use crate::stats::percentile_linear;
 
@@ -171,61 +173,115 @@ pub fn candidates(fill_dbm: f64) -> Vec<MatchSettings> {
     out
 }
 
-/// Scores `settings` on `surveys` (one site's surveys, by name): cross-survey when there are two
-/// or more, leave-one-out over their union otherwise.
-pub fn score(
+/// Scores each of `candidates` on `surveys` (one site's surveys, by name): cross-survey when
+/// there are two or more, leave-one-out over their union otherwise. The candidates of each
+/// method share one scan per point and missing-reader mode (see `sweep`).
+fn score(
     surveys: &[Survey],
     union: &Survey,
-    settings: &MatchSettings,
+    candidates: &[MatchSettings],
     field: Option<&FieldModel>,
-) -> TuneScore {
-    let extent = half_extent_m(union);
-    let errors: Vec<Option<f64>> = if surveys.len() >= 2 {
-        cross_survey_errors(surveys, settings)
-    } else {
-        let evaluation: Evaluation = match (settings.method, field) {
-            (LocateMethod::Field, Some(field)) => field.leave_one_out(union, &settings.params),
-            _ => leave_one_out(union, &settings.params),
-        };
-        let mut errors: Vec<Option<f64>> =
-            evaluation.points.iter().map(|p| Some(p.error_m)).collect();
-        errors.extend(std::iter::repeat_n(None, evaluation.skipped));
-        errors
+) -> Vec<TuneScore> {
+    // The field's candidates, and the rest, which are WKNN's (as are the field's when no field
+    // could be fitted).
+    let (on_field, on_survey): (Vec<usize>, Vec<usize>) = (0..candidates.len())
+        .partition(|&i| candidates[i].method == LocateMethod::Field && field.is_some());
+    let params = |indices: &[usize]| -> Vec<LocateParams> {
+        indices.iter().map(|&i| candidates[i].params).collect()
     };
-    summarise(&errors, extent)
+    let (field_params, survey_params) = (params(&on_field), params(&on_survey));
+    let (field_errors, survey_errors) = if surveys.len() >= 2 {
+        cross_survey_errors(surveys, &field_params, &survey_params)
+    } else {
+        let field_evaluations = match field {
+            Some(field) if !field_params.is_empty() => {
+                field.leave_one_out_sweep(union, &field_params)
+            }
+            _ => Vec::new(),
+        };
+        (
+            field_evaluations.iter().map(errors_of).collect(),
+            leave_one_out_sweep(union, &survey_params)
+                .iter()
+                .map(errors_of)
+                .collect(),
+        )
+    };
+    let extent = half_extent_m(union);
+    let mut scores = vec![None; candidates.len()];
+    for (indices, errors) in [(&on_field, field_errors), (&on_survey, survey_errors)] {
+        for (&i, errors) in indices.iter().zip(errors) {
+            scores[i] = Some(summarise(&errors, extent));
+        }
+    }
+    scores
+        .into_iter()
+        .map(|score| score.expect("every candidate is scored"))
+        .collect()
 }
 
-fn cross_survey_errors(surveys: &[Survey], settings: &MatchSettings) -> Vec<Option<f64>> {
+/// A leave-one-out's errors, with its skipped points as `None`.
+fn errors_of(evaluation: &Evaluation) -> Vec<Option<f64>> {
+    let mut errors: Vec<Option<f64>> = evaluation.points.iter().map(|p| Some(p.error_m)).collect();
+    errors.extend(std::iter::repeat_n(None, evaluation.skipped));
+    errors
+}
+
+/// Every point of every survey located from each other survey: the errors per setting of the
+/// field's settings (on each survey's own field) and of WKNN's.
+fn cross_survey_errors(
+    surveys: &[Survey],
+    field_params: &[LocateParams],
+    survey_params: &[LocateParams],
+) -> (Vec<Vec<Option<f64>>>, Vec<Vec<Option<f64>>>) {
     use rayon::prelude::*;
 
+    let (field_sweep, survey_sweep) = (Sweep::new(field_params), Sweep::new(survey_params));
     let fields: Vec<Option<FieldModel>> = surveys
         .iter()
-        .map(|s| match settings.method {
-            LocateMethod::Field => FieldModel::fit(s).ok(),
-            LocateMethod::Wknn => None,
+        .map(|s| {
+            if field_params.is_empty() {
+                None
+            } else {
+                FieldModel::fit(s).ok()
+            }
         })
         .collect();
-    (0..surveys.len())
+    let pairs: Vec<(usize, usize)> = (0..surveys.len())
         .flat_map(|train| {
             (0..surveys.len())
                 .filter(move |&test| test != train)
                 .map(move |test| (train, test))
         })
-        .collect::<Vec<_>>()
+        .collect();
+    let per_point: Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> = pairs
         .par_iter()
         .flat_map_iter(|&(train, test)| {
             let fields = &fields;
+            let (field_sweep, survey_sweep) = (&field_sweep, &survey_sweep);
             surveys[test].points().iter().map(move |point| {
-                let fix = match (&fields[train], settings.method) {
-                    (Some(field), LocateMethod::Field) => {
-                        field.locate(&point.rssi_dbm, &settings.params)
-                    }
-                    _ => locate(&surveys[train], &point.rssi_dbm, &settings.params),
+                let error = |fix: Result<Fix, LocateError>| {
+                    fix.ok().map(|f| (f.x - point.x).hypot(f.y - point.y))
                 };
-                fix.ok().map(|f| (f.x - point.x).hypot(f.y - point.y))
+                let on_survey = |sweep| {
+                    locate_sweep_excluding(&surveys[train], &point.rssi_dbm, sweep, |_| false)
+                };
+                let field_fixes = match &fields[train] {
+                    Some(field) => field.locate_sweep(&point.rssi_dbm, field_sweep, &[]),
+                    None => on_survey(field_sweep),
+                };
+                (
+                    field_fixes.into_iter().map(error).collect(),
+                    on_survey(survey_sweep).into_iter().map(error).collect(),
+                )
             })
         })
-        .collect()
+        .collect();
+    let (field_rows, survey_rows): (Vec<_>, Vec<_>) = per_point.into_iter().unzip();
+    (
+        by_setting(field_rows, field_params.len()),
+        by_setting(survey_rows, survey_params.len()),
+    )
 }
 
 fn half_extent_m(survey: &Survey) -> f64 {
@@ -278,17 +334,18 @@ pub fn tune(surveys: &[Survey], current: &MatchSettings) -> Result<TuneOutcome, 
     let field = FieldModel::fit(&union).ok();
     let fill_dbm = survey_fill_dbm(&union);
     let candidates = candidates(fill_dbm);
-    let scored: Vec<(MatchSettings, TuneScore)> = candidates
-        .iter()
-        .map(|c| (*c, score(surveys, &union, c, field.as_ref())))
-        .collect();
-    let (best, best_score) = scored
+    // The current setting is scored in the same sweep, as the last entry.
+    let mut settings = candidates.clone();
+    settings.push(*current);
+    let mut scores = score(surveys, &union, &settings, field.as_ref());
+    let current_score = scores.pop().expect("the current setting is scored");
+    let (best, best_score) = candidates
         .iter()
         .copied()
+        .zip(scores)
         .filter(|(_, s)| s.mean_m.is_finite())
         .min_by(|a, b| a.1.mean_m.total_cmp(&b.1.mean_m))
         .ok_or(LocateError::EmptySurvey)?;
-    let current_score = score(surveys, &union, current, field.as_ref());
     let (best, best_score) = if current_score.mean_m <= best_score.mean_m {
         (*current, current_score)
     } else {
@@ -394,6 +451,32 @@ mod tests {
             outcome.fill_dbm
         );
         assert!(outcome.change_db >= CHANGE_DB_FLOOR);
+    }
+
+    #[test]
+    fn a_sweep_scores_every_candidate_as_it_scores_alone() {
+        let surveys = [survey(0.0), survey(-2.0)];
+        let mut settings = candidates(-75.0);
+        settings.push(MatchSettings {
+            method: LocateMethod::Field,
+            params: LocateParams {
+                k: 0,
+                ..LocateParams::default()
+            },
+        });
+        let bits = |s: &TuneScore| (s.mean_m.to_bits(), s.p50_m.to_bits(), s.located, s.total);
+        // Leave-one-out on one survey, then across two.
+        for sites in [&surveys[..1], &surveys[..]] {
+            let union = union_of(sites).unwrap();
+            let field = FieldModel::fit(&union).ok();
+            let together = score(sites, &union, &settings, field.as_ref());
+            assert_eq!(together.len(), settings.len());
+            for (setting, together) in settings.iter().zip(&together) {
+                let alone = score(sites, &union, std::slice::from_ref(setting), field.as_ref());
+                assert_eq!(bits(&alone[0]), bits(together), "{setting:?}");
+            }
+            assert_eq!(together.last().unwrap().located, 0, "k = 0 locates nothing");
+        }
     }
 
     #[test]
