@@ -5,7 +5,7 @@ use serde::Serialize;
 
 use super::locate::{FALLBACK_GRID_CELL_M, locate_sweep_excluding};
 use super::sweep::{Sweep, evaluations};
-use super::{LocateParams, Survey};
+use super::{Fix, LocateParams, ReferencePoint, Survey};
 use crate::stats::{mean, percentile_linear, rmse};
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -19,6 +19,21 @@ pub struct PointError {
     pub error_m: f64,
     /// The error the fix claimed for itself (its `error_m`), before calibration.
     pub claimed_m: f64,
+}
+
+impl PointError {
+    /// How far `fix` landed from the reference point it located.
+    pub(super) fn of(point: &ReferencePoint, fix: &Fix) -> Self {
+        Self {
+            id: point.id,
+            x: point.x,
+            y: point.y,
+            est_x: fix.x,
+            est_y: fix.y,
+            error_m: fix.position().floor_distance_m(&point.position()),
+            claimed_m: fix.error_m,
+        }
+    }
 }
 
 /// Statistics over the located points; all NaN when none could be located. Percentiles
@@ -59,18 +74,7 @@ pub fn leave_one_out_sweep(survey: &Survey, settings: &[LocateParams]) -> Vec<Ev
                 |index: usize| survey_points[index].same_position(held_out.x, held_out.y);
             locate_sweep_excluding(survey, &held_out.rssi_dbm, &sweep, at_held_out)
                 .into_iter()
-                .map(|fix| {
-                    let fix = fix.ok()?;
-                    Some(PointError {
-                        id: held_out.id,
-                        x: held_out.x,
-                        y: held_out.y,
-                        est_x: fix.x,
-                        est_y: fix.y,
-                        error_m: fix.position().floor_distance_m(&held_out.position()),
-                        claimed_m: fix.error_m,
-                    })
-                })
+                .map(|fix| Some(PointError::of(held_out, &fix.ok()?)))
                 .collect()
         })
         .collect();

@@ -289,18 +289,7 @@ impl FieldModel {
                     .collect();
                 self.locate_sweep(&held_out.rssi_dbm, &sweep, &refitted)
                     .into_iter()
-                    .map(|fix| {
-                        let fix = fix.ok()?;
-                        Some(PointError {
-                            id: held_out.id,
-                            x: held_out.x,
-                            y: held_out.y,
-                            est_x: fix.x,
-                            est_y: fix.y,
-                            error_m: (fix.x - held_out.x).hypot(fix.y - held_out.y),
-                            claimed_m: fix.error_m,
-                        })
-                    })
+                    .map(|fix| Some(PointError::of(held_out, &fix.ok()?)))
                     .collect()
             })
             .collect();
