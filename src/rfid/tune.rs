@@ -220,9 +220,12 @@ fn score(
         .collect()
 }
 
+/// Located points' errors, m, with `None` for a point that could not be located.
+type Errors = Vec<Option<f64>>;
+
 /// A leave-one-out's errors, with its skipped points as `None`.
-fn errors_of(evaluation: &Evaluation) -> Vec<Option<f64>> {
-    let mut errors: Vec<Option<f64>> = evaluation.points.iter().map(|p| Some(p.error_m)).collect();
+fn errors_of(evaluation: &Evaluation) -> Errors {
+    let mut errors: Errors = evaluation.points.iter().map(|p| Some(p.error_m)).collect();
     errors.extend(std::iter::repeat_n(None, evaluation.skipped));
     errors
 }
@@ -233,7 +236,7 @@ fn cross_survey_errors(
     surveys: &[Survey],
     field_params: &[LocateParams],
     survey_params: &[LocateParams],
-) -> (Vec<Vec<Option<f64>>>, Vec<Vec<Option<f64>>>) {
+) -> (Vec<Errors>, Vec<Errors>) {
     use rayon::prelude::*;
 
     let (field_sweep, survey_sweep) = (Sweep::new(field_params), Sweep::new(survey_params));
@@ -254,7 +257,7 @@ fn cross_survey_errors(
                 .map(move |test| (train, test))
         })
         .collect();
-    let per_point: Vec<(Vec<Option<f64>>, Vec<Option<f64>>)> = pairs
+    let per_point: Vec<(Errors, Errors)> = pairs
         .par_iter()
         .flat_map_iter(|&(train, test)| {
             let fields = &fields;
