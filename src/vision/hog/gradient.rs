@@ -86,7 +86,7 @@ pub(super) fn gradient_row<I: Isa>(
     // over whole rows so that it vectorises.
     let interior_end = lane_end.min(width.saturating_sub(1));
     #[cfg(target_arch = "x86_64")]
-    if let Some(cpu) = isa.avx2_fma().filter(|_| interior_end > 8) {
+    if let Some(cpu) = isa.avx2_fma().filter(|_| interior_end > 16) {
         x86_64::rgb_interior(cpu, row, prev, next, interior_end, dx, dy);
     } else if interior_end > 1 {
         rgb_interior_planes(image, [y_prev, y, y_next], interior_end, planes, dx, dy);
@@ -253,11 +253,11 @@ mod tests {
         let Some(cpu) = Avx2Fma::detect() else {
             return;
         };
-        // Values 0..4 make equal channel magnitudes common; widths 9..41 cover every tail
-        // length of the 8-pixel groups and of OpenCV's 4-lane loop.
+        // Values 0..4 make equal channel magnitudes common; widths 9..57 cover every tail
+        // length of the 16-pixel groups and of OpenCV's 4-lane loop.
         let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
         let mut planes = PlanarRows::default();
-        for w in 9..41 {
+        for w in 9..57 {
             let data: Vec<u8> = (0..w * 4 * 3).map(|_| rng.gen_range(0..4)).collect();
             let image = ImageRef::new(w, 4, 3, &data).unwrap();
             planes.reset(w);
