@@ -200,7 +200,7 @@ fn block_grid_impl<I: Isa>(
                 }
                 let slot = &s.ring[slot_start..slot_start + slot_len];
                 let out = grid.row_mut(block_row);
-                finish_block_row(slot, &layout, kernel.cells, bins, padded_len, out);
+                finish_block_row(isa, slot, &layout, kernel.cells, bins, padded_len, out);
             }
         }
     }

@@ -44,6 +44,11 @@ impl TileLayout {
         }
     }
 
+    /// The paper's tiles: two (k) by two cell columns, 4 lanes per bin.
+    pub(super) fn is_paper(&self) -> bool {
+        self.reach == 2 && self.cells_x == 2 && self.tile_stride == 4
+    }
+
     /// Per phase, the weight of each (k, cell column) lane (zero where there is no tap).
     pub(super) fn phase_weights(&self, kernel: &BlockKernel, out: &mut Vec<f32>) {
         out.clear();
@@ -161,7 +166,8 @@ pub(super) fn vertical_pass<I: Isa>(
 /// OpenCV's in-block order, folding bin `bins` into bin 0, and L2-Hys normalises it. Inlined
 /// so that the AVX2 build of `block_grid` gets AVX2 normalisation.
 #[inline(always)]
-pub(super) fn finish_block_row(
+pub(super) fn finish_block_row<I: Isa>(
+    isa: I,
     slot: &[f32],
     layout: &TileLayout,
     cells: (usize, usize),
@@ -169,6 +175,16 @@ pub(super) fn finish_block_row(
     padded_len: usize,
     out: &mut [f32],
 ) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(cpu) = isa
+        .avx2_fma()
+        .filter(|_| layout.is_paper() && cells == (2, 2) && bins == 9)
+    {
+        x86_64::finish_block_row(cpu, slot, layout, padded_len, out);
+        return;
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = isa;
     // The paper's layout gets fixed-size loops.
     if bins == 9 && layout.tile_stride == 4 {
         finish_block_row_sized::<9, 4>(slot, layout, cells, bins, padded_len, out);
@@ -177,7 +193,9 @@ pub(super) fn finish_block_row(
     }
 }
 
-/// [`finish_block_row`] for `BINS` bins and `STRIDE` lanes (0: read them at run time).
+/// [`finish_block_row`] for `BINS` bins and `STRIDE` lanes (0: read them at run time). Each
+/// sum adds the tiles in order, and the wrapped bin's votes are summed apart before they are
+/// folded into bin 0, as the AVX2 kernel does.
 #[inline(always)]
 fn finish_block_row_sized<const BINS: usize, const STRIDE: usize>(
     slot: &[f32],
@@ -199,17 +217,19 @@ fn finish_block_row_sized<const BINS: usize, const STRIDE: usize>(
         let block = &mut stored[..block_len];
         for cy in 0..cells_y {
             let plane = &slot[cy * plane_len..(cy + 1) * plane_len];
-            // Block column `col` gets offset `phase + k * step` from tile `col + k`.
-            for k in 0..layout.reach {
-                let tile = &plane[(col + k) * tile_len..][..tile_len];
-                for cx in 0..cells_x {
+            for cx in 0..cells_x {
+                let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
+                let mut wrapped = 0.0;
+                // Block column `col` gets offset `phase + k * step` from tile `col + k`.
+                for k in 0..layout.reach {
+                    let tile = &plane[(col + k) * tile_len..][..tile_len];
                     let lane = k * cells_x + cx;
-                    let dst = &mut block[(cx * cells_y + cy) * bins..][..bins];
                     for (b, d) in dst.iter_mut().enumerate() {
                         *d += tile[b * stride + lane];
                     }
-                    dst[0] += tile[bins * stride + lane];
+                    wrapped += tile[bins * stride + lane];
                 }
+                dst[0] += wrapped;
             }
         }
         l2_hys(stored, block_len);

@@ -7,7 +7,7 @@ mod passes;
 mod votes;
 
 pub(super) use gradient::rgb_interior;
-pub(super) use passes::horizontal_pass;
+pub(super) use passes::{finish_block_row, horizontal_pass};
 pub(super) use votes::orientation_votes;
 
 use super::kernel::BlockKernel;
