@@ -20,7 +20,9 @@ pub struct BlockGrid {
 }
 
 impl BlockGrid {
-    /// Shapes the grid for `dims` (columns, rows) zeroed blocks, keeping the allocation.
+    /// Shapes the grid for `dims` (columns, rows) blocks, keeping the allocation. The values
+    /// are left as they were (not zeroed: that is a pass over the grid of its own): whoever
+    /// fills the grid writes every float of every row, padding included.
     pub(crate) fn reset(
         &mut self,
         step: (usize, usize),
@@ -34,7 +36,6 @@ impl BlockGrid {
         self.block_len = block_len;
         self.padded_len = padded_block_len(block_len);
         self.image_size = image_size;
-        self.values.clear();
         self.values.resize(cols * rows * self.padded_len, 0.0);
     }
 

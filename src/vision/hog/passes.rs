@@ -163,7 +163,8 @@ pub(super) fn vertical_pass<I: Isa>(
 }
 
 /// Gathers each block of a finished block row from its tiles (see [`TileLayout`]) into
-/// OpenCV's in-block order, folding bin `bins` into bin 0, and L2-Hys normalises it. Inlined
+/// OpenCV's in-block order, folding bin `bins` into bin 0, and L2-Hys normalises it; every
+/// float of `out` is written, the padding with zeros. Inlined
 /// so that the AVX2 build of `block_grid` gets AVX2 normalisation.
 #[inline(always)]
 pub(super) fn finish_block_row<I: Isa>(
@@ -214,6 +215,7 @@ fn finish_block_row_sized<const BINS: usize, const STRIDE: usize>(
     let (tile_len, plane_len) = (layout.tile_len, layout.tiles * layout.tile_len);
     let block_len = cells_x * cells_y * bins;
     for (col, stored) in out.chunks_exact_mut(padded_len).enumerate() {
+        stored.fill(0.0);
         let block = &mut stored[..block_len];
         for cy in 0..cells_y {
             let plane = &slot[cy * plane_len..(cy + 1) * plane_len];

@@ -133,6 +133,7 @@ fn finish_block_row_avx2(slot: &[f32], layout: &TileLayout, padded_len: usize, o
                 cell[8] = bin8[cx];
             }
         }
+        stored[CELLS * CELLS * BINS..].fill(0.0);
         l2_hys(stored, CELLS * CELLS * BINS);
     }
 }
