@@ -4,7 +4,8 @@
 //! Per pyramid level, one gradient/histogram pass ([`block_grid`](super::hog::block_grid))
 //! serves every detector. A window's score is a sum over its block rows of one contiguous dot
 //! product each: the weights are re-laid out once per call so that the window's blocks of one
-//! grid row line up with them.
+//! grid row line up with them. The AVX2 kernel instead scores each block once against every
+//! (window block, detector) it can be in, and sums a window's partial scores.
 //!
 //! `score` scores every window of a level (its AVX2 kernel is in `x86_64`), `scan` slides the
 //! windows over one scale or the pyramid, and `mining` collects hard negatives for training.
@@ -27,7 +28,7 @@ use super::image::{ImageBuf, ImageRef};
 use super::pyramid::{self, FastScratch, ResizeScratch};
 use super::svm::LinearSvm;
 use crate::geometry::PixelRect;
-use score::PackedDetector;
+use score::PackedDetectors;
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DetectOptions {
@@ -131,7 +132,7 @@ pub struct DetectScratch {
     anchor_images: [ImageBuf; 2],
     anchor: BlockGrid,
     fast: FastScratch,
-    packed: Vec<PackedDetector>,
+    packed: PackedDetectors,
     descriptor: Vec<f32>,
 }
 
@@ -154,12 +155,7 @@ fn prepare(
             });
         }
     }
-    scratch
-        .packed
-        .resize_with(detectors.len(), PackedDetector::default);
-    for (packed, svm) in scratch.packed.iter_mut().zip(detectors) {
-        packed.pack(svm, params);
-    }
+    scratch.packed.pack(detectors, params);
     let region = region.clip(image.width() as u32, image.height() as u32);
     if region.w < params.window.0 as i32 || region.h < params.window.1 as i32 {
         return Ok(None);

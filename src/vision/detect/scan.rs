@@ -1,6 +1,6 @@
 //! Sliding the window: one scale (`detect`) and the pyramid (`detectMultiScale`).
 
-use super::score::{LevelHit, PackedDetector, score_windows};
+use super::score::{LevelHit, PackedDetectors, score_windows};
 use super::{DetectOptions, DetectScratch, PyramidMode, prepare};
 use crate::geometry::PixelRect;
 use crate::vision::error::VisionError;
@@ -37,7 +37,7 @@ pub fn detect_single_scale(
         &scratch.grid,
         params,
         options.win_stride,
-        &scratch.packed,
+        &mut scratch.packed,
         options.hit_threshold,
         &mut |hit| {
             out[hit.detector].push(Detection {
@@ -298,7 +298,7 @@ fn report_level(
     level: &Level,
     params: &HogParams,
     options: &DetectOptions,
-    packed: &[PackedDetector],
+    packed: &mut PackedDetectors,
     found: &mut Vec<LevelHit>,
     on_hit: &mut dyn FnMut(&LevelContext<'_>, (usize, Detection)),
 ) {

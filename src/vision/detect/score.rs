@@ -35,6 +35,55 @@ impl PackedDetector {
     }
 }
 
+/// All the detectors of a call, laid out for both scoring kernels, with the AVX2 kernel's
+/// buffers.
+#[derive(Debug, Clone, Default)]
+pub(super) struct PackedDetectors {
+    /// Per detector, for the portable kernel.
+    pub(super) each: Vec<PackedDetector>,
+    /// For the AVX2 kernel, which scores every block against every (window block, detector)
+    /// at once: weight `f` of window block `(kx, ky)` of detector `d` is at
+    /// `f * stride + (ky * nbx + kx) * count + d`, the rest zero.
+    pub(super) by_feature: Vec<f32>,
+    /// A multiple of 8 that leaves 4 readable floats from each detector group's start.
+    pub(super) stride: usize,
+    /// The AVX2 kernel's partial scores of the block rows in flight, `stride` per block.
+    pub(super) partials: Vec<f32>,
+    /// The AVX2 kernel's offsets of a window's blocks' partial scores in `partials`.
+    pub(super) block_offsets: Vec<usize>,
+}
+
+impl PackedDetectors {
+    pub(super) fn pack(&mut self, detectors: &[&LinearSvm], params: &HogParams) {
+        self.each
+            .resize_with(detectors.len(), PackedDetector::default);
+        for (packed, svm) in self.each.iter_mut().zip(detectors) {
+            packed.pack(svm, params);
+        }
+        let (nbx, nby) = params.blocks_per_window();
+        let (len, count) = (params.block_len(), detectors.len());
+        self.stride = ((nbx * nby - 1) * count + count.next_multiple_of(4)).next_multiple_of(8);
+        self.by_feature.clear();
+        self.by_feature.resize(len * self.stride, 0.0);
+        for (d, svm) in detectors.iter().enumerate() {
+            for ky in 0..nby {
+                for kx in 0..nbx {
+                    // The descriptor lists blocks column by column.
+                    let start = (kx * nby + ky) * len;
+                    let group = (ky * nbx + kx) * count + d;
+                    for (f, &w) in svm.weights[start..start + len].iter().enumerate() {
+                        self.by_feature[f * self.stride + group] = w;
+                    }
+                }
+            }
+        }
+    }
+
+    pub(super) fn len(&self) -> usize {
+        self.each.len()
+    }
+}
+
 /// A raw hit at one level, in that level's pixels.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct LevelHit {
@@ -95,7 +144,7 @@ pub(super) fn score_windows(
     grid: &BlockGrid,
     params: &HogParams,
     win_stride: (usize, usize),
-    packed: &[PackedDetector],
+    packed: &mut PackedDetectors,
     threshold: f32,
     hits: &mut impl FnMut(LevelHit),
 ) {
@@ -104,7 +153,7 @@ pub(super) fn score_windows(
         x86_64::score_windows(cpu, grid, params, win_stride, packed, threshold, hits);
         return;
     }
-    score_windows_impl::<Portable>(grid, params, win_stride, packed, threshold, hits);
+    score_windows_impl::<Portable>(grid, params, win_stride, &packed.each, threshold, hits);
 }
 
 /// The portable scoring loop: two detectors at a time, 8 partial sums each.
@@ -217,7 +266,8 @@ mod tests {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
         let params = HogParams::PAPER;
         // Widths with an odd and an even number of windows per row, strides on and off the
-        // block grid, one to three detectors (a detector pair and a lone one).
+        // block grid (partial scores of blocks no window uses), one to three detectors (weight
+        // groups of 4, 7 and 11 vectors).
         for (w, h, stride) in [(88, 96, (8, 8)), (96, 104, (8, 8)), (61, 90, (4, 4))] {
             let data: Vec<u8> = (0..w * h).map(|_| rng.r#gen()).collect();
             let image = ImageRef::new(w, h, 1, &data).unwrap();
@@ -225,18 +275,15 @@ mod tests {
             let step = params.grid_step(stride);
             hog::block_grid(image, &params, step, &mut HogScratch::default(), &mut grid).unwrap();
             for count in 1..=3 {
-                let packed: Vec<PackedDetector> = (0..count)
-                    .map(|_| {
-                        let svm = LinearSvm {
-                            weights: (0..972).map(|_| rng.gen_range(-1.0..1.0)).collect(),
-                            bias: rng.gen_range(-1.0..1.0),
-                        };
-                        let mut p = PackedDetector::default();
-                        p.pack(&svm, &params);
-                        p
+                let svms: Vec<LinearSvm> = (0..count)
+                    .map(|_| LinearSvm {
+                        weights: (0..972).map(|_| rng.gen_range(-1.0..1.0)).collect(),
+                        bias: rng.gen_range(-1.0..1.0),
                     })
                     .collect();
-                let run = |simd: bool| {
+                let mut packed = PackedDetectors::default();
+                packed.pack(&svms.iter().collect::<Vec<_>>(), &params);
+                let mut run = |simd: bool| {
                     let mut out = Vec::new();
                     let mut push = |hit: LevelHit| out.push(hit);
                     if simd {
@@ -245,7 +292,7 @@ mod tests {
                             &grid,
                             &params,
                             stride,
-                            &packed,
+                            &mut packed,
                             f32::MIN,
                             &mut push,
                         );
@@ -254,7 +301,7 @@ mod tests {
                             &grid,
                             &params,
                             stride,
-                            &packed,
+                            &packed.each,
                             f32::MIN,
                             &mut push,
                         );
