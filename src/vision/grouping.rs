@@ -71,18 +71,22 @@ fn partition(rects: &[PixelRect], eps: f64) -> (Vec<usize>, usize) {
         i
     }
     // The partition does not depend on the order pairs are visited in. Visiting by left edge,
-    // a rectangle similar to `a` lies within eps * (a.w + a.h) / 2 of it in x (the similarity
-    // radius uses the smaller sides), so each scan can stop early.
-    let mut by_x: Vec<usize> = (0..n).collect();
-    by_x.sort_by_key(|&i| rects[i].x);
-    for (k, &i) in by_x.iter().enumerate() {
-        let reach = eps * f64::from(rects[i].w + rects[i].h) * 0.5;
-        for &j in &by_x[k + 1..] {
-            if f64::from(rects[j].x - rects[i].x) > reach {
+    // a rectangle similar to `a` lies within eps * (a.w + a.h) / 2 of it in x and in y (the
+    // similarity radius uses the smaller sides), so each scan can stop early and most
+    // rectangles in it fail a cheap integer test on the top edge. The rectangles are copied
+    // in scan order so that the scan reads them in sequence.
+    let mut by_x: Vec<(i32, usize)> = rects.iter().map(|r| r.x).zip(0..n).collect();
+    by_x.sort_unstable();
+    let sorted: Vec<PixelRect> = by_x.iter().map(|&(_, i)| rects[i]).collect();
+    for (k, a) in sorted.iter().enumerate() {
+        // Whole pixels within the radius (edges are whole numbers).
+        let reach = (eps * f64::from(a.w + a.h) * 0.5).floor() as i32;
+        for (b, &(_, j)) in sorted[k + 1..].iter().zip(&by_x[k + 1..]) {
+            if b.x - a.x > reach {
                 break;
             }
-            if similar(&rects[i], &rects[j], eps) {
-                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+            if (b.y - a.y).abs() <= reach && similar(a, b, eps) {
+                let (ri, rj) = (root(&mut parent, by_x[k].1), root(&mut parent, j));
                 if ri != rj {
                     parent[ri.max(rj)] = ri.min(rj);
                 }
