@@ -175,7 +175,7 @@ pub(super) fn resize_impl<I: Isa>(
         let top = &s.lines[if s.line_rows[0] == rows[0] { 0 } else { 1 }];
         let bottom = &s.lines[if s.line_rows[0] == rows[1] { 0 } else { 1 }];
         let out_row = &mut out[dy * line_len..(dy + 1) * line_len];
-        vertical_line(top, bottom, wy, out_row);
+        vertical_line(isa, top, bottom, wy, out_row);
     }
 }
 
@@ -233,12 +233,26 @@ fn horizontal_line<const CN: usize, I: Isa>(
     }
 }
 
-/// Blends two 8.8 lines with an 8-bit weight and rounds the 16.16 result to 8 bits.
+/// Blends two 8.8 lines with an 8-bit weight and rounds the 16.16 result to 8 bits; with AVX2,
+/// 32 values at a time.
 #[inline(always)]
-fn vertical_line(top: &[u32], bottom: &[u32], w1: u32, out: &mut [u8]) {
+fn vertical_line<I: Isa>(isa: I, top: &[u32], bottom: &[u32], w1: u32, out: &mut [u8]) {
+    #[cfg(target_arch = "x86_64")]
+    let done = isa
+        .avx2_fma()
+        .map_or(0, |cpu| x86_64::vertical_line(cpu, top, bottom, w1, out));
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = {
+        let _ = isa;
+        0
+    };
     let w0 = COEFF_ONE - w1;
     const HALF: u32 = 1 << (2 * COEFF_BITS - 1);
-    for ((o, &a), &b) in out.iter_mut().zip(top).zip(bottom) {
+    let rest = out[done..]
+        .iter_mut()
+        .zip(&top[done..])
+        .zip(&bottom[done..]);
+    for ((o, &a), &b) in rest {
         *o = ((a * w0 + b * w1 + HALF) >> (2 * COEFF_BITS)).min(255) as u8;
     }
 }
