@@ -325,7 +325,8 @@ pub fn process_frame(
 }
 
 /// The world position of a detection: its depth pixels when there are enough, else the floor
-/// point under the window's bottom centre, refined. `None` when depth shows that what stands on
+/// point under the object's foot (where the window's middle turns from the object's colours to
+/// the floor's, or the refined window's bottom edge). `None` when depth shows that what stands on
 /// the window's foot is too short to be the object (a chair whose black back fooled the
 /// detector). Its depth and search work are added to `timings`.
 #[allow(clippy::too_many_arguments)]
@@ -388,9 +389,17 @@ fn back_project(
         bbox
     };
     let u = f64::from(window.x) + f64::from(window.w) / 2.0;
-    let foot = camera.floor_point(u, f64::from(window.bottom()))?;
+    let foot_row = crate::vision::foot_row(frame.rgb, window).unwrap_or(window.bottom());
+    let foot = camera.floor_point(u, f64::from(foot_row))?;
+    // The lowest point seen is the near edge of the object's base, half its thickness in front
+    // of its axis when it faces the camera (and no nearer to its axis when its rounded base
+    // stands edge on).
+    let eye = camera.pose.camera_centre_world();
+    let toward = nalgebra::Vector2::new(foot.x - eye.x, foot.y - eye.y);
+    let range = toward.norm().max(f64::EPSILON);
+    let axis_point = nalgebra::Vector2::new(foot.x, foot.y) + toward / range * axis.face_on_m;
     Some(WorldFix {
-        position: Position::new(foot.x, foot.y, 0.0),
+        position: Position::new(axis_point.x, axis_point.y, 0.0),
         error_m: (target.size.width_m / 12f64.sqrt()).hypot(FLOOR_INTERSECTION_ERROR_M),
         source: FixSource::Rgb,
     })

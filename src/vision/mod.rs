@@ -13,6 +13,7 @@ mod cpu;
 pub mod depth;
 pub mod detect;
 pub mod error;
+pub mod foot;
 pub mod grouping;
 pub mod hog;
 pub mod image;
@@ -27,6 +28,7 @@ pub use detect::{
     detect_multiscale_where, detect_single_scale,
 };
 pub use error::VisionError;
+pub use foot::foot_row;
 pub use grouping::{Detection, Grouping};
 pub use hog::{BlockGrid, HogDescriptors, HogParams, HogScratch};
 pub use image::{ImageBuf, ImageRef, LoadedImage};
