@@ -1,7 +1,8 @@
 //! Replays Table II's fused pipeline over many seeds with each seed's detector trained once and
 //! cached, so that a change to fusion (not to training) is judged on the held-out seeds in
-//! seconds rather than the full eval's half hour. Prints a row per seed, the aggregate, and every
-//! frame the fused pipeline got wrong or missed.
+//! minutes rather than the full eval's half hour. Prints a row per seed, the aggregate, and every
+//! frame the fused pipeline got wrong or missed, then the table `tagsight eval --seeds` writes
+//! (RFID only, RGB only and fused; also saved as `seeds-MODE.md` in the cache).
 //!
 //! `cargo run --release --example fusion_replay -- 11-30 [CACHE_DIR] [exact|fast]`
 //!
@@ -16,7 +17,8 @@ use rayon::prelude::*;
 
 use tagsight::eval::localization::{self, Table2Setup};
 use tagsight::eval::metrics::FrameVerdict;
-use tagsight::eval::seeds::parse_seed_list;
+use tagsight::eval::seeds::{self, SeedRow, SeedsReport, parse_seed_list};
+use tagsight::eval::summary;
 use tagsight::eval::{self, EvalOptions, FrameRecord};
 use tagsight::fusion::pipeline::ObjectDetector;
 use tagsight::stats::rmse;
@@ -64,6 +66,7 @@ fn main() {
         .expect("the pyramid mode is exact or fast");
     std::fs::create_dir_all(&cache).unwrap();
 
+    let started = std::time::Instant::now();
     let per_seed: Vec<(u64, Vec<FrameRecord>)> = seeds
         .par_iter()
         .map(|&seed| (seed, records_for(seed, &cache, pyramid)))
@@ -168,6 +171,19 @@ fn main() {
             );
         }
     }
+    let rows: Vec<SeedRow> = per_seed
+        .iter()
+        .map(|(seed, records)| {
+            SeedRow::from_frames(*seed, records, &summary::table2(records, 0.0, 1.0), 0.0)
+        })
+        .collect();
+    let table = seeds::markdown(&SeedsReport::new(
+        rows,
+        started.elapsed().as_secs_f64(),
+        rayon::current_num_threads(),
+    ));
+    println!("\n{table}");
+    std::fs::write(cache.join(format!("seeds-{}.md", pyramid.as_str())), table).unwrap();
     let out = cache.join(format!("records-{}.json", pyramid.as_str()));
     std::fs::write(&out, serde_json::to_string(&per_seed).unwrap()).unwrap();
     eprintln!("records: {}", out.display());

@@ -172,7 +172,21 @@ pub struct SeedRow {
 
 impl SeedRow {
     pub fn from_report(report: &Report) -> Self {
-        let frames = &report.frames;
+        Self::from_frames(
+            report.seed,
+            &report.frames,
+            &report.table2,
+            report.stage_seconds.total,
+        )
+    }
+
+    /// The row of a seed whose frames were run (and summed up in `table2`) in `seconds`.
+    pub fn from_frames(
+        seed: u64,
+        frames: &[super::FrameRecord],
+        table2: &super::summary::Table2,
+        seconds: f64,
+    ) -> Self {
         let rfid = frames.iter().filter_map(|r| r.rfid.map(|e| e.error_m));
         let found = |mode: fn(&super::FrameRecord) -> &super::records::ModeRecord| {
             frames
@@ -180,15 +194,14 @@ impl SeedRow {
                 .filter_map(|r| mode(r).found.map(|f| f.estimate.error_m))
                 .collect::<Vec<_>>()
         };
-        let table2 = &report.table2;
         Self::new(
-            report.seed,
+            seed,
             ModeRow::new(rfid.collect(), table2.rfid.counts),
             ModeRow::new(found(|r| &r.rgb), table2.rgb.counts),
             ModeRow::new(found(|r| &r.fused), table2.fused.counts),
             table2.fused.time_median_ms,
             table2.fused_details.miss_causes.clone(),
-            report.stage_seconds.total,
+            seconds,
         )
     }
 

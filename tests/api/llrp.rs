@@ -159,7 +159,9 @@ async fn an_llrp_reader_locates_a_tag_and_its_device_survives_the_reader_dying()
     let resumed = app.get_ok(&device_path).await;
     assert_eq!(resumed["last_error"], Value::Null, "{resumed}");
 
-    // A restart closes the session cleanly and the new server connects at start.
+    // A restart closes the session cleanly and the new server connects at start. Its first
+    // batch waits for the site's runtime (loaded from the store, the survey's leave-one-out
+    // run), which can take seconds in a debug build while the other tests load the machine.
     tokio::time::timeout(Duration::from_secs(10), app.restart())
         .await
         .expect("the server restarts");
@@ -167,7 +169,7 @@ async fn an_llrp_reader_locates_a_tag_and_its_device_survives_the_reader_dying()
         &app,
         &device_path,
         "connected after the restart",
-        Duration::from_secs(10),
+        Duration::from_secs(30),
         |d| d["status"] == "connected" && d["reads_total"].as_u64() > Some(0),
     )
     .await;
