@@ -67,10 +67,14 @@ fn main() {
     std::fs::create_dir_all(&cache).unwrap();
 
     let started = std::time::Instant::now();
-    let per_seed: Vec<(u64, Vec<FrameRecord>)> = seeds
+    let (per_seed, seconds): (Vec<(u64, Vec<FrameRecord>)>, Vec<f64>) = seeds
         .par_iter()
-        .map(|&seed| (seed, records_for(seed, &cache, pyramid)))
-        .collect();
+        .map(|&seed| {
+            let started = std::time::Instant::now();
+            let records = records_for(seed, &cache, pyramid);
+            ((seed, records), started.elapsed().as_secs_f64())
+        })
+        .unzip();
 
     let (mut tp, mut fp, mut fn_) = (0, 0, 0);
     let mut rmses = Vec::new();
@@ -171,10 +175,12 @@ fn main() {
             );
         }
     }
+    // The table's rows need neither delta nor the claimed-error scale that `table2` also sums.
     let rows: Vec<SeedRow> = per_seed
         .iter()
-        .map(|(seed, records)| {
-            SeedRow::from_frames(*seed, records, &summary::table2(records, 0.0, 1.0), 0.0)
+        .zip(&seconds)
+        .map(|((seed, records), &seconds)| {
+            SeedRow::from_frames(*seed, records, &summary::table2(records, 0.0, 1.0), seconds)
         })
         .collect();
     let table = seeds::markdown(&SeedsReport::new(

@@ -843,6 +843,46 @@ mod tests {
         }
     }
 
+    /// Without depth, the fix is the floor where the object gives way to the floor in the
+    /// image, not the window's bottom edge (here 6 rows low, 0.1 m of floor nearer), and the
+    /// axis lies half the object's thickness behind that near edge.
+    #[test]
+    fn a_floor_fix_stands_where_the_object_meets_the_floor_not_at_the_windows_edge() {
+        let (camera, target, window) = standing_window();
+        let floor = camera.floor_in_camera();
+        let detector = blank_detector();
+        let near_edge = nalgebra::Point3::new(3.0, 1.2, 0.0);
+        let foot_row = camera.project_world(&near_edge).unwrap().y.round() as usize;
+        let mut pixels = vec![150u8; 640 * 480];
+        pixels[..foot_row * 640].fill(40);
+        let holes = vec![0u16; 640 * 480];
+        let frame = FrameData {
+            rgb: ImageRef::new(640, 480, 1, &pixels).unwrap(),
+            depth: Some(DepthView::new(640, 480, &holes, 0.001).unwrap()),
+        };
+        let low = PixelRect::new(window.x, window.y + 6, window.w, window.h);
+        let hit = Detection {
+            rect: low,
+            score: 1.0,
+        };
+        let fix = back_project(
+            &camera,
+            &frame,
+            &floor,
+            &target,
+            &detector,
+            hit,
+            false,
+            &mut Scratch::default(),
+            &mut StageTimings::default(),
+        )
+        .expect("a floor fix");
+        assert_eq!(fix.source, FixSource::Rgb);
+        // The camera looks along +x from (-0.6, 1.2): the axis is 0.05 m beyond the near edge.
+        let error = (fix.position.x - 3.05).hypot(fix.position.y - 1.2);
+        assert!(error < 0.03, "{:?} is {error:.3} m off", fix.position);
+    }
+
     /// An edge-on object's depth box (a tenth as wide as tall) gets room for the whole window
     /// around it, context above included; a box already wider keeps its own extent.
     #[test]

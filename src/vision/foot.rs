@@ -31,6 +31,8 @@ const VARIANCE_FLOOR: f64 = 16.0;
 struct ColourModel {
     mean: [f64; 3],
     variance: [f64; 3],
+    /// Sum of the channels' log-variances, the part of [`ColourModel::cost`] no pixel changes.
+    log_spread: f64,
     channels: usize,
 }
 
@@ -58,12 +60,14 @@ impl ColourModel {
         let mut model = Self {
             mean: [0.0; 3],
             variance: [0.0; 3],
+            log_spread: 0.0,
             channels,
         };
         for c in 0..channels {
             let mean = sum[c] / n as f64;
             model.mean[c] = mean;
             model.variance[c] = (square[c] / n as f64 - mean * mean).max(0.0) + VARIANCE_FLOOR;
+            model.log_spread += model.variance[c].ln();
         }
         Some(model)
     }
@@ -71,12 +75,13 @@ impl ColourModel {
     /// Squared distance of `pixel` in units of this model's spread, plus the log of its
     /// spread (a Gaussian's negative log-likelihood, up to constants).
     fn cost(&self, pixel: &[u8]) -> f64 {
-        (0..self.channels)
+        let distance: f64 = (0..self.channels)
             .map(|c| {
                 let d = f64::from(pixel[c]) - self.mean[c];
-                d * d / self.variance[c] + self.variance[c].ln()
+                d * d / self.variance[c]
             })
-            .sum()
+            .sum();
+        distance + self.log_spread
     }
 }
 
@@ -129,23 +134,19 @@ pub fn foot_row(image: ImageRef<'_>, window: PixelRect) -> Option<i32> {
 
     // The step from object to floor that leaves the fewest rows' pixels on the wrong side.
     let shares: Vec<f64> = (object_rows.1..floor_rows.0).map(object_share).collect();
-    let floor_like_above: Vec<f64> = std::iter::once(0.0)
-        .chain(shares.iter().scan(0.0, |sum, share| {
-            *sum += 1.0 - share;
-            Some(*sum)
-        }))
-        .collect();
-    let total_object: f64 = shares.iter().sum();
-    let mut object_below = total_object;
+    // Boundary k: rows 0..k are the object, k.. the floor.
+    let mut floor_like_above = 0.0;
+    let mut object_like_below: f64 = shares.iter().sum();
     let mut best = (f64::INFINITY, 0usize);
-    for (k, above) in floor_like_above.iter().enumerate() {
-        if k > 0 {
-            object_below -= shares[k - 1];
-        }
-        let misfit = above + object_below;
+    for k in 0..=shares.len() {
+        let misfit = floor_like_above + object_like_below;
         let nearer_the_edge = (k as i32 - slack).abs() < (best.1 as i32 - slack).abs();
         if misfit < best.0 - 1e-9 || (misfit <= best.0 + 1e-9 && nearer_the_edge) {
             best = (misfit, k);
+        }
+        if let Some(share) = shares.get(k) {
+            floor_like_above += 1.0 - share;
+            object_like_below -= share;
         }
     }
     (best.0 <= MAX_STEP_MISFIT * shares.len() as f64).then_some(object_rows.1 + best.1 as i32)
