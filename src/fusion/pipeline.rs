@@ -807,13 +807,32 @@ mod tests {
         );
     }
 
+    /// [`back_project`] of `hit` by a detector that scores nothing, with fresh buffers and no
+    /// refinement of the window.
+    fn unrefined_fix(
+        camera: &Camera,
+        frame: &FrameData<'_>,
+        target: &Target<'_>,
+        hit: Detection,
+    ) -> Option<WorldFix> {
+        back_project(
+            camera,
+            frame,
+            &camera.floor_in_camera(),
+            target,
+            &blank_detector(),
+            hit,
+            false,
+            &mut Scratch::default(),
+            &mut StageTimings::default(),
+        )
+    }
+
     /// Only an object that returns no depth is placed by the floor under its window: a window
     /// whose core is measured, with no depth fix that fits it, frames something else.
     #[test]
     fn a_floor_fix_needs_a_hole_where_the_object_is() {
         let (camera, target, window) = standing_window();
-        let floor = camera.floor_in_camera();
-        let detector = blank_detector();
         let pixels = vec![90u8; 640 * 480];
         let hit = Detection {
             rect: window,
@@ -828,17 +847,7 @@ mod tests {
                 rgb: ImageRef::new(640, 480, 1, &pixels).unwrap(),
                 depth: Some(DepthView::new(640, 480, depth, 0.001).unwrap()),
             };
-            let fix = back_project(
-                &camera,
-                &frame,
-                &floor,
-                &target,
-                &detector,
-                hit,
-                false,
-                &mut Scratch::default(),
-                &mut StageTimings::default(),
-            );
+            let fix = unrefined_fix(&camera, &frame, &target, hit);
             assert_eq!(fix.map(|f| f.source), expected);
         }
     }
@@ -849,8 +858,6 @@ mod tests {
     #[test]
     fn a_floor_fix_stands_where_the_object_meets_the_floor_not_at_the_windows_edge() {
         let (camera, target, window) = standing_window();
-        let floor = camera.floor_in_camera();
-        let detector = blank_detector();
         let near_edge = nalgebra::Point3::new(3.0, 1.2, 0.0);
         let foot_row = camera.project_world(&near_edge).unwrap().y.round() as usize;
         let mut pixels = vec![150u8; 640 * 480];
@@ -865,18 +872,7 @@ mod tests {
             rect: low,
             score: 1.0,
         };
-        let fix = back_project(
-            &camera,
-            &frame,
-            &floor,
-            &target,
-            &detector,
-            hit,
-            false,
-            &mut Scratch::default(),
-            &mut StageTimings::default(),
-        )
-        .expect("a floor fix");
+        let fix = unrefined_fix(&camera, &frame, &target, hit).expect("a floor fix");
         assert_eq!(fix.source, FixSource::Rgb);
         // The camera looks along +x from (-0.6, 1.2): the axis is 0.05 m beyond the near edge.
         let error = (fix.position.x - 3.05).hypot(fix.position.y - 1.2);
