@@ -57,6 +57,7 @@ fn record(index: usize, rfid_error_m: f64, rgb: ModeRecord, fused: ModeRecord) -
         y: 1.0,
         yaw_deg: if index % 2 == 0 { 0.0 } else { 90.0 },
         view: "side",
+        off_angle_deg: 90.0,
         observable: true,
         truth_bbox: Some(SIDE_VIEW),
         visible_fraction: 1.0,

@@ -49,6 +49,8 @@ pub struct FrameRecord {
     pub y: f64,
     pub yaw_deg: f64,
     pub view: &'static str,
+    /// Angle between the object's front and the direction to the camera, 0 to 180 degrees.
+    pub off_angle_deg: f64,
     pub observable: bool,
     pub truth_bbox: Option<PixelRect>,
     pub visible_fraction: f64,

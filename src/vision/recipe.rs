@@ -22,7 +22,7 @@ use super::hog::HogParams;
 use super::image::{ImageBuf, ImageRef};
 use super::object_detector::{ObjectDetector, PlattScaling, default_detect_options};
 use super::pyramid::{ResizeScratch, resize_linear_exact};
-use super::svm::{self, TrainOptions};
+use super::svm::{self, LinearSvm, TrainOptions};
 use super::training::{DetectorTrainOptions, GroupedSet, TrainedDetector, train_detector_grouped};
 use crate::geometry::PixelRect;
 
@@ -209,7 +209,20 @@ pub fn train_object_detector(
     };
     let (frontal, side) = rayon::join(|| view(frontal), || view(side));
     let ((frontal, mut scores), (side, side_scores)) = (frontal?, side?);
-    scores.extend(side_scores);
+    // The two SVMs' margins mean different things (a side view fills a tenth of its window, a
+    // frontal one most of it), so each view is calibrated on its own held-out scores and the
+    // side SVM is mapped onto the frontal one's scale: then one threshold and one calibration
+    // serve both, and their windows compete on probability.
+    let to_frontal_scale = match (PlattScaling::fit(&scores), PlattScaling::fit(&side_scores)) {
+        (Some(frontal_fit), Some(side_fit)) => ScoreMap::between(side_fit, frontal_fit),
+        _ => None,
+    }
+    .unwrap_or(ScoreMap::IDENTITY);
+    scores.extend(
+        side_scores
+            .iter()
+            .map(|&(score, is_object)| (to_frontal_scale.apply(score), is_object)),
+    );
     let hit_threshold = best_f1_threshold(&scores);
     let calibration = PlattScaling::fit(&scores);
     let held_out = held_out_at(&scores, hit_threshold);
@@ -219,7 +232,7 @@ pub fn train_object_detector(
         detector: ObjectDetector {
             params: *params,
             frontal: frontal.svm.clone(),
-            side: side.svm.clone(),
+            side: to_frontal_scale.svm(&side.svm),
             options: detect,
             calibration,
         },
@@ -228,6 +241,45 @@ pub fn train_object_detector(
         part_negatives: parts.len(),
         held_out,
     })
+}
+
+/// An increasing affine map of SVM scores, `gain * score + offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ScoreMap {
+    gain: f64,
+    offset: f64,
+}
+
+impl ScoreMap {
+    const IDENTITY: Self = Self {
+        gain: 1.0,
+        offset: 0.0,
+    };
+
+    /// The map that gives a score calibrated by `from` the score with the same probability
+    /// under `to`; `None` unless both calibrations increase with the score.
+    fn between(from: PlattScaling, to: PlattScaling) -> Option<Self> {
+        (from.a < 0.0 && to.a < 0.0).then(|| Self {
+            gain: from.a / to.a,
+            offset: (from.b - to.b) / to.a,
+        })
+    }
+
+    fn apply(&self, score: f32) -> f32 {
+        (self.gain * f64::from(score) + self.offset) as f32
+    }
+
+    /// The SVM whose scores are this map of `svm`'s.
+    fn svm(&self, svm: &LinearSvm) -> LinearSvm {
+        LinearSvm {
+            weights: svm
+                .weights
+                .iter()
+                .map(|&w| (self.gain * f64::from(w)) as f32)
+                .collect(),
+            bias: self.apply(svm.bias),
+        }
+    }
 }
 
 /// Borrowed views of decoded RGB images, as the recipe takes them.
@@ -332,6 +384,29 @@ fn held_out_at(scores: &[(f32, bool)], threshold: f32) -> HeldOut {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_score_map_carries_one_calibration_onto_another() {
+        let side = PlattScaling { a: -6.0, b: 2.5 };
+        let frontal = PlattScaling { a: -2.0, b: -0.5 };
+        let map = ScoreMap::between(side, frontal).unwrap();
+        for score in [-2.0f32, -0.3, 0.0, 0.4, 1.5] {
+            let mapped = map.apply(score);
+            assert!((frontal.probability(mapped) - side.probability(score)).abs() < 1e-6);
+        }
+        let svm = LinearSvm {
+            weights: vec![0.5, -1.25, 2.0],
+            bias: -0.75,
+        };
+        let features = [0.2f32, 0.4, 0.1];
+        let rescaled = map.svm(&svm);
+        assert!((rescaled.score(&features) - map.apply(svm.score(&features))).abs() < 1e-6);
+        // A calibration that does not rise with the score is not mapped onto.
+        assert_eq!(
+            ScoreMap::between(side, PlattScaling { a: 0.0, b: 0.0 }),
+            None
+        );
+    }
 
     #[test]
     fn the_threshold_is_the_lowest_with_the_best_f1() {

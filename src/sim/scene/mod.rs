@@ -52,6 +52,8 @@ pub struct GroundTruth {
     pub position: Point3<f64>,
     pub yaw_rad: f64,
     pub view: View,
+    /// Angle between the guitar's front and the direction to the camera, 0 to pi radians.
+    pub off_angle_rad: f64,
     /// Box of the guitar's visible pixels; `None` when none is visible.
     pub bbox: Option<PixelRect>,
     /// Box of its silhouette ignoring occluders, within the image.
@@ -218,14 +220,22 @@ impl Scene {
         }
     }
 
-    /// Which side of the guitar faces the camera.
-    pub fn view(&self) -> View {
+    /// Angle between the guitar's front and the direction to the camera, 0 (face on) to pi
+    /// (its back to the camera).
+    pub fn off_angle_rad(&self) -> f64 {
         let eye = self.camera.pose.camera_centre_world();
         let to_camera = (eye.y - self.guitar.y).atan2(eye.x - self.guitar.x);
-        let mut angle = (to_camera - self.guitar.yaw_rad).rem_euclid(std::f64::consts::TAU);
+        let angle = (to_camera - self.guitar.yaw_rad).rem_euclid(std::f64::consts::TAU);
         if angle > std::f64::consts::PI {
-            angle = std::f64::consts::TAU - angle;
+            std::f64::consts::TAU - angle
+        } else {
+            angle
         }
+    }
+
+    /// Which side of the guitar faces the camera.
+    pub fn view(&self) -> View {
+        let angle = self.off_angle_rad();
         if angle < std::f64::consts::FRAC_PI_4 {
             View::Front
         } else if angle > 3.0 * std::f64::consts::FRAC_PI_4 {
@@ -405,6 +415,7 @@ impl Scene {
             position: Point3::new(self.guitar.x, self.guitar.y, 0.0),
             yaw_rad: self.guitar.yaw_rad,
             view: self.view(),
+            off_angle_rad: self.off_angle_rad(),
             bbox: visible.rect(),
             full_bbox: full.rect(),
             visible_pixels: visible.count,
