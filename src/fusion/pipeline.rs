@@ -389,7 +389,17 @@ fn back_project(
         bbox
     };
     let u = f64::from(window.x) + f64::from(window.w) / 2.0;
-    let foot_row = crate::vision::foot_row(frame.rgb, window).unwrap_or(window.bottom());
+    // The detector's likeliest mistake at range is a window on the object's upper part, whose
+    // bottom edge shows no step to the floor: its top is the object's, so the foot is then
+    // looked for down to where an object standing under that top meets the floor.
+    let under_top = camera
+        .foot_row_under_top(
+            u,
+            f64::from(window.y),
+            target.size.height_m * WINDOW_HEIGHT_PER_OBJECT_HEIGHT,
+        )
+        .map(|row| row.round() as i32);
+    let foot_row = crate::vision::foot_row(frame.rgb, window, under_top).unwrap_or(window.bottom());
     let foot = camera.floor_point(u, f64::from(foot_row))?;
     // The lowest point seen is the near edge of the object's base, half its thickness in front
     // of its axis when it faces the camera (and no nearer to its axis when its rounded base
@@ -877,6 +887,33 @@ mod tests {
         // The camera looks along +x from (-0.6, 1.2): the axis is 0.05 m beyond the near edge.
         let error = (fix.position.x - 3.05).hypot(fix.position.y - 1.2);
         assert!(error < 0.03, "{:?} is {error:.3} m off", fix.position);
+    }
+
+    /// A window on the upper four fifths of a far object, its top where a whole window's is:
+    /// around its bottom edge everything is the object, and the foot is found below, where an
+    /// object standing under that top meets the floor.
+    #[test]
+    fn a_window_on_the_upper_part_is_placed_by_the_foot_under_its_top() {
+        let (camera, target, window) = standing_window();
+        let near_edge = nalgebra::Point3::new(3.0, 1.2, 0.0);
+        let foot_row = camera.project_world(&near_edge).unwrap().y.round() as usize;
+        let mut pixels = vec![150u8; 640 * 480];
+        pixels[..foot_row * 640].fill(40);
+        let holes = vec![0u16; 640 * 480];
+        let frame = FrameData {
+            rgb: ImageRef::new(640, 480, 1, &pixels).unwrap(),
+            depth: Some(DepthView::new(640, 480, &holes, 0.001).unwrap()),
+        };
+        let h = (0.8 * f64::from(window.h)).round() as i32;
+        let w = (0.8 * f64::from(window.w)).round() as i32;
+        let upper = PixelRect::new(window.x + (window.w - w) / 2, window.y, w, h);
+        let hit = Detection {
+            rect: upper,
+            score: 1.0,
+        };
+        let fix = unrefined_fix(&camera, &frame, &target, hit).expect("a floor fix");
+        let error = (fix.position.x - 3.05).hypot(fix.position.y - 1.2);
+        assert!(error < 0.05, "{:?} is {error:.3} m off", fix.position);
     }
 
     /// An edge-on object's depth box (a tenth as wide as tall) gets room for the whole window

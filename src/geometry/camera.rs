@@ -125,9 +125,24 @@ impl Camera {
     /// Where the ray through `(u, v)` meets the floor z = 0 (world); `None` when the ray does
     /// not go down to it (at or above the horizon).
     pub fn floor_point(&self, u: f64, v: f64) -> Option<Point3<f64>> {
+        self.point_at_height(u, v, 0.0)
+    }
+
+    /// Where the ray through `(u, v)` meets the horizontal plane `height_m` above the floor
+    /// (world); `None` when the ray never reaches it going forward.
+    pub fn point_at_height(&self, u: f64, v: f64, height_m: f64) -> Option<Point3<f64>> {
         let ray = self.pixel_ray_world(u, v);
-        let hit = Plane::world_floor().intersect(&ray)?;
-        Some(Point3::new(hit.x, hit.y, 0.0))
+        let plane = Plane::from_coefficients(0.0, 0.0, 1.0, -height_m)?;
+        let hit = plane.intersect(&ray)?;
+        Some(Point3::new(hit.x, hit.y, height_m))
+    }
+
+    /// The image row where an upright object of `height_m` whose top is seen at `(u, v)` meets
+    /// the floor: its top's point at that height, dropped to the floor and projected.
+    pub fn foot_row_under_top(&self, u: f64, v: f64, height_m: f64) -> Option<f64> {
+        let top = self.point_at_height(u, v, height_m)?;
+        self.project_world(&Point3::new(top.x, top.y, 0.0))
+            .map(|foot| foot.y)
     }
 
     /// The world floor z = 0 in camera coordinates, normal pointing up (towards the camera when
@@ -238,6 +253,26 @@ mod tests {
         // Above the horizon (v < cy) and on it, the ray never meets the floor.
         assert!(camera.floor_point(320.0, 100.0).is_none());
         assert!(camera.floor_point(320.0, 240.0).is_none());
+    }
+
+    #[test]
+    fn the_foot_under_a_top_is_where_that_object_stands() {
+        let pose = Pose::looking_at(
+            Point3::new(0.0, 0.0, 1.5),
+            Point3::new(0.0, 1.0, 1.5),
+            Vector3::z(),
+        )
+        .unwrap();
+        let intrinsics = Intrinsics::new(500.0, 500.0, 320.0, 240.0, [0.0; 5]).unwrap();
+        let camera = Camera::new(640, 480, intrinsics, pose).unwrap();
+        // A 1 m object 5 m ahead: its top 0.5 m below the eye is seen at v = 240 + 500 * 0.5
+        // / 5 = 290, its foot 1.5 m below at v = 240 + 500 * 1.5 / 5 = 390.
+        let top = camera.point_at_height(320.0, 290.0, 1.0).unwrap();
+        assert!((top - Point3::new(0.0, 5.0, 1.0)).norm() < 1e-9, "{top}");
+        let foot = camera.foot_row_under_top(320.0, 290.0, 1.0).unwrap();
+        assert!((foot - 390.0).abs() < 1e-9, "{foot}");
+        // A top seen above the horizon lies on no plane below the eye ahead.
+        assert!(camera.point_at_height(320.0, 200.0, 1.0).is_none());
     }
 
     #[test]

@@ -13,6 +13,10 @@ use crate::geometry::PixelRect;
 /// The foot is searched this share of the window's height above and below its bottom edge:
 /// about a stride of the detector's grid.
 pub const FOOT_SLACK_SHARE: f64 = 0.12;
+/// How far from the window's bottom edge a second guess at the foot may widen the search, as a
+/// share of the window's height: a window on the upper part of the object at the pyramid's
+/// coarsest mistake (four steps of 1.05) ends a fifth of its height above the foot.
+pub const MAX_SECOND_GUESS_SHARE: f64 = 0.3;
 /// Rows of the bands that teach what the object and the floor look like, as a share of the
 /// window's height (and at least [`MIN_BAND_ROWS`]).
 const BAND_SHARE: f64 = 0.06;
@@ -87,19 +91,40 @@ impl ColourModel {
 
 /// The first row below the object whose foot `window` frames (its exclusive bottom edge, as
 /// [`PixelRect::bottom`]), from the colours of the window's middle fifth of columns within
-/// [`FOOT_SLACK_SHARE`] of its bottom edge; `None` when the object and the floor cannot be told
-/// apart there, or the window is too near the image's edge to see the floor below it.
-pub fn foot_row(image: ImageRef<'_>, window: PixelRect) -> Option<i32> {
+/// [`FOOT_SLACK_SHARE`] of its bottom edge. When nothing is found there and `second_guess` (a
+/// foot row from other evidence) lies beyond that span, the search reaches down or up to it,
+/// at most [`MAX_SECOND_GUESS_SHARE`] of the window's height from the edge. `None` when the
+/// object and the floor cannot be told apart, or the window is too near the image's edge to
+/// see the floor below it.
+pub fn foot_row(image: ImageRef<'_>, window: PixelRect, second_guess: Option<i32>) -> Option<i32> {
     let h = f64::from(window.h);
     let slack = (FOOT_SLACK_SHARE * h).round().max(1.0) as i32;
-    let band = ((BAND_SHARE * h).round() as i32).max(MIN_BAND_ROWS);
+    let reach = (MAX_SECOND_GUESS_SHARE * h).round() as i32;
+    let bottom = window.bottom();
+    let search = |first_row: i32, last_row: i32| {
+        step_to_the_floor(image, window, (first_row, last_row), bottom - first_row)
+    };
+    search(bottom - slack, bottom + slack).or_else(|| {
+        let guess = second_guess?.clamp(bottom - reach, bottom + reach);
+        ((guess - bottom).abs() > slack)
+            .then(|| search(bottom.min(guess) - slack, bottom.max(guess) + slack))
+            .flatten()
+    })
+}
+
+/// The row in `rows` (first, last) where the window's middle columns turn from the object's
+/// colours (taught by a band just above the span) to the floor's (a band just below it), ties
+/// going to the row nearest `edge` rows into the span.
+fn step_to_the_floor(
+    image: ImageRef<'_>,
+    window: PixelRect,
+    (first_row, last_row): (i32, i32),
+    edge: i32,
+) -> Option<i32> {
+    let band = ((BAND_SHARE * f64::from(window.h)).round() as i32).max(MIN_BAND_ROWS);
     let left = window.x + (0.4 * f64::from(window.w)).round() as i32;
     let right = (window.x + (0.6 * f64::from(window.w)).round() as i32).max(left + 1);
-    let bottom = window.bottom();
-    let (object_rows, floor_rows) = (
-        (bottom - slack - band, bottom - slack),
-        (bottom + slack, bottom + slack + band),
-    );
+    let (object_rows, floor_rows) = ((first_row - band, first_row), (last_row, last_row + band));
     if left < 0
         || right > image.width() as i32
         || object_rows.0 < 0
@@ -140,7 +165,7 @@ pub fn foot_row(image: ImageRef<'_>, window: PixelRect) -> Option<i32> {
     let mut best = (f64::INFINITY, 0usize);
     for k in 0..=shares.len() {
         let misfit = floor_like_above + object_like_below;
-        let nearer_the_edge = (k as i32 - slack).abs() < (best.1 as i32 - slack).abs();
+        let nearer_the_edge = (k as i32 - edge).abs() < (best.1 as i32 - edge).abs();
         if misfit < best.0 - 1e-9 || (misfit <= best.0 + 1e-9 && nearer_the_edge) {
             best = (misfit, k);
         }
@@ -183,20 +208,47 @@ mod tests {
         let data = scene(83, 40, 150, 20);
         // The window's bottom edge is 6 rows low, its height 80: the slack is 10 rows.
         let window = PixelRect::new(12, 9, 40, 80);
-        assert_eq!(foot_row(view(&data), window), Some(83));
+        assert_eq!(foot_row(view(&data), window, None), Some(83));
         let high = PixelRect::new(12, -1, 40, 80);
-        assert_eq!(foot_row(view(&data), high), Some(83));
+        assert_eq!(foot_row(view(&data), high, None), Some(83));
+    }
+
+    #[test]
+    fn a_second_guess_finds_the_foot_far_below_a_window_on_the_upper_part() {
+        // The window (height 80, slack 10) ends 20 rows above the foot: around its edge alone
+        // the rows are all object, so nothing is found; the guess at the foot finds it.
+        let data = scene(103, 40, 150, 20);
+        let upper = PixelRect::new(12, 3, 40, 80);
+        assert_eq!(foot_row(view(&data), upper, None), None);
+        assert_eq!(foot_row(view(&data), upper, Some(100)), Some(103));
+        // A guess beyond the reach is held to it (24 rows), here so low that the floor band
+        // would leave the image; one within the edge's own span (10 rows) adds nothing.
+        assert_eq!(foot_row(view(&data), upper, Some(140)), None);
+        assert_eq!(foot_row(view(&data), upper, Some(104)), Some(103));
+        assert_eq!(foot_row(view(&data), upper, Some(90)), None);
+        // Found at the edge, the foot is not looked for elsewhere.
+        let edge = scene(83, 40, 150, 20);
+        assert_eq!(
+            foot_row(view(&edge), PixelRect::new(12, 3, 40, 80), Some(100)),
+            Some(83)
+        );
     }
 
     #[test]
     fn an_object_the_colour_of_the_floor_keeps_the_windows_edge() {
         let data = scene(83, 150, 150, 20);
-        assert_eq!(foot_row(view(&data), PixelRect::new(12, 9, 40, 80)), None);
+        assert_eq!(
+            foot_row(view(&data), PixelRect::new(12, 9, 40, 80), None),
+            None
+        );
     }
 
     #[test]
     fn a_window_whose_floor_band_leaves_the_image_is_not_refined() {
         let data = scene(110, 40, 150, 0);
-        assert_eq!(foot_row(view(&data), PixelRect::new(12, 30, 40, 80)), None);
+        assert_eq!(
+            foot_row(view(&data), PixelRect::new(12, 30, 40, 80), None),
+            None
+        );
     }
 }
