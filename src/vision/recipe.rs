@@ -10,9 +10,10 @@
 //! 3. Hard negatives are mined over the negative scenes (whole frames and larger crops) for
 //!    several rounds.
 //! 4. The final training sets are cross-validated with folds grouped by source image (a positive
-//!    and its mirror, a scene and the windows mined from it stay together). The held-out scores
-//!    choose the hit threshold (the lowest with the best F1) and fit a Platt calibration, and
-//!    give the precision and recall reported.
+//!    and its mirror, a scene and the windows mined from it stay together). Each view's held-out
+//!    scores fit its own Platt calibration, and the side SVM is mapped onto the frontal one's
+//!    scale; the pooled scores then choose the hit threshold (the lowest with the best F1), fit
+//!    the one calibration both views share, and give the precision and recall reported.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
