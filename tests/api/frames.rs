@@ -219,11 +219,16 @@ async fn a_frame_finds_the_object_near_its_rfid_fix() {
         )
         .await;
     assert_eq!(trained["version"], 1);
-    // Held out of 120 renders per view, with a threshold chosen for F1: precise, and most
-    // positives found (the frame search below is the real check).
+    // Held out of 120 renders per view, with the threshold chosen for the best F1: that F1 is
+    // high, and neither precision nor recall is given up for it (the frame search below is the
+    // real check).
     let held_out = &trained["held_out"];
+    let (precision, recall) = (
+        held_out["precision"].as_f64().unwrap(),
+        held_out["recall"].as_f64().unwrap(),
+    );
     assert!(
-        held_out["precision"].as_f64().unwrap() > 0.9 && held_out["recall"].as_f64().unwrap() > 0.7,
+        2.0 * precision * recall / (precision + recall) > 0.85 && precision.min(recall) > 0.75,
         "{trained}"
     );
     assert_same_detector_as_the_recipe(&app, object, uploaded).await;
