@@ -862,17 +862,24 @@ mod tests {
         }
     }
 
+    /// A gray frame, dark above the row where the standing window's object (its near edge at
+    /// (3, 1.2)) meets the floor and light below it, and a depth map of holes (all of it beyond
+    /// the sensor's range).
+    fn far_object_on_a_lighter_floor(camera: &Camera) -> (Vec<u8>, Vec<u16>) {
+        let near_edge = nalgebra::Point3::new(3.0, 1.2, 0.0);
+        let foot_row = camera.project_world(&near_edge).unwrap().y.round() as usize;
+        let mut pixels = vec![150u8; 640 * 480];
+        pixels[..foot_row * 640].fill(40);
+        (pixels, vec![0u16; 640 * 480])
+    }
+
     /// Without depth, the fix is the floor where the object gives way to the floor in the
     /// image, not the window's bottom edge (here 6 rows low, 0.1 m of floor nearer), and the
     /// axis lies half the object's thickness behind that near edge.
     #[test]
     fn a_floor_fix_stands_where_the_object_meets_the_floor_not_at_the_windows_edge() {
         let (camera, target, window) = standing_window();
-        let near_edge = nalgebra::Point3::new(3.0, 1.2, 0.0);
-        let foot_row = camera.project_world(&near_edge).unwrap().y.round() as usize;
-        let mut pixels = vec![150u8; 640 * 480];
-        pixels[..foot_row * 640].fill(40);
-        let holes = vec![0u16; 640 * 480];
+        let (pixels, holes) = far_object_on_a_lighter_floor(&camera);
         let frame = FrameData {
             rgb: ImageRef::new(640, 480, 1, &pixels).unwrap(),
             depth: Some(DepthView::new(640, 480, &holes, 0.001).unwrap()),
@@ -895,11 +902,7 @@ mod tests {
     #[test]
     fn a_window_on_the_upper_part_is_placed_by_the_foot_under_its_top() {
         let (camera, target, window) = standing_window();
-        let near_edge = nalgebra::Point3::new(3.0, 1.2, 0.0);
-        let foot_row = camera.project_world(&near_edge).unwrap().y.round() as usize;
-        let mut pixels = vec![150u8; 640 * 480];
-        pixels[..foot_row * 640].fill(40);
-        let holes = vec![0u16; 640 * 480];
+        let (pixels, holes) = far_object_on_a_lighter_floor(&camera);
         let frame = FrameData {
             rgb: ImageRef::new(640, 480, 1, &pixels).unwrap(),
             depth: Some(DepthView::new(640, 480, &holes, 0.001).unwrap()),

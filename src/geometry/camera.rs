@@ -170,13 +170,7 @@ impl Camera {
 mod tests {
     use super::*;
 
-    /// 2 m above the origin, looking straight down; image up is world +y.
-    fn overhead() -> Camera {
-        let pose =
-            Pose::looking_at(Point3::new(0.0, 0.0, 2.0), Point3::origin(), Vector3::y()).unwrap();
-        let intrinsics = Intrinsics::new(500.0, 500.0, 320.0, 240.0, [0.0; 5]).unwrap();
-        Camera::new(640, 480, intrinsics, pose).unwrap()
-    }
+    use crate::geometry::test_cameras::{horizontal, overhead};
 
     #[test]
     fn projection_of_known_points() {
@@ -238,14 +232,7 @@ mod tests {
 
     #[test]
     fn floor_point_of_a_horizontal_camera() {
-        let pose = Pose::looking_at(
-            Point3::new(0.0, 0.0, 1.5),
-            Point3::new(0.0, 1.0, 1.5),
-            Vector3::z(),
-        )
-        .unwrap();
-        let intrinsics = Intrinsics::new(500.0, 500.0, 320.0, 240.0, [0.0; 5]).unwrap();
-        let camera = Camera::new(640, 480, intrinsics, pose).unwrap();
+        let camera = horizontal();
         // Hand computation: v = 400 looks down by 160 / 500 = 0.32 per metre ahead, so it meets
         // the floor 1.5 / 0.32 = 4.6875 m ahead.
         let hit = camera.floor_point(320.0, 400.0).unwrap();
@@ -257,14 +244,7 @@ mod tests {
 
     #[test]
     fn the_foot_under_a_top_is_where_that_object_stands() {
-        let pose = Pose::looking_at(
-            Point3::new(0.0, 0.0, 1.5),
-            Point3::new(0.0, 1.0, 1.5),
-            Vector3::z(),
-        )
-        .unwrap();
-        let intrinsics = Intrinsics::new(500.0, 500.0, 320.0, 240.0, [0.0; 5]).unwrap();
-        let camera = Camera::new(640, 480, intrinsics, pose).unwrap();
+        let camera = horizontal();
         // A 1 m object 5 m ahead: its top 0.5 m below the eye is seen at v = 240 + 500 * 0.5
         // / 5 = 290, its foot 1.5 m below at v = 240 + 500 * 1.5 / 5 = 390.
         let top = camera.point_at_height(320.0, 290.0, 1.0).unwrap();

@@ -14,6 +14,8 @@ pub mod pose;
 pub mod position;
 pub mod rect;
 pub mod region_of_search;
+#[cfg(test)]
+mod test_cameras;
 pub mod unprojection;
 
 pub use camera::{Camera, NEAR_PLANE_M};

@@ -255,27 +255,7 @@ fn clip_polygon(polygon: &[Point3<f64>], normal: &Vector3<f64>, offset: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{Intrinsics, Pose};
-
-    /// 2 m above the origin looking straight down, f = 500, principal point at the centre.
-    fn overhead() -> Camera {
-        let pose =
-            Pose::looking_at(Point3::new(0.0, 0.0, 2.0), Point3::origin(), Vector3::y()).unwrap();
-        let intrinsics = Intrinsics::new(500.0, 500.0, 320.0, 240.0, [0.0; 5]).unwrap();
-        Camera::new(640, 480, intrinsics, pose).unwrap()
-    }
-
-    /// 1.5 m above the origin looking horizontally along +y.
-    fn horizontal() -> Camera {
-        let pose = Pose::looking_at(
-            Point3::new(0.0, 0.0, 1.5),
-            Point3::new(0.0, 1.0, 1.5),
-            Vector3::z(),
-        )
-        .unwrap();
-        let intrinsics = Intrinsics::new(500.0, 500.0, 320.0, 240.0, [0.0; 5]).unwrap();
-        Camera::new(640, 480, intrinsics, pose).unwrap()
-    }
+    use crate::geometry::test_cameras::{horizontal, overhead};
 
     #[test]
     fn paper_rule_by_hand() {

@@ -103,6 +103,7 @@ pub struct HeldOut {
 pub struct TrainedObjectDetector {
     pub detector: ObjectDetector,
     pub frontal: TrainedDetector,
+    /// The side view as trained; `detector.side` is its SVM mapped onto the frontal scale.
     pub side: TrainedDetector,
     pub part_negatives: usize,
     pub held_out: HeldOut,

@@ -45,6 +45,20 @@ pub enum View {
     Back,
 }
 
+impl View {
+    /// The view of a guitar whose front is `off_angle_rad` (0 to pi) from the direction to the
+    /// camera.
+    pub fn of_off_angle(off_angle_rad: f64) -> Self {
+        if off_angle_rad < std::f64::consts::FRAC_PI_4 {
+            View::Front
+        } else if off_angle_rad > 3.0 * std::f64::consts::FRAC_PI_4 {
+            View::Back
+        } else {
+            View::Side
+        }
+    }
+}
+
 /// Everything about the target in one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GroundTruth {
@@ -235,14 +249,7 @@ impl Scene {
 
     /// Which side of the guitar faces the camera.
     pub fn view(&self) -> View {
-        let angle = self.off_angle_rad();
-        if angle < std::f64::consts::FRAC_PI_4 {
-            View::Front
-        } else if angle > 3.0 * std::f64::consts::FRAC_PI_4 {
-            View::Back
-        } else {
-            View::Side
-        }
+        View::of_off_angle(self.off_angle_rad())
     }
 
     /// Renders the frame: RGB, registered depth (mm) and ground truth.
@@ -411,11 +418,12 @@ impl Scene {
                 }
             }
         }
+        let off_angle_rad = self.off_angle_rad();
         GroundTruth {
             position: Point3::new(self.guitar.x, self.guitar.y, 0.0),
             yaw_rad: self.guitar.yaw_rad,
-            view: self.view(),
-            off_angle_rad: self.off_angle_rad(),
+            view: View::of_off_angle(off_angle_rad),
+            off_angle_rad,
             bbox: visible.rect(),
             full_bbox: full.rect(),
             visible_pixels: visible.count,
