@@ -236,87 +236,101 @@ pub fn process_frame(
             (r.tight.bottom() - slack, r.tight.bottom() + slack)
         });
 
-        // RoS2 first; when it holds nothing the detector and depth accept (the object's own
-        // surface had no depth, so RoS2 framed only other things), the whole RoS1. Each scale
-        // is searched only where an object of the target's height stands with its foot in the
-        // square; the RGB-only baseline searches everywhere, as the paper's did.
+        // RoS2 grown to hold a window first; when it holds nothing the detector and depth accept
+        // (the object's own surface had no depth, so RoS2 framed only other things), the whole
+        // RoS1. Each scale is searched only where an object of the target's height stands with
+        // its foot in the square (the constraints serve every grid shift); the RGB-only baseline
+        // searches everywhere, as the paper's did.
         let window_px = detector.params.window.1 as f64;
         let prior = target.rfid.filter(|_| mode == Mode::Fused);
         let mut found = None;
-        let regions = segmented
+        let started = Instant::now();
+        let regions: Vec<(PixelRect, Option<GroundConstraint>)> = segmented
             .map(|r| (room_for_a_window(camera, &r, target, detector), ros2_feet))
             .into_iter()
-            .chain([(ros1, None)]);
-        for (region, feet) in regions {
-            let started = Instant::now();
-            let ground = square.map(|square| {
-                GroundConstraint::new(
-                    camera,
+            .chain([(ros1, None)])
+            .map(|(region, feet)| {
+                let ground = square.map(|square| {
+                    GroundConstraint::new(
+                        camera,
+                        region,
+                        target.size.height_m * WINDOW_HEIGHT_PER_OBJECT_HEIGHT,
+                        Footing {
+                            square: Some(&square),
+                            rows: feet,
+                        },
+                        GROUND_HEIGHT_TOLERANCE,
+                        detector.options.win_stride.1 as f64,
+                    )
+                });
+                (region, ground)
+            })
+            .collect();
+        outcome.timings.hog += elapsed_ms(started);
+        let stride_x = detector.options.win_stride.0 as f64;
+        'search: for &shift in grid_shifts(prior.is_some()) {
+            for (region, ground) in &regions {
+                let region = *region;
+                let started = Instant::now();
+                let narrow = ground.as_ref().map(|g| {
+                    move |scale: f64| {
+                        let part = g.level_region(scale, window_px)?;
+                        shift_grid(part, shift * stride_x * scale)
+                    }
+                });
+                // Around an RFID fix the joint evidence decides, so weaker windows are weighed too.
+                let search_options = if prior.is_some() {
+                    DetectOptions {
+                        hit_threshold: detector
+                            .score_at_probability(FUSED_MIN_DETECTION_PROBABILITY)
+                            .min(detector.options.hit_threshold),
+                        ..detector.options
+                    }
+                } else {
+                    detector.options
+                };
+                let views = detect_multiscale_where(
+                    frame.rgb,
                     region,
-                    target.size.height_m * WINDOW_HEIGHT_PER_OBJECT_HEIGHT,
-                    Footing {
-                        square: Some(&square),
-                        rows: feet,
-                    },
-                    GROUND_HEIGHT_TOLERANCE,
-                    detector.options.win_stride.1 as f64,
-                )
-            });
-            let narrow = ground
-                .as_ref()
-                .map(|g| move |scale: f64| g.level_region(scale, window_px));
-            // Around an RFID fix the joint evidence decides, so weaker windows are weighed too.
-            let search_options = if prior.is_some() {
-                DetectOptions {
-                    hit_threshold: detector
-                        .score_at_probability(FUSED_MIN_DETECTION_PROBABILITY)
-                        .min(detector.options.hit_threshold),
-                    ..detector.options
-                }
-            } else {
-                detector.options
-            };
-            let views = detect_multiscale_where(
-                frame.rgb,
-                region,
-                narrow.as_ref().map(|f| f as LevelRegion<'_>),
-                &[&detector.frontal, &detector.side],
-                &detector.params,
-                &search_options,
-                &mut scratch.detect,
-            )?;
-            let mut hits: Vec<Detection> = views.into_iter().flatten().collect();
-            hits.sort_by(|a, b| b.score.total_cmp(&a.score));
-            outcome.timings.hog += elapsed_ms(started);
+                    narrow.as_ref().map(|f| f as LevelRegion<'_>),
+                    &[&detector.frontal, &detector.side],
+                    &detector.params,
+                    &search_options,
+                    &mut scratch.detect,
+                )?;
+                let mut hits: Vec<Detection> = views.into_iter().flatten().collect();
+                hits.sort_by(|a, b| b.score.total_cmp(&a.score));
+                outcome.timings.hog += elapsed_ms(started);
 
-            found = best_supported(
-                camera,
-                frame,
-                &floor,
-                target,
-                prior,
-                detector,
-                &hits,
-                scratch,
-                &mut outcome.timings,
-            )
-            .filter(|(_, _, _, confidence)| *confidence >= MIN_FIX_CONFIDENCE)
-            .map(|(hit, fix, probability, confidence)| Found {
-                object_id: target.object_id,
-                x: fix.position.x,
-                y: fix.position.y,
-                z: fix.position.z,
-                error_m: fix.error_m,
-                source: fix.source,
-                score: hit.score,
-                probability,
-                confidence,
-                bbox: hit.rect,
-                ros1,
-                ros2,
-            });
-            if found.is_some() {
-                break;
+                found = best_supported(
+                    camera,
+                    frame,
+                    &floor,
+                    target,
+                    prior,
+                    detector,
+                    &hits,
+                    scratch,
+                    &mut outcome.timings,
+                )
+                .filter(|(_, _, _, confidence)| *confidence >= MIN_FIX_CONFIDENCE)
+                .map(|(hit, fix, probability, confidence)| Found {
+                    object_id: target.object_id,
+                    x: fix.position.x,
+                    y: fix.position.y,
+                    z: fix.position.z,
+                    error_m: fix.error_m,
+                    source: fix.source,
+                    score: hit.score,
+                    probability,
+                    confidence,
+                    bbox: hit.rect,
+                    ros1,
+                    ros2,
+                });
+                if found.is_some() {
+                    break 'search;
+                }
             }
         }
         outcome.found.extend(found);
@@ -471,6 +485,31 @@ fn object_core(window: PixelRect) -> PixelRect {
         (0.65 * h).round().max(1.0) as i32,
     )
 }
+
+/// The window grid's shifts across, in strides, of the searches of a target's regions: around
+/// an RFID fix (`fused`) a second round shifted by [`GRID_SHIFT_STRIDES`] follows when the
+/// first found nothing, since an object seen edge on is a few pixels wide and a window a few
+/// pixels off its axis misses it. Coming last, the shifted searches only add finds.
+fn grid_shifts(fused: bool) -> &'static [f64] {
+    if fused {
+        &[0.0, GRID_SHIFT_STRIDES]
+    } else {
+        &[0.0]
+    }
+}
+
+/// A level's part of the region with its left edge, where the window grid starts, moved
+/// `dx_px` right; `None` when nothing is left.
+fn shift_grid(part: PixelRect, dx_px: f64) -> Option<PixelRect> {
+    let dx = dx_px.round() as i32;
+    let shifted = PixelRect::new(part.x + dx, part.y, part.w - dx, part.h);
+    (!shifted.is_empty()).then_some(shifted)
+}
+
+/// The window grid's shift across, in strides, of the second search of a region around an
+/// RFID fix (see `process_frame`): half a stride halves the farthest any window can be from
+/// the object's axis.
+pub const GRID_SHIFT_STRIDES: f64 = 0.5;
 
 /// Detections whose back-projection is weighed against each other, best scores first: beyond a
 /// few, a window scores too low to win on the other evidence.
@@ -710,25 +749,10 @@ mod tests {
             })
             .collect();
         let image = ImageRef::new(w, h, 1, &pixels).unwrap();
-        let params = HogParams::PAPER;
         // The detector is the aligned window's own descriptor: it scores highest there.
-        let mut aligned = crate::vision::ImageBuf::default();
-        aligned.copy_from(image, PixelRect::new(32, 50, 32, 80));
-        let mut template = Vec::new();
-        crate::vision::hog::window_descriptor(
-            aligned.view(),
-            &params,
-            &mut Default::default(),
-            &mut Default::default(),
-            &mut template,
-        )
-        .unwrap();
-        let svm = LinearSvm {
-            weights: template,
-            bias: 0.0,
-        };
+        let svm = window_template(image, PixelRect::new(32, 50, 32, 80));
         let detector = ObjectDetector {
-            params,
+            params: HogParams::PAPER,
             frontal: svm.clone(),
             side: svm,
             options: default_detect_options(),
@@ -741,6 +765,80 @@ mod tests {
         };
         let refined = refine_window(image, &detector, hit, &mut DetectScratch::default()).unwrap();
         assert_eq!(refined.rect, PixelRect::new(32, 50, 32, 80));
+    }
+
+    /// A paper-layout detector that is the descriptor of `image`'s window `rect`, scaled to
+    /// score 1 there: other windows score less the less they look like it.
+    fn window_template(image: ImageRef<'_>, rect: PixelRect) -> LinearSvm {
+        let mut window = crate::vision::ImageBuf::default();
+        window.copy_from(image, rect);
+        let mut template = Vec::new();
+        crate::vision::hog::window_descriptor(
+            window.view(),
+            &HogParams::PAPER,
+            &mut Default::default(),
+            &mut Default::default(),
+            &mut template,
+        )
+        .unwrap();
+        let norm: f32 = template.iter().map(|v| v * v).sum();
+        let weights = template.iter().map(|v| v / norm).collect();
+        LinearSvm { weights, bias: 0.0 }
+    }
+
+    /// A bright 8 px bar on a dark field and a detector that is the bar's centred window.
+    fn thin_bar() -> (Vec<u8>, (usize, usize), LinearSvm) {
+        let (w, h) = (96usize, 80usize);
+        let pixels: Vec<u8> = (0..h)
+            .flat_map(|_| (0..w).map(|x| if (48..56).contains(&x) { 220 } else { 30 }))
+            .collect();
+        let image = ImageRef::new(w, h, 1, &pixels).unwrap();
+        let svm = window_template(image, PixelRect::new(36, 0, 32, 80));
+        (pixels, (w, h), svm)
+    }
+
+    /// The bar's window starts at x = 36, half a stride off the grid from the region's edge
+    /// (0, 8, ..): only the grid shifted by half a stride reaches it.
+    #[test]
+    fn the_shifted_grid_finds_a_thin_object_between_strides() {
+        let (pixels, (w, h), svm) = thin_bar();
+        let image = ImageRef::new(w, h, 1, &pixels).unwrap();
+        let options = DetectOptions {
+            hit_threshold: 0.95,
+            grouping: crate::vision::Grouping::None,
+            ..default_detect_options()
+        };
+        let region = PixelRect::new(0, 0, w as i32, h as i32);
+        let stride = options.win_stride.0 as f64;
+        let search = |shift: f64| {
+            let narrow = move |scale: f64| shift_grid(region, shift * stride * scale);
+            detect_multiscale_where(
+                image,
+                region,
+                Some(&narrow),
+                &[&svm],
+                &HogParams::PAPER,
+                &options,
+                &mut DetectScratch::default(),
+            )
+            .unwrap()
+            .remove(0)
+        };
+        assert!(search(0.0).is_empty());
+        let found = search(GRID_SHIFT_STRIDES);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert_eq!(found[0].rect, PixelRect::new(36, 0, 32, 80));
+    }
+
+    #[test]
+    fn the_grid_is_shifted_only_around_an_rfid_fix_and_only_after_the_first_round() {
+        assert_eq!(grid_shifts(true), [0.0, GRID_SHIFT_STRIDES]);
+        assert_eq!(grid_shifts(false), [0.0]);
+        assert_eq!(
+            shift_grid(PixelRect::new(10, 5, 40, 80), 3.6),
+            Some(PixelRect::new(14, 5, 36, 80))
+        );
+        assert_eq!(shift_grid(PixelRect::new(10, 5, 4, 80), 4.0), None);
     }
 
     /// A Kinect 1.5 m up looking down the room, a 0.4 x 1 m target, and the window whose bottom
