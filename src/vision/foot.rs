@@ -17,6 +17,24 @@ pub const FOOT_SLACK_SHARE: f64 = 0.12;
 /// share of the window's height: a window on the upper part of the object at the pyramid's
 /// coarsest mistake (four steps of 1.05) ends a fifth of its height above the foot.
 pub const MAX_SECOND_GUESS_SHARE: f64 = 0.3;
+/// How far below a window's bottom edge the floor may begin when the window ends on the
+/// object's body, as a share of the window's height: windows on a guitar's neck and upper bout
+/// end up to half their height above its foot.
+pub const MAX_CONTINUATION_SHARE: f64 = 0.6;
+/// The share of a band's middle pixels that the floor beside the window must explain for the
+/// band to be floor (the floor's texture lines and shading leave some out).
+const MIN_FLOOR_SHARE: f64 = 0.75;
+/// How much more floor-like the band under a step must be than the band above it for the step
+/// to lead to the floor, when the floor's texture keeps it below [`MIN_FLOOR_SHARE`].
+const MIN_FLOOR_STEP: f64 = 0.3;
+/// The most of a band on the object's body that may look like the floor: the object stands
+/// out.
+const MAX_OBJECT_FLOOR_SHARE: f64 = 0.5;
+/// A pixel is the strip's colour within this mean squared deviation per channel, in units of
+/// the strip's variance.
+const MAX_FLOOR_DEVIATION: f64 = 6.0;
+/// The narrowest strip beside a window whose colours are taken as the floor's.
+const MIN_STRIP_COLUMNS: i32 = 2;
 /// Rows of the bands that teach what the object and the floor look like, as a share of the
 /// window's height (and at least [`MIN_BAND_ROWS`]).
 const BAND_SHARE: f64 = 0.06;
@@ -87,15 +105,22 @@ impl ColourModel {
             .sum();
         distance + self.log_spread
     }
+
+    /// Whether `pixel` is this model's colour, within [`MAX_FLOOR_DEVIATION`].
+    fn matches(&self, pixel: &[u8]) -> bool {
+        self.cost(pixel) - self.log_spread <= MAX_FLOOR_DEVIATION * self.channels as f64
+    }
 }
 
 /// The first row below the object whose foot `window` frames (its exclusive bottom edge, as
 /// [`PixelRect::bottom`]), from the colours of the window's middle fifth of columns within
 /// [`FOOT_SLACK_SHARE`] of its bottom edge. When nothing is found there and `second_guess` (a
 /// foot row from other evidence) lies beyond that span, the search reaches down or up to it,
-/// at most [`MAX_SECOND_GUESS_SHARE`] of the window's height from the edge. `None` when the
-/// object and the floor cannot be told apart, or the window is too near the image's edge to
-/// see the floor below it.
+/// at most [`MAX_SECOND_GUESS_SHARE`] of the window's height from the edge. When what lies
+/// under that step (or under the window's edge) is not the floor seen beside the window, the
+/// foot is the first row below where it is, down to [`MAX_CONTINUATION_SHARE`] of the height.
+/// `None` when the object and the floor cannot be told apart, or the window is too near the
+/// image's edge to see the floor below it.
 pub fn foot_row(image: ImageRef<'_>, window: PixelRect, second_guess: Option<i32>) -> Option<i32> {
     let h = f64::from(window.h);
     let slack = (FOOT_SLACK_SHARE * h).round().max(1.0) as i32;
@@ -104,12 +129,130 @@ pub fn foot_row(image: ImageRef<'_>, window: PixelRect, second_guess: Option<i32
     let search = |first_row: i32, last_row: i32| {
         step_to_the_floor(image, window, (first_row, last_row), bottom - first_row)
     };
-    search(bottom - slack, bottom + slack).or_else(|| {
+    let step = search(bottom - slack, bottom + slack).or_else(|| {
         let guess = second_guess?.clamp(bottom - reach, bottom + reach);
         ((guess - bottom).abs() > slack)
             .then(|| search(bottom.min(guess) - slack, bottom.max(guess) + slack))
             .flatten()
-    })
+    });
+    // A step onto something other than the floor beside the window is a step inside the
+    // object (a window on its upper part ends on its body, a sound hole is a step from red to
+    // black): the foot is then the first row further down where the floor begins.
+    let Some(beside) = FloorBeside::new(image, window) else {
+        return step;
+    };
+    let from = step.unwrap_or(bottom - slack);
+    if beside.leads_to_floor(from) {
+        return step;
+    }
+    // Down the object's body, while the rows above are still the object's, to the first row
+    // where the floor begins.
+    let lowest = bottom + (MAX_CONTINUATION_SHARE * h).round() as i32;
+    let first = (from + 1..=lowest)
+        .take_while(|&row| beside.floor_share(row - beside.band, row) <= MAX_OBJECT_FLOOR_SHARE)
+        .find(|&row| beside.floor_share(row, row + beside.band) >= MIN_FLOOR_SHARE);
+    let Some(first) = first else {
+        return step;
+    };
+    // A band that is mostly floor already passes a row above the foot; the foot is where the
+    // floor below most outweighs the floor above, within a band of that first row.
+    (first..first + beside.band).max_by(|&a, &b| beside.step(a).total_cmp(&beside.step(b)))
+}
+
+/// The floor seen around a window: strips between half and one window width to its left and
+/// right at the rows of a candidate foot, clear of an object up to twice the window's width (a
+/// window on a guitar's neck is narrower than its body), and the window's middle at the lowest
+/// row a foot may have. Either may show furniture instead; a pixel is floor-like when any of
+/// them explains it.
+struct FloorBeside<'a> {
+    image: ImageRef<'a>,
+    /// The window's middle fifth of columns, where the object stands whichever way it faces.
+    middle: (i32, i32),
+    strips: Vec<(i32, i32)>,
+    /// The middle columns' colours at the lowest row a foot may have, floor in front of the
+    /// object whether the window ends at its foot or on its body.
+    below: Option<ColourModel>,
+    band: i32,
+}
+
+impl<'a> FloorBeside<'a> {
+    /// `None` when neither strip nor the band below fits in the image: no floor is seen.
+    fn new(image: ImageRef<'a>, window: PixelRect) -> Option<Self> {
+        let w = f64::from(window.w);
+        let at = |share: f64| window.x + (share * w).round() as i32;
+        let width = image.width() as i32;
+        let middle = (at(0.4), at(0.6).max(at(0.4) + 1));
+        if middle.0 < 0 || middle.1 > width {
+            return None;
+        }
+        let strips: Vec<(i32, i32)> = [(at(-1.0), at(-0.5)), (at(1.5), at(2.0))]
+            .into_iter()
+            .map(|(left, right)| (left.max(0), right.min(width)))
+            .filter(|(left, right)| right - left >= MIN_STRIP_COLUMNS)
+            .collect();
+        let band = ((BAND_SHARE * f64::from(window.h)).round() as i32).max(MIN_BAND_ROWS);
+        let lowest =
+            window.bottom() + (MAX_CONTINUATION_SHARE * f64::from(window.h)).round() as i32;
+        let below = (lowest >= 0 && lowest + band <= image.height() as i32)
+            .then(|| ColourModel::of(image, middle, (lowest, lowest + band)))
+            .flatten();
+        if strips.is_empty() && below.is_none() {
+            return None;
+        }
+        Some(Self {
+            image,
+            middle,
+            strips,
+            below,
+            band,
+        })
+    }
+
+    /// The share of the middle columns' pixels in `rows` (first, end) that either strip's
+    /// colours at those rows explain; zero when the rows leave the image.
+    fn floor_share(&self, first: i32, end: i32) -> f64 {
+        if first < 0 || end > self.image.height() as i32 || end <= first {
+            return 0.0;
+        }
+        let models: Vec<ColourModel> = self
+            .strips
+            .iter()
+            .filter_map(|&strip| ColourModel::of(self.image, strip, (first, end)))
+            .chain(self.below)
+            .collect();
+        let channels = self.image.channels();
+        let mut like_floor = 0usize;
+        let mut total = 0usize;
+        for v in first..end {
+            let row = self.image.row(v as usize);
+            for u in self.middle.0..self.middle.1 {
+                let pixel = &row[u as usize * channels..];
+                if models.iter().any(|m| m.matches(pixel)) {
+                    like_floor += 1;
+                }
+                total += 1;
+            }
+        }
+        like_floor as f64 / total.max(1) as f64
+    }
+
+    /// Whether `row` is a step onto the floor, or at least towards it: the band from it down
+    /// is floor-like, or much more so than the band above it, or the band above is no more the
+    /// object's than the floor's (the window does not frame the object's body there).
+    fn leads_to_floor(&self, row: i32) -> bool {
+        let (above, below) = (
+            self.floor_share(row - self.band, row),
+            self.floor_share(row, row + self.band),
+        );
+        below >= MIN_FLOOR_SHARE
+            || below - above >= MIN_FLOOR_STEP
+            || above > MAX_OBJECT_FLOOR_SHARE
+    }
+
+    /// How much more the band from `row` down looks like the floor than the band above it.
+    fn step(&self, row: i32) -> f64 {
+        self.floor_share(row, row + self.band) - self.floor_share(row - self.band, row)
+    }
 }
 
 /// The row in `rows` (first, last) where the window's middle columns turn from the object's
@@ -232,6 +375,61 @@ mod tests {
             foot_row(view(&edge), PixelRect::new(12, 3, 40, 80), Some(100)),
             Some(83)
         );
+    }
+
+    /// A 160x160 gray room: a textured floor (150) with a 20-column object (40) standing on
+    /// row `foot` in the middle, its rows `hole` (first, end) black like a guitar's sound hole.
+    fn room(foot: usize, hole: (usize, usize)) -> Vec<u8> {
+        let size = 160;
+        let mut data = scene_sized(size, size, size, 150, 150, 20);
+        for v in 10..foot {
+            for u in 70..90 {
+                data[v * size + u] = if (hole.0..hole.1).contains(&v) { 0 } else { 40 };
+            }
+        }
+        data
+    }
+
+    fn scene_sized(w: usize, h: usize, foot: usize, object: u8, floor: u8, texture: u8) -> Vec<u8> {
+        let mut data = vec![0u8; w * h];
+        for v in 0..h {
+            for u in 0..w {
+                let level = if v < foot { object } else { floor };
+                data[v * w + u] = if (u / 3 + v / 3) % 2 == 0 {
+                    level.saturating_add(texture)
+                } else {
+                    level.saturating_sub(texture)
+                };
+            }
+        }
+        data
+    }
+
+    #[test]
+    fn a_window_ending_on_the_objects_body_finds_the_floor_further_down() {
+        // The window (64..96, height 80) ends at row 60, on the object's body; a black band
+        // just under its edge is a step to something that is not the floor beside it.
+        let data = room(100, (62, 80));
+        let image = ImageRef::new(160, 160, 1, &data).unwrap();
+        let upper = PixelRect::new(64, -20, 32, 80);
+        assert_eq!(foot_row(image, upper, None), Some(100));
+        // Without the black band the rows below the edge are plainly the object's.
+        let plain = room(100, (0, 0));
+        let image = ImageRef::new(160, 160, 1, &plain).unwrap();
+        assert_eq!(foot_row(image, upper, None), Some(100));
+    }
+
+    #[test]
+    fn a_foot_onto_the_floor_beside_stays_and_the_floor_is_not_looked_for_past_the_reach() {
+        let data = room(100, (0, 0));
+        let image = ImageRef::new(160, 160, 1, &data).unwrap();
+        // Six rows low: the step at the foot is onto the floor seen beside the window.
+        assert_eq!(
+            foot_row(image, PixelRect::new(64, 26, 32, 80), None),
+            Some(100)
+        );
+        // Ending 60 rows above the foot, more than 0.6 of its height: nothing is made up.
+        assert_eq!(foot_row(image, PixelRect::new(64, -40, 32, 80), None), None);
     }
 
     #[test]
