@@ -327,19 +327,7 @@ mod tests {
     /// A gray image: `object` level above row `foot`, `floor` level from it down, both with a
     /// checker of +-`texture`.
     fn scene(foot: usize, object: u8, floor: u8, texture: u8) -> Vec<u8> {
-        let (w, h) = (64, 120);
-        let mut data = vec![0u8; w * h];
-        for v in 0..h {
-            for u in 0..w {
-                let level = if v < foot { object } else { floor };
-                data[v * w + u] = if (u / 3 + v / 3) % 2 == 0 {
-                    level.saturating_add(texture)
-                } else {
-                    level.saturating_sub(texture)
-                };
-            }
-        }
-        data
+        scene_sized(64, 120, foot, object, floor, texture)
     }
 
     fn view(data: &[u8]) -> ImageRef<'_> {
@@ -390,6 +378,7 @@ mod tests {
         data
     }
 
+    /// A `w` x `h` version of [`scene`].
     fn scene_sized(w: usize, h: usize, foot: usize, object: u8, floor: u8, texture: u8) -> Vec<u8> {
         let mut data = vec![0u8; w * h];
         for v in 0..h {
