@@ -7,6 +7,8 @@
 //! and the floor in front of it usually differ in colour, so the foot is where the rows under
 //! the window's middle stop looking like the object and start looking like the floor.
 
+use std::collections::HashMap;
+
 use super::image::ImageRef;
 use crate::geometry::PixelRect;
 
@@ -138,7 +140,7 @@ pub fn foot_row(image: ImageRef<'_>, window: PixelRect, second_guess: Option<i32
     // A step onto something other than the floor beside the window is a step inside the
     // object (a window on its upper part ends on its body, a sound hole is a step from red to
     // black): the foot is then the first row further down where the floor begins.
-    let Some(beside) = FloorBeside::new(image, window) else {
+    let Some(mut beside) = FloorBeside::new(image, window) else {
         return step;
     };
     let from = step.unwrap_or(bottom - slack);
@@ -147,16 +149,26 @@ pub fn foot_row(image: ImageRef<'_>, window: PixelRect, second_guess: Option<i32
     }
     // Down the object's body, while the rows above are still the object's, to the first row
     // where the floor begins.
-    let lowest = bottom + (MAX_CONTINUATION_SHARE * h).round() as i32;
-    let first = (from + 1..=lowest)
-        .take_while(|&row| beside.floor_share(row - beside.band, row) <= MAX_OBJECT_FLOOR_SHARE)
-        .find(|&row| beside.floor_share(row, row + beside.band) >= MIN_FLOOR_SHARE);
+    let band = beside.band;
+    let mut first = None;
+    for row in from + 1..=beside.lowest {
+        if beside.floor_share(row - band) > MAX_OBJECT_FLOOR_SHARE {
+            break;
+        }
+        if beside.floor_share(row) >= MIN_FLOOR_SHARE {
+            first = Some(row);
+            break;
+        }
+    }
     let Some(first) = first else {
         return step;
     };
     // A band that is mostly floor already passes a row above the foot; the foot is where the
     // floor below most outweighs the floor above, within a band of that first row.
-    (first..first + beside.band).max_by(|&a, &b| beside.step(a).total_cmp(&beside.step(b)))
+    (first..first + band)
+        .map(|row| (row, beside.step(row)))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(row, _)| row)
 }
 
 /// The floor seen around a window: strips between half and one window width to its left and
@@ -172,7 +184,13 @@ struct FloorBeside<'a> {
     /// The middle columns' colours at the lowest row a foot may have, floor in front of the
     /// object whether the window ends at its foot or on its body.
     below: Option<ColourModel>,
+    /// Rows of a band, as the colour models' bands.
     band: i32,
+    /// The lowest row a foot may have: [`MAX_CONTINUATION_SHARE`] of the height under the edge.
+    lowest: i32,
+    /// [`Self::floor_share`] by the band's first row: the walk down the body and the choice of
+    /// the foot ask for the same bands several times.
+    shares: HashMap<i32, f64>,
 }
 
 impl<'a> FloorBeside<'a> {
@@ -205,13 +223,25 @@ impl<'a> FloorBeside<'a> {
             strips,
             below,
             band,
+            lowest,
+            shares: HashMap::new(),
         })
     }
 
-    /// The share of the middle columns' pixels in `rows` (first, end) that either strip's
-    /// colours at those rows explain; zero when the rows leave the image.
-    fn floor_share(&self, first: i32, end: i32) -> f64 {
-        if first < 0 || end > self.image.height() as i32 || end <= first {
+    /// The share of the middle columns' pixels in the band from row `first` down that the
+    /// strips' colours at those rows, or the colours below, explain; zero when the band leaves
+    /// the image.
+    fn floor_share(&mut self, first: i32) -> f64 {
+        if let Some(&share) = self.shares.get(&first) {
+            return share;
+        }
+        let share = self.measure_floor_share(first, first + self.band);
+        self.shares.insert(first, share);
+        share
+    }
+
+    fn measure_floor_share(&self, first: i32, end: i32) -> f64 {
+        if first < 0 || end > self.image.height() as i32 {
             return 0.0;
         }
         let models: Vec<ColourModel> = self
@@ -239,19 +269,16 @@ impl<'a> FloorBeside<'a> {
     /// Whether `row` is a step onto the floor, or at least towards it: the band from it down
     /// is floor-like, or much more so than the band above it, or the band above is no more the
     /// object's than the floor's (the window does not frame the object's body there).
-    fn leads_to_floor(&self, row: i32) -> bool {
-        let (above, below) = (
-            self.floor_share(row - self.band, row),
-            self.floor_share(row, row + self.band),
-        );
+    fn leads_to_floor(&mut self, row: i32) -> bool {
+        let (above, below) = (self.floor_share(row - self.band), self.floor_share(row));
         below >= MIN_FLOOR_SHARE
             || below - above >= MIN_FLOOR_STEP
             || above > MAX_OBJECT_FLOOR_SHARE
     }
 
     /// How much more the band from `row` down looks like the floor than the band above it.
-    fn step(&self, row: i32) -> f64 {
-        self.floor_share(row, row + self.band) - self.floor_share(row - self.band, row)
+    fn step(&mut self, row: i32) -> f64 {
+        self.floor_share(row) - self.floor_share(row - self.band)
     }
 }
 
