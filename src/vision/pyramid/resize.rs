@@ -62,14 +62,10 @@ pub struct ResizeScratch {
     /// Per destination column: byte offsets of the left and right source pixels.
     x_left: Vec<usize>,
     x_right: Vec<usize>,
-    /// Per output value (pixel x channel): byte offset of its left source sample, and the
-    /// weights `w0 | w1 << 16` of that sample and the one `channels` bytes after it.
-    value_offsets: Vec<i32>,
-    value_weights: Vec<i32>,
-    /// Leading output values (a multiple of 8) whose four source bytes from the left sample
-    /// lie inside the row, so that one 32-bit gather fetches both samples.
-    gather_values: usize,
-    /// Two horizontally resized rows in 8.8 fixed point.
+    /// The horizontal pass's byte-shuffle groups (built only where they run).
+    windows: Vec<WindowGroup>,
+    /// Two horizontally resized rows in 8.8 fixed point, each with [`LINE_SLACK`] values after
+    /// the row for the shuffle groups' whole-vector stores.
     lines: [Vec<u32>; 2],
     line_rows: [usize; 2],
 }
@@ -92,7 +88,7 @@ pub fn resize_linear_exact(
     resize_impl(Portable, src, width, height, dst, scratch);
 }
 
-/// [`resize_linear_exact`] for one instruction set; with AVX2, the horizontal pass gathers.
+/// [`resize_linear_exact`] for one instruction set; with AVX2, the horizontal pass shuffles.
 #[inline(always)]
 pub(super) fn resize_impl<I: Isa>(
     isa: I,
@@ -122,25 +118,13 @@ pub(super) fn resize_impl<I: Isa>(
         s.x_right.push((offset + 1).min(last) * cn);
     }
     let line_len = width * cn;
-    let row_len = src.width() * cn;
-    s.value_offsets.clear();
-    s.value_weights.clear();
-    s.gather_values = line_len;
-    for (k, (&left, &w1)) in s.x_left.iter().zip(&s.x_table.weights).enumerate() {
-        for c in 0..cn {
-            let offset = left + c;
-            if offset + 4 > row_len && s.gather_values == line_len {
-                s.gather_values = k * cn + c;
-            }
-            s.value_offsets.push(offset as i32);
-            s.value_weights.push(((COEFF_ONE - w1) | (w1 << 16)) as i32);
-        }
-    }
-    // Later values can still have earlier offsets (channels of a pixel that repeats the
-    // previous one's source), so stop at the first unsafe one, rounded down to whole vectors.
-    s.gather_values -= s.gather_values % 8;
+    // With AVX2, rows are resized by byte shuffles when they are at least a window long.
+    #[cfg(target_arch = "x86_64")]
+    let shuffle = isa
+        .avx2_fma()
+        .filter(|_| WindowGroup::build(cn, s, src.width() * cn));
     for line in &mut s.lines {
-        line.resize(line_len, 0);
+        line.resize(line_len + LINE_SLACK, 0);
     }
     s.line_rows = [usize::MAX; 2];
     let out = dst.data_mut();
@@ -156,79 +140,109 @@ pub(super) fn resize_impl<I: Isa>(
                 } else {
                     0
                 };
-                let (left, right, weights) = (&s.x_left, &s.x_right, &s.x_table.weights);
                 let line = &mut s.lines[slot];
-                let tables = GatherTables {
-                    offsets: &s.value_offsets,
-                    weights: &s.value_weights,
-                    count: s.gather_values,
-                };
                 let src_row = src.row(row);
-                if cn == 1 {
-                    horizontal_line::<1, I>(isa, src_row, left, right, weights, &tables, line);
-                } else {
-                    horizontal_line::<3, I>(isa, src_row, left, right, weights, &tables, line);
+                let by_pixel = |line: &mut [u32]| {
+                    let (left, right, weights) = (&s.x_left, &s.x_right, &s.x_table.weights);
+                    horizontal_line(cn, src_row, left, right, weights, &mut line[..line_len]);
+                };
+                #[cfg(target_arch = "x86_64")]
+                match shuffle {
+                    Some(cpu) => x86_64::shuffled_line(cpu, src_row, &s.windows, line),
+                    None => by_pixel(line),
                 }
+                #[cfg(not(target_arch = "x86_64"))]
+                by_pixel(line);
                 s.line_rows[slot] = row;
             }
         }
-        let top = &s.lines[if s.line_rows[0] == rows[0] { 0 } else { 1 }];
-        let bottom = &s.lines[if s.line_rows[0] == rows[1] { 0 } else { 1 }];
+        let top = &s.lines[if s.line_rows[0] == rows[0] { 0 } else { 1 }][..line_len];
+        let bottom = &s.lines[if s.line_rows[0] == rows[1] { 0 } else { 1 }][..line_len];
         let out_row = &mut out[dy * line_len..(dy + 1) * line_len];
         vertical_line(isa, top, bottom, wy, out_row);
     }
 }
 
-/// Per-value tables for the AVX2 gathers; the `count` leading values may be gathered (their
-/// 4-byte reads lie inside the row).
-struct GatherTables<'a> {
-    offsets: &'a [i32],
-    weights: &'a [i32],
-    count: usize,
+/// Values after a resized line that the shuffle groups may overwrite: a group stores all 8 of
+/// its lanes, and the last one can hold a single value.
+const LINE_SLACK: usize = 8;
+
+/// Up to 8 consecutive values of the horizontal pass whose (left, right) samples all lie in one
+/// 16-byte window of the source row, so that a byte shuffle fetches them: gathers are slow on
+/// many CPUs (on this project's AMD hosts they took two thirds of the resize's time).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+pub(super) struct WindowGroup {
+    /// Per lane, the (left, right) weights; zero in lanes the group does not use.
+    pub(super) weights: [i16; 16],
+    /// Per lane, the window bytes of the (left, right) samples; `0x80` (zero) in unused lanes.
+    pub(super) shuffle: [u8; 16],
+    /// Byte offset of the window in the row: `base + 16 <= row length`.
+    pub(super) base: u32,
+    /// Index of the group's first value in the line.
+    pub(super) start: u32,
 }
 
-/// One source row resized horizontally into 8.8 fixed point: with AVX2 the first
-/// `tables.count` values by gathers, the rest pixel by pixel.
-#[inline(always)]
-fn horizontal_line<const CN: usize, I: Isa>(
-    isa: I,
+impl WindowGroup {
+    /// Fills `s.windows` with groups covering every value of the line, in order, from the
+    /// axis tables in `s`; false (no groups) when a row is shorter than one window.
+    #[cfg(target_arch = "x86_64")]
+    fn build(cn: usize, s: &mut ResizeScratch, row_len: usize) -> bool {
+        s.windows.clear();
+        if row_len < 16 {
+            return false;
+        }
+        let total = s.x_left.len() * cn;
+        let sample = |k: usize| {
+            let (pixel, c) = (k / cn, k % cn);
+            let w1 = s.x_table.weights[pixel];
+            (s.x_left[pixel] + c, s.x_right[pixel] + c, w1)
+        };
+        let mut k = 0;
+        while k < total {
+            // Every single value fits: its samples are at most `cn` bytes apart, and a window
+            // pulled back from the row's end still ends at it.
+            let base = sample(k).0.min(row_len - 16);
+            let mut group = WindowGroup {
+                weights: [0; 16],
+                shuffle: [0x80; 16],
+                base: base as u32,
+                start: k as u32,
+            };
+            let mut lanes = 0;
+            while lanes < 8 && k + lanes < total {
+                let (left, right, w1) = sample(k + lanes);
+                // Upscaling can step back a pixel between values.
+                if left < base || right >= base + 16 {
+                    break;
+                }
+                group.shuffle[2 * lanes] = (left - base) as u8;
+                group.shuffle[2 * lanes + 1] = (right - base) as u8;
+                group.weights[2 * lanes] = (COEFF_ONE - w1) as i16;
+                group.weights[2 * lanes + 1] = w1 as i16;
+                lanes += 1;
+            }
+            s.windows.push(group);
+            k += lanes;
+        }
+        true
+    }
+}
+
+/// One source row of `cn` channels resized horizontally into 8.8 fixed point, pixel by pixel.
+fn horizontal_line(
+    cn: usize,
     src: &[u8],
     left: &[usize],
     right: &[usize],
     weights: &[u32],
-    tables: &GatherTables<'_>,
     line: &mut [u32],
 ) {
-    #[cfg(target_arch = "x86_64")]
-    let first_pixel = match isa.avx2_fma() {
-        Some(cpu) if tables.count > 0 => {
-            let n = tables.count;
-            // SAFETY: `src` is the row the tables were built for, and for their first `count`
-            // values every gathered 4-byte read lies inside it (see `gather_values`).
-            unsafe {
-                x86_64::gather_line::<CN>(
-                    cpu,
-                    src,
-                    &tables.offsets[..n],
-                    &tables.weights[..n],
-                    &mut line[..n],
-                )
-            };
-            n / CN
-        }
-        _ => 0,
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let first_pixel = {
-        let _ = isa;
-        0
-    };
-    // Values of a pixel split by the vector boundary are recomputed here (same result).
-    let pixels = line.chunks_exact_mut(CN).zip(left).zip(right).zip(weights);
-    for (((out, &l), &r), &w1) in pixels.skip(first_pixel) {
+    let pixels = line.chunks_exact_mut(cn).zip(left).zip(right).zip(weights);
+    for (((out, &l), &r), &w1) in pixels {
         let w0 = COEFF_ONE - w1;
-        for c in 0..CN {
-            out[c] = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
+        for (c, value) in out.iter_mut().enumerate() {
+            *value = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
         }
     }
 }
@@ -308,17 +322,23 @@ mod tests {
 
     #[cfg(target_arch = "x86_64")]
     #[test]
-    fn gathered_resize_matches_the_portable_one() {
+    fn shuffled_resize_matches_the_portable_one() {
         use rand::{Rng, SeedableRng};
         let Some(cpu) = Avx2Fma::detect() else {
             return;
         };
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
-        // Odd sizes, tails shorter than a vector, upscaling, one-pixel sources and the exact
+        // Odd sizes, tails shorter than a vector, upscaling (by a little and by a lot: values
+        // step back within a pixel), one-pixel sources, rows shorter than one shuffle window
+        // or exactly one, strong downscaling (groups of one or two values) and the exact
         // halving case.
         let cases = [
             (37, 23, 35, 21),
             (640, 480, 609, 457),
+            (640, 480, 171, 128),
+            (16, 9, 15, 8),
+            (20, 6, 45, 13),
+            (100, 10, 101, 11),
             (33, 81, 32, 80),
             (5, 3, 9, 7),
             (1, 4, 1, 3),

@@ -36,9 +36,9 @@ fn rgb_interior_avx2(
     use std::arch::x86_64::{
         __m128i, __m256i, _mm256_blendv_epi8, _mm256_cmpgt_epi32, _mm256_cvtepi32_ps,
         _mm256_loadu2_m128i, _mm256_madd_epi16, _mm256_maddubs_epi16, _mm256_or_si256,
-        _mm256_permute2x128_si256, _mm256_set1_epi16, _mm256_setr_epi8, _mm256_shuffle_epi8,
-        _mm256_slli_epi32, _mm256_srai_epi32, _mm256_storeu_ps, _mm256_unpackhi_epi8,
-        _mm256_unpackhi_epi16, _mm256_unpacklo_epi8, _mm256_unpacklo_epi16,
+        _mm256_permute2x128_si256, _mm256_set1_epi16, _mm256_setr_epi8, _mm256_setzero_si256,
+        _mm256_shuffle_epi8, _mm256_slli_epi32, _mm256_srai_epi32, _mm256_storeu_ps,
+        _mm256_unpackhi_epi8, _mm256_unpackhi_epi16, _mm256_unpacklo_epi8, _mm256_unpacklo_epi16,
     };
     assert!(interior_end > 16);
     assert!(row.len().min(prev.len()).min(next.len()) >= 3 * (interior_end + 1));
@@ -120,14 +120,16 @@ fn rgb_interior_avx2(
             diff(_mm256_unpacklo_epi8(right.1, left.1)),
             diff(_mm256_unpacklo_epi8(down.1, up.1)),
         );
-        // As in the plane loop: red beats green only if strictly larger; blue wins ties.
-        let best = [0, 1].map(|h| {
+        // As in the plane loop: red beats green only if strictly larger; blue wins ties. A
+        // loop, not `[0, 1].map(..)`: that closure was not inlined and went through memory.
+        let mut best = [_mm256_setzero_si256(); 2];
+        for (h, best) in best.iter_mut().enumerate() {
             let pick_red = _mm256_cmpgt_epi32(red.1[h], green.1[h]);
             let magnitude = _mm256_blendv_epi8(green.1[h], red.1[h], pick_red);
             let pair = _mm256_blendv_epi8(green.0[h], red.0[h], pick_red);
             let keep = _mm256_cmpgt_epi32(magnitude, blue.1[h]);
-            _mm256_blendv_epi8(blue.0[h], pair, keep)
-        });
+            *best = _mm256_blendv_epi8(blue.0[h], pair, keep);
+        }
         // Pixels 0..8 and 8..16 in order, then each pair's halves sign-extended to f32.
         let ordered = [
             _mm256_permute2x128_si256::<0x20>(best[0], best[1]),

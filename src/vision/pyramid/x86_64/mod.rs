@@ -1,10 +1,10 @@
-//! The AVX2 build of the resize and its gathered horizontal pass.
+//! The AVX2 build of the resize, its shuffled horizontal pass and its vertical pass.
 
-use super::resize::{ResizeScratch, resize_impl};
+use super::resize::{ResizeScratch, WindowGroup, resize_impl};
 use crate::vision::cpu::Avx2Fma;
 use crate::vision::image::{ImageBuf, ImageRef};
 
-/// `resize_impl` compiled with AVX2 and FMA enabled: the horizontal pass gathers.
+/// `resize_impl` compiled with AVX2 and FMA enabled: the horizontal pass shuffles.
 pub(super) fn resize(
     cpu: Avx2Fma,
     src: ImageRef<'_>,
@@ -29,92 +29,37 @@ fn resize_avx2(
     resize_impl(cpu, src, width, height, dst, scratch);
 }
 
-/// `line[k] = src[o] * w0 + src[o + CN] * w1` for `o = offsets[k]`, 8 values at a time: one
-/// gather of 4 bytes at `o` holds both samples, a byte shuffle makes them two 16-bit lanes and
-/// `madd` applies both weights (each at most 256, products below 2^16). `offsets.len()` must be
-/// a multiple of 8, and `weights` and `line` as long (checked).
-///
-/// # Safety
-/// `0 <= offsets[k]` and `offsets[k] + 4 <= src.len()` for every k.
+/// The horizontal pass by [`WindowGroup`]s: per group, one 16-byte load of its window, a byte
+/// shuffle into (left, right) pairs, widening to 16 bits and one `madd` with both weights
+/// (each at most 256, products below 2^16). Each group stores all 8 lanes, so `line` needs
+/// slack after the row (checked, as is each window's place in `src`).
 #[inline(always)]
-pub(super) unsafe fn gather_line<const CN: usize>(
-    _cpu: Avx2Fma,
-    src: &[u8],
-    offsets: &[i32],
-    weights: &[i32],
-    line: &mut [u32],
-) {
-    // SAFETY: `_cpu` proves that this CPU has AVX2; our caller guarantees the offsets.
-    unsafe { gather_line_avx2::<CN>(src, offsets, weights, line) }
+pub(super) fn shuffled_line(_cpu: Avx2Fma, src: &[u8], groups: &[WindowGroup], line: &mut [u32]) {
+    // SAFETY: `_cpu` proves that this CPU has AVX2, the callee's only requirement (it checks
+    // every access itself).
+    unsafe { shuffled_line_avx2(src, groups, line) }
 }
 
-/// [`gather_line`] itself; the same contract, with AVX2 enabled.
 #[target_feature(enable = "avx2")]
-unsafe fn gather_line_avx2<const CN: usize>(
-    src: &[u8],
-    offsets: &[i32],
-    weights: &[i32],
-    line: &mut [u32],
-) {
+fn shuffled_line_avx2(src: &[u8], groups: &[WindowGroup], line: &mut [u32]) {
     use std::arch::x86_64::{
-        __m256i, _mm256_i32gather_epi32, _mm256_loadu_si256, _mm256_madd_epi16, _mm256_setr_epi8,
-        _mm256_shuffle_epi8, _mm256_storeu_si256,
+        __m128i, __m256i, _mm_loadu_si128, _mm_shuffle_epi8, _mm256_cvtepu8_epi16,
+        _mm256_loadu_si256, _mm256_madd_epi16, _mm256_storeu_si256,
     };
-    assert!(offsets.len() % 8 == 0 && weights.len() == offsets.len());
-    assert!(line.len() == offsets.len());
-    debug_assert!(
-        offsets
-            .iter()
-            .all(|&o| o >= 0 && o as usize + 4 <= src.len())
-    );
-    // Per 32-bit lane: byte 0 (left sample) and byte CN (right sample), zero-extended.
-    let r = CN as i8;
-    let z = -128i8;
-    let spread = _mm256_setr_epi8(
-        0,
-        z,
-        r,
-        z,
-        4,
-        z,
-        4 + r,
-        z,
-        8,
-        z,
-        8 + r,
-        z,
-        12,
-        z,
-        12 + r,
-        z,
-        0,
-        z,
-        r,
-        z,
-        4,
-        z,
-        4 + r,
-        z,
-        8,
-        z,
-        8 + r,
-        z,
-        12,
-        z,
-        12 + r,
-        z,
-    );
-    let base = src.as_ptr() as *const i32;
-    for k in (0..offsets.len()).step_by(8) {
-        // SAFETY: k + 8 <= len for all three slices (asserted above); gathered reads are inside
-        // `src` (our caller's contract).
+    for group in groups {
+        let (base, start) = (group.base as usize, group.start as usize);
+        assert!(base + 16 <= src.len() && start + 8 <= line.len());
+        // SAFETY: the window's 16 bytes lie in `src` and the 8 stored values in `line`
+        // (asserted above); the group's arrays hold 16 bytes and 16 i16s.
         unsafe {
-            let index = _mm256_loadu_si256(offsets.as_ptr().add(k) as *const __m256i);
-            let bytes = _mm256_i32gather_epi32::<1>(base, index);
-            let pairs = _mm256_shuffle_epi8(bytes, spread);
-            let w = _mm256_loadu_si256(weights.as_ptr().add(k) as *const __m256i);
-            let value = _mm256_madd_epi16(pairs, w);
-            _mm256_storeu_si256(line.as_mut_ptr().add(k) as *mut __m256i, value);
+            let window = _mm_loadu_si128(src.as_ptr().add(base) as *const __m128i);
+            let shuffle = _mm_loadu_si128(group.shuffle.as_ptr() as *const __m128i);
+            let pairs = _mm256_cvtepu8_epi16(_mm_shuffle_epi8(window, shuffle));
+            let weights = _mm256_loadu_si256(group.weights.as_ptr() as *const __m256i);
+            _mm256_storeu_si256(
+                line.as_mut_ptr().add(start) as *mut __m256i,
+                _mm256_madd_epi16(pairs, weights),
+            );
         }
     }
 }
