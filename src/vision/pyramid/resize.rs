@@ -63,6 +63,7 @@ pub struct ResizeScratch {
     x_left: Vec<usize>,
     x_right: Vec<usize>,
     /// The horizontal pass's byte-shuffle groups (built only where they run).
+    #[cfg(target_arch = "x86_64")]
     windows: Vec<WindowGroup>,
     /// Two horizontally resized rows in 8.8 fixed point, each with [`LINE_SLACK`] values after
     /// the row for the shuffle groups' whole-vector stores.
@@ -170,6 +171,7 @@ const LINE_SLACK: usize = 8;
 /// Up to 8 consecutive values of the horizontal pass whose (left, right) samples all lie in one
 /// 16-byte window of the source row, so that a byte shuffle fetches them: gathers are slow on
 /// many CPUs (on this project's AMD hosts they took two thirds of the resize's time).
+#[cfg(target_arch = "x86_64")]
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
 pub(super) struct WindowGroup {
@@ -183,10 +185,10 @@ pub(super) struct WindowGroup {
     pub(super) start: u32,
 }
 
+#[cfg(target_arch = "x86_64")]
 impl WindowGroup {
     /// Fills `s.windows` with groups covering every value of the line, in order, from the
     /// axis tables in `s`; false (no groups) when a row is shorter than one window.
-    #[cfg(target_arch = "x86_64")]
     fn build(cn: usize, s: &mut ResizeScratch, row_len: usize) -> bool {
         s.windows.clear();
         if row_len < 16 {
