@@ -145,7 +145,12 @@ pub(super) fn resize_impl<I: Isa>(
                 let src_row = src.row(row);
                 let by_pixel = |line: &mut [u32]| {
                     let (left, right, weights) = (&s.x_left, &s.x_right, &s.x_table.weights);
-                    horizontal_line(cn, src_row, left, right, weights, &mut line[..line_len]);
+                    let line = &mut line[..line_len];
+                    if cn == 1 {
+                        horizontal_line::<1>(src_row, left, right, weights, line);
+                    } else {
+                        horizontal_line::<3>(src_row, left, right, weights, line);
+                    }
                 };
                 #[cfg(target_arch = "x86_64")]
                 match shuffle {
@@ -164,8 +169,9 @@ pub(super) fn resize_impl<I: Isa>(
     }
 }
 
-/// Values after a resized line that the shuffle groups may overwrite: a group stores all 8 of
-/// its lanes, and the last one can hold a single value.
+/// Values after a resized line that the shuffle groups may overwrite: a group stores 8 lanes
+/// from its first value, so the last group, which may hold a single value, writes up to 7 past
+/// the line's end.
 const LINE_SLACK: usize = 8;
 
 /// Up to 8 consecutive values of the horizontal pass whose (left, right) samples all lie in one
@@ -231,20 +237,21 @@ impl WindowGroup {
     }
 }
 
-/// One source row of `cn` channels resized horizontally into 8.8 fixed point, pixel by pixel.
-fn horizontal_line(
-    cn: usize,
+/// One source row of `CN` channels resized horizontally into 8.8 fixed point, pixel by pixel
+/// (the portable build's pass; `CN` a constant so that the channel loop unrolls).
+#[inline(always)]
+fn horizontal_line<const CN: usize>(
     src: &[u8],
     left: &[usize],
     right: &[usize],
     weights: &[u32],
     line: &mut [u32],
 ) {
-    let pixels = line.chunks_exact_mut(cn).zip(left).zip(right).zip(weights);
+    let pixels = line.chunks_exact_mut(CN).zip(left).zip(right).zip(weights);
     for (((out, &l), &r), &w1) in pixels {
         let w0 = COEFF_ONE - w1;
-        for (c, value) in out.iter_mut().enumerate() {
-            *value = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
+        for c in 0..CN {
+            out[c] = u32::from(src[l + c]) * w0 + u32::from(src[r + c]) * w1;
         }
     }
 }
